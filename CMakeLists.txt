@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.18)
+project(gazectl VERSION 0.1.0 LANGUAGES CXX)
+
+option(GAZECTL_BUILD_TESTS "Build the C++ tests (ctest) and examples" OFF)
+option(GAZECTL_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Eigen 3.4: a system/CMake-visible install, or PyPI's cmeel-eigen found through Python's sys.path
+# (which also covers pip's isolated build environment).
+find_package(Python 3.9 COMPONENTS Interpreter)
+if(Python_Interpreter_FOUND)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+            "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isdir(os.path.join(p, 'cmeel.prefix', 'share', 'eigen3'))), ''))"
+    OUTPUT_VARIABLE GAZECTL_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(GAZECTL_CMEEL_PREFIX)
+    list(APPEND CMAKE_PREFIX_PATH "${GAZECTL_CMEEL_PREFIX}")
+  endif()
+endif()
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# The core: header-only, C++17, no Python.
+add_library(gazectl INTERFACE)
+add_library(gazectl::gazectl ALIAS gazectl)
+target_include_directories(gazectl INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                             $<INSTALL_INTERFACE:include>)
+target_link_libraries(gazectl INTERFACE Eigen3::Eigen)
+target_compile_features(gazectl INTERFACE cxx_std_17)
+
+if(SKBUILD)
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(nanobind CONFIG REQUIRED)
+  nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp)
+  target_link_libraries(_core PRIVATE gazectl)
+  target_compile_definitions(_core PRIVATE NDEBUG)
+  if(NOT MSVC)
+    target_compile_options(_core PRIVATE -O3)
+  endif()
+  find_package(Threads REQUIRED)
+  target_link_libraries(_core PRIVATE Threads::Threads)
+  install(TARGETS _core LIBRARY DESTINATION gazectl)
+else()
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(DIRECTORY include/gazectl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS gazectl EXPORT gazectlTargets)
+  install(EXPORT gazectlTargets NAMESPACE gazectl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gazectl)
+  configure_package_config_file(cmake/gazectlConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gazectlConfig.cmake
+                                INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gazectl)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gazectlConfigVersion.cmake
+                                   COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gazectlConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/gazectlConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gazectl)
+endif()
+
+if(GAZECTL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+  add_subdirectory(examples)
+endif()
+
+if(GAZECTL_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,384 @@
+// gazectl: the algebraic gaze IK of Alshakhs et al. (IEEE Access 2023, Sec. II-B), made exact for
+// heads whose neck-pitch axis is offset from the roll/yaw axes (iCub: 9.5 mm).
+//
+// Neck_IK (eqs. 20-27, Algorithm 1). The face line passes through P = O + r_f * a3, where O is the
+// intersection of the neck roll and yaw axes, a3 the yaw axis and r_f the distance from O to the
+// face line; the face direction is perpendicular to a3. With a virtual face with no side tilt
+// (the eye baseline horizontal), a3, the face direction and the target all lie in one vertical
+// plane through O, and the virtual point at r_d = sqrt(|t - O|^2 - r_f^2) along the face gives the
+// nod as the angle between the target and the virtual point (the paper's angle-between-vectors
+// step); the pitch and roll follow from a3 (two rotations with sequence pitch-roll, unique on the
+// upright branch), the yaw from the face direction (eqs. 25-27).
+// Where the pitch axis is offset, O itself moves with the pitch, so the paper's construction is
+// exact only once O is known. We repeat the construction a fixed number of passes
+// (kDefaultNeckPasses), each pass closed-form and trig-free, placing O with the pitch of the
+// previous pass. Each pass shrinks the error by about (pitch offset)/|t - O| (< 0.1 for any target
+// outside the head); the residual is reported in every result, never assumed.
+//
+// Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
+// there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
+// two spherical angles directly. Exact, single branch (|pan| < 90 deg).
+//
+// Everything here is noexcept, allocation-free and bounded in time.
+#pragma once
+
+#include "gazectl/kinematics.hpp"
+
+#include <cstdint>
+
+namespace gazectl {
+
+enum class Status : std::uint8_t {
+  Ok = 0,               // gaze on target within limits (and face too, unless the neck was given)
+  NeckLimited = 1,      // some neck angle was clamped to its limit; the eyes compensate, gaze still on target
+  GazeUnreachable = 2,  // the eyes saturate too: the result is the closest gaze within limits
+  TargetTooClose = 3,   // the target is inside the head or inside the r_f radius of the neck
+  InvalidInput = 4,     // NaN / inf in the target, the neck angles or the options
+};
+
+inline const char* status_name(Status s) noexcept {
+  switch (s) {
+    case Status::Ok: return "ok";
+    case Status::NeckLimited: return "neck_limited";
+    case Status::GazeUnreachable: return "gaze_unreachable";
+    case Status::TargetTooClose: return "target_too_close";
+    case Status::InvalidInput: return "invalid_input";
+  }
+  return "unknown";
+}
+
+// How the neck's redundancy (3 joints, 2 pointing constraints) is resolved.
+enum class NeckRule : std::uint8_t {
+  NoSideTilt = 0,  // the paper's virtual face: the eye baseline stays horizontal (turn, then nod)
+  FixedRoll = 1,   // the neck roll is held at `roll`; pitch and yaw point the face (closed form)
+};
+
+constexpr int kDefaultNeckPasses = 6;
+constexpr int kMaxNeckPasses = 16;
+
+struct NeckOptions {
+  NeckRule rule = NeckRule::NoSideTilt;
+  double roll = 0.0;                 // [rad], used by FixedRoll; must lie within the roll limits
+  int passes = kDefaultNeckPasses;   // NoSideTilt only: closed-form passes, clamped to [1, kMaxNeckPasses]
+};
+
+struct NeckSolution {
+  NeckVector q = NeckVector::Zero();  // [rad], always within limits
+  Status status = Status::Ok;         // Ok, NeckLimited, TargetTooClose or InvalidInput
+  std::uint8_t limited = 0;           // bit i set: joint i was clamped
+};
+
+struct EyeSolution {
+  EyeVector q = EyeVector::Zero();    // [rad] tilt, pan, always within limits
+  Status status = Status::Ok;         // Ok, GazeUnreachable, TargetTooClose or InvalidInput
+  std::uint8_t limited = 0;           // bit 3 / 4 set: tilt / pan clamped
+  double gaze_error = 0.0;            // [rad] angle between the optical axis and the target direction
+};
+
+struct GazeResult {
+  JointVector q = JointVector::Zero();  // [rad] neck pitch, roll, yaw, eye tilt, eye pan; within limits
+  Status status = Status::Ok;
+  std::uint8_t limited = 0;             // bit i set: joint i was clamped
+  double gaze_error = 0.0;              // [rad] optical axis vs target direction (eye on the neck it was solved from)
+  double face_error = 0.0;              // [rad] face direction vs the direction from the head centre to the target
+  double side_tilt = 0.0;               // [rad] angle of the eye baseline out of the horizontal
+};
+
+// The error reported when it is undefined (invalid input, target at the eye centre): the worst case.
+constexpr double kUndefinedError = kPi;
+
+namespace detail {
+
+inline bool finite3(const Vec3& v) noexcept {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
+
+// Rotation about unit w taking p to c (both projected onto the plane normal to w), as (cos, sin).
+inline void sp1(const Vec3& w, const Vec3& p, const Vec3& c, double* co, double* si) noexcept {
+  const Vec3 pp = p - w.dot(p) * w;
+  const Vec3 cp = c - w.dot(c) * w;
+  const double x = pp.dot(cp);
+  const double y = w.dot(pp.cross(cp));
+  const double r = std::hypot(x, y);
+  if (r < 1e-300) {
+    *co = 1.0;
+    *si = 0.0;
+  } else {
+    *co = x / r;
+    *si = y / r;
+  }
+}
+
+inline double clamp(double x, double lo, double hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
+
+// The point of [lo, hi] nearest to angle x on the circle.
+inline double clamp_circular(double x, double lo, double hi) noexcept {
+  if (x >= lo && x <= hi) return x;
+  const double dlo = std::abs(wrap_angle(x - lo));
+  const double dhi = std::abs(wrap_angle(x - hi));
+  return dlo <= dhi ? lo : hi;
+}
+
+inline double limit_violation(double x, double lo, double hi) noexcept {
+  return x < lo ? lo - x : (x > hi ? x - hi : 0.0);
+}
+
+// Yaw that turns the face toward `target` given the pitch and roll (as cos, sin): eqs. 25-27.
+inline double face_yaw(const HeadModel& m, const Vec3& target, double c1, double s1, double c2, double s2) noexcept {
+  const IkGeometry& g = m.ik;
+  const Vec3 O = g.c1 + rotate(g.w1, c1, s1, g.O0 - g.c1);
+  const Vec3 a3 = rotate(g.w1, c1, s1, rotate(g.w2, c2, s2, g.w3));
+  // The target seen from P, taken back to the zero pose, where the yaw axis is w3.
+  const Vec3 v = rotate(g.w2, c2, -s2, rotate(g.w1, c1, -s1, target - (O + g.h * a3)));
+  double c, s;
+  sp1(g.w3, g.face0, v, &c, &s);
+  return std::atan2(s, c);
+}
+
+// One closed-form pass of the virtual-point construction (eqs. 20-21, Algorithm 1) with the
+// roll/yaw intersection O placed where the pitch (c1, s1) puts it. Updates (c1, s1) and returns the
+// intermediate direction of the pitch-roll decomposition in `mid`. False if the target lies inside
+// the r_f radius.
+inline bool neck_pass(const HeadModel& m, const Vec3& target, double* c1, double* s1, Vec3* a3_io, Vec3* mid) noexcept {
+  const IkGeometry& g = m.ik;
+  const double h = g.h;
+  const Vec3 O = g.c1 + rotate(g.w1, *c1, *s1, g.O0 - g.c1);
+  const Vec3 w = target - O;
+  const double L2 = w.squaredNorm();
+  if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18) return false;
+  const double inv_L = 1.0 / std::sqrt(L2);
+  const Vec3 wh = w * inv_L;
+  // "Up" within the vertical plane through O and the target; the face has no side tilt there.
+  Vec3 mv = m.up - m.up.dot(wh) * wh;
+  double mn2 = mv.squaredNorm();
+  if (mn2 < 1e-18) {  // target straight above or below O: keep the yaw axis's previous lean
+    mv = *a3_io - a3_io->dot(wh) * wh;
+    mn2 = mv.squaredNorm();
+    if (mn2 < 1e-24) {
+      mv = g.face0 - g.face0.dot(wh) * wh;
+      mn2 = mv.squaredNorm();
+    }
+    mv /= std::sqrt(mn2);
+  } else {
+    mv *= g.upright / std::sqrt(mn2);
+  }
+  const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
+  const Vec3 a3 = (h * wh + rd * mv) * inv_L;  // yaw axis, perpendicular to the face (eq. 21)
+  *a3_io = a3;
+  // Pitch-roll decomposition of a3 (subproblem 2, upright branch): mid = exp(w2 q2) w3.
+  const double d1 = g.w1.dot(a3);
+  const double alpha = (g.w12 * g.w23 - d1) / g.sp2_den;
+  const double beta = (g.w12 * d1 - g.w23) / g.sp2_den;
+  const double g2 = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * g.w12) / g.n12_sq;
+  const Vec3 c = alpha * g.w1 + beta * g.w2 + (g.sp2_sign * std::sqrt(g2 > 0.0 ? g2 : 0.0)) * g.n12;
+  *mid = c;
+  // Pitch: the rotation about w1 taking mid to a3.
+  const Vec3 cp = c - g.w1.dot(c) * g.w1;
+  const Vec3 ap = a3 - d1 * g.w1;
+  const double x = cp.dot(ap), y = g.w1.dot(cp.cross(ap));
+  const double r = std::sqrt(x * x + y * y);
+  if (r > 1e-300) {
+    *c1 = x / r;
+    *s1 = y / r;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+// Neck_IK: the neck angles that point the face at `target` [m, base frame].
+inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
+  using namespace detail;
+  NeckSolution out;
+  const IkGeometry& g = m.ik;
+  for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  if (!finite3(target) || !std::isfinite(opt.roll) ||
+      (opt.rule == NeckRule::FixedRoll && (opt.roll < m.joints[kNeckRoll].lower || opt.roll > m.joints[kNeckRoll].upper))) {
+    out.status = Status::InvalidInput;
+    return out;
+  }
+  double c1 = 1.0, s1 = 0.0, c2 = 1.0, s2 = 0.0;
+  double q1 = 0.0, q2 = 0.0;
+  if (opt.rule == NeckRule::NoSideTilt) {
+    const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
+    Vec3 a3 = g.upright * m.up, mid = g.w3;
+    for (int k = 0; k < passes; ++k) {
+      if (!neck_pass(m, target, &c1, &s1, &a3, &mid)) {
+        out.status = Status::TargetTooClose;
+        return out;
+      }
+    }
+    sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
+    q1 = std::atan2(s1, c1);
+    q2 = std::atan2(s2, c2);
+  } else {
+    // Roll held: (t - O(q1)) . a3(q1) = r_f, i.e. A cos q1 + B sin q1 = C.
+    q2 = opt.roll;
+    c2 = std::cos(q2);
+    s2 = std::sin(q2);
+    const Vec3 b = rotate(g.w2, c2, s2, g.w3);
+    const Vec3 bpar = g.w1.dot(b) * g.w1;
+    const Vec3 bperp = b - bpar;
+    const Vec3 tp = target - g.c1;
+    const double A = tp.dot(bperp);
+    const double B = tp.dot(g.w1.cross(bperp));
+    const double C = g.h + (g.O0 - g.c1).dot(b) - tp.dot(bpar);
+    const double R = std::sqrt(A * A + B * B);
+    if (!(R > 1e-12) || std::abs(C) >= R) {
+      out.status = Status::TargetTooClose;
+      return out;
+    }
+    const double phi = std::atan2(B, A), delta = std::acos(C / R);
+    const double cand[2] = {wrap_angle(phi - delta), wrap_angle(phi + delta)};
+    const Joint& j = m.joints[kNeckPitch];
+    const double v0 = limit_violation(cand[0], j.lower, j.upper), v1 = limit_violation(cand[1], j.lower, j.upper);
+    q1 = (v0 < v1 || (v0 == v1 && std::abs(cand[0]) <= std::abs(cand[1]))) ? cand[0] : cand[1];
+    c1 = std::cos(q1);
+    s1 = std::sin(q1);
+  }
+  const double u1 = clamp(q1, m.joints[0].lower, m.joints[0].upper);
+  const double u2 = clamp(q2, m.joints[1].lower, m.joints[1].upper);
+  if (u1 != q1) {
+    out.limited |= 1u;
+    c1 = std::cos(u1);
+    s1 = std::sin(u1);
+  }
+  if (u2 != q2) {
+    out.limited |= 2u;
+    c2 = std::cos(u2);
+    s2 = std::sin(u2);
+  }
+  // Yaw from the (possibly clamped) pitch and roll: the best the face can do with them.
+  const double q3 = face_yaw(m, target, c1, s1, c2, s2);
+  const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
+  if (u3 != q3) out.limited |= 4u;
+  out.q << u1, u2, u3;
+  out.status = out.limited ? Status::NeckLimited : Status::Ok;
+  return out;
+}
+
+namespace detail {
+
+// Eye_IK from the neck-yaw link frame: eqs. 12-19 in the virtual gaze frame (eye joints at zero).
+inline EyeSolution eye_ik_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw) noexcept {
+  EyeSolution out;
+  const IkGeometry& g = m.ik;
+  const Joint& jt = m.joints[kEyeTilt];
+  const Joint& jp = m.joints[kEyePan];
+  out.q << clamp(0.0, jt.lower, jt.upper), clamp(0.0, jp.lower, jp.upper);
+  const Transform T_tilt = T_yaw * jt.placement;
+  const Vec3 d = target - T_tilt.apply(g.eye_center);
+  const double n = d.norm();
+  if (!(n >= 1e-9)) {
+    out.status = n >= 0.0 ? Status::TargetTooClose : Status::InvalidInput;
+    out.gaze_error = kUndefinedError;
+    return out;
+  }
+  const Vec3 v = T_tilt.R.transpose() * d / n;
+  const double su = g.sigma * v.dot(g.eu), vf = v.dot(g.ef), vw = v.dot(g.ew);
+  // gaze(tilt, pan) = cos(pan) (cos(tilt) ef - sigma sin(tilt) ew) + sigma sin(pan) eu
+  double tilt = std::atan2(-g.sigma * vw, vf);
+  double pan = std::atan2(su, std::sqrt(vf * vf + vw * vw));
+  if (tilt < jt.lower || tilt > jt.upper || pan < jp.lower || pan > jp.upper) {
+    // Closest gaze within limits: for any pan in (-90, 90) deg the best tilt is the same.
+    const double t = clamp_circular(tilt, jt.lower, jt.upper);
+    const double rho = vf * std::cos(t) - g.sigma * vw * std::sin(t);
+    const double p = clamp_circular(std::atan2(su, rho), jp.lower, jp.upper);
+    if (t != tilt) out.limited |= 8u;
+    if (p != pan) out.limited |= 16u;
+    tilt = t;
+    pan = p;
+    out.status = Status::GazeUnreachable;
+  }
+  out.q << tilt, pan;
+  // Residual from the returned angles.
+  const double cp = std::cos(pan), sp = std::sin(pan), ct = std::cos(tilt), st = std::sin(tilt);
+  const Vec3 gaze = cp * (ct * g.ef - g.sigma * st * g.ew) + g.sigma * sp * g.eu;
+  out.gaze_error = angle_between(gaze, v);
+  return out;
+}
+
+// Face error and side tilt [rad] of the neck-yaw link frame T_yaw.
+inline void face_errors_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw, double* face_error,
+                                   double* side_tilt) noexcept {
+  const Transform hc = T_yaw * m.T_yaw_head_center;
+  const Vec3 d = target - hc.p;
+  *face_error = d.norm() > 1e-12 ? angle_between(hc.R.col(2), d) : kUndefinedError;
+  const double s = hc.R.col(0).dot(m.up);
+  *side_tilt = std::asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+}
+
+}  // namespace detail
+
+// Eye_IK: tilt and pan that point the eye at `target` [m, base frame] from the given neck angles.
+inline EyeSolution eye_ik(const HeadModel& m, const Vec3& target, const NeckVector& neck) noexcept {
+  if (!detail::finite3(target) || !neck.allFinite()) {
+    EyeSolution out;
+    for (int i = 0; i < kEyeJoints; ++i)
+      out.q[i] = detail::clamp(0.0, m.joints[kNeckJoints + i].lower, m.joints[kNeckJoints + i].upper);
+    out.status = Status::InvalidInput;
+    out.gaze_error = kUndefinedError;
+    return out;
+  }
+  return detail::eye_ik_from_frame(m, target, neck_frame(m, neck));
+}
+
+// Residual errors of a neck posture: face error and side tilt [rad].
+inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
+                        double* side_tilt) noexcept {
+  detail::face_errors_from_frame(m, target, neck_frame(m, neck), face_error, side_tilt);
+}
+
+// The full gaze IK for one target [m, base frame]. If `measured_neck` is given (the control loop's
+// feedback of the neck joints), Eye_IK uses it instead of the Neck_IK result; q[0..2] is always the
+// Neck_IK result and gaze_error is that of the eye on the neck Eye_IK was given. The residual
+// errors are evaluated by forward kinematics of the returned angles.
+inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector* measured_neck = nullptr,
+                        const NeckOptions& opt = {}) noexcept {
+  GazeResult r;
+  for (int i = 0; i < kJoints; ++i) r.q[i] = detail::clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  if (measured_neck != nullptr && !measured_neck->allFinite()) {
+    r.status = Status::InvalidInput;
+    r.gaze_error = r.face_error = kUndefinedError;
+    return r;
+  }
+  const NeckSolution ns = neck_ik(m, target, opt);
+  if (ns.status == Status::InvalidInput) {
+    r.status = Status::InvalidInput;
+    r.gaze_error = r.face_error = kUndefinedError;
+    return r;
+  }
+  const bool too_close = ns.status == Status::TargetTooClose;
+  // The neck the eyes sit on: measured, or the Neck_IK result (held at its clamped zero if too close).
+  const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
+  const Transform T_eye_neck = neck_frame(m, neck_for_eye);
+  if (too_close || (target - T_eye_neck.apply(m.ik.P_yaw)).norm() < m.head_radius) {
+    // The head would have to contain the target: hold the neck the eyes are on, eyes centred.
+    for (int i = 0; i < kNeckJoints; ++i)
+      r.q[i] = detail::clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
+    r.status = Status::TargetTooClose;
+    face_errors(m, target, r.q.head<3>(), &r.face_error, &r.side_tilt);
+    const Frames f = fk(m, r.q);
+    const Vec3 d = target - f.eye.p;
+    r.gaze_error = d.norm() > 1e-12 ? angle_between(f.eye.R.col(2), d) : kUndefinedError;
+    return r;
+  }
+  const EyeSolution es = detail::eye_ik_from_frame(m, target, T_eye_neck);
+  r.q.head<3>() = ns.q;
+  r.q.tail<2>() = es.q;
+  r.limited = static_cast<std::uint8_t>(ns.limited | es.limited);
+  r.gaze_error = es.gaze_error;
+  if (measured_neck)
+    face_errors(m, target, ns.q, &r.face_error, &r.side_tilt);
+  else
+    detail::face_errors_from_frame(m, target, T_eye_neck, &r.face_error, &r.side_tilt);
+  if (es.status == Status::GazeUnreachable)
+    r.status = Status::GazeUnreachable;
+  else if (ns.status == Status::NeckLimited)
+    r.status = Status::NeckLimited;
+  else
+    r.status = Status::Ok;
+  return r;
+}
+
+}  // namespace gazectl

@@ -1,0 +1,8 @@
+// gazectl: gaze control for humanoid robot heads. Umbrella header.
+#pragma once
+
+#include "gazectl/types.hpp"
+#include "gazectl/model.hpp"
+#include "gazectl/kinematics.hpp"
+#include "gazectl/gaze_ik.hpp"
+#include "gazectl/robots.hpp"

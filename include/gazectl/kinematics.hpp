@@ -1,0 +1,67 @@
+// gazectl: forward kinematics of the head. Allocation-free, noexcept.
+#pragma once
+
+#include "gazectl/model.hpp"
+
+namespace gazectl {
+
+// Every frame of the head, base frame (T_base_x).
+struct Frames {
+  std::array<Transform, kJoints> link;  // link frames: joint frame rotated by q (neck pitch .. eye pan)
+  Transform eye;                        // camera frame, optical axis +z
+  Transform head_center;                // face frame, z forward, x toward the (right) eye
+};
+
+// A ray: origin and unit direction, base frame.
+struct Ray {
+  Vec3 origin = Vec3::Zero();
+  Vec3 direction = Vec3::UnitZ();
+};
+
+inline Transform joint_motion(const Joint& j, double q) noexcept {
+  Transform T = j.placement;
+  T.R = j.placement.R * axis_rotation(j.axis, q);
+  return T;
+}
+
+inline void fk(const HeadModel& m, const JointVector& q, Frames* out) noexcept {
+  Transform T = Transform::identity();
+  for (int i = 0; i < kJoints; ++i) {
+    T = T * joint_motion(m.joints[i], q[i]);
+    out->link[i] = T;
+  }
+  out->eye = out->link[kEyePan] * m.T_pan_eye;
+  out->head_center = out->link[kNeckYaw] * m.T_yaw_head_center;
+}
+
+inline Frames fk(const HeadModel& m, const JointVector& q) noexcept {
+  Frames f;
+  fk(m, q, &f);
+  return f;
+}
+
+// The neck-yaw link frame from the cosines and sines of the neck angles (eye joints do not move it).
+inline Transform neck_frame(const HeadModel& m, const double* c, const double* s) noexcept {
+  Transform T = m.joints[0].placement;
+  T.R = T.R * axis_rotation(m.joints[0].axis, c[0], s[0]);
+  for (int i = 1; i < kNeckJoints; ++i) {
+    Transform J = m.joints[i].placement;
+    J.R = J.R * axis_rotation(m.joints[i].axis, c[i], s[i]);
+    T = T * J;
+  }
+  return T;
+}
+
+inline Transform neck_frame(const HeadModel& m, const NeckVector& qn) noexcept {
+  double c[kNeckJoints], s[kNeckJoints];
+  for (int i = 0; i < kNeckJoints; ++i) {
+    c[i] = std::cos(qn[i]);
+    s[i] = std::sin(qn[i]);
+  }
+  return neck_frame(m, c, s);
+}
+
+inline Ray gaze_ray(const Frames& f) noexcept { return Ray{f.eye.p, f.eye.R.col(2)}; }
+inline Ray face_ray(const Frames& f) noexcept { return Ray{f.head_center.p, f.head_center.R.col(2)}; }
+
+}  // namespace gazectl

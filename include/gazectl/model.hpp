@@ -1,0 +1,302 @@
+// gazectl: the head model, the single source of truth for kinematics, limits and inertia.
+//
+// A head is a serial chain of five revolute joints, always in this order:
+//   0 neck pitch, 1 neck roll, 2 neck yaw, 3 eye tilt, 4 eye pan.
+// Each joint has a fixed placement (parent link frame -> joint frame at q = 0) and a unit axis
+// in the joint frame; the child link frame is the joint frame rotated by q about that axis.
+// The parent of joint 0 is the base (the robot's root frame; iCub: x backward, y right, z up).
+// Two extra frames hang off the chain: the eye (camera) frame on the eye-pan link, optical axis
+// +z, and the head-centre ("face") frame on the neck-yaw link, z forward, x along the eye baseline.
+//
+// Building a model (constructor helpers, `finalize`) validates it and throws
+// std::invalid_argument with the offending field; using a model (fk, IK) never throws.
+// Units: metres, radians, kilograms, seconds, newton-metres.
+#pragma once
+
+#include "gazectl/types.hpp"
+
+#include <array>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace gazectl {
+
+constexpr int kNeckJoints = 3;
+constexpr int kEyeJoints = 2;
+constexpr int kJoints = kNeckJoints + kEyeJoints;
+
+using JointVector = Eigen::Matrix<double, kJoints, 1>;
+using NeckVector = Eigen::Matrix<double, kNeckJoints, 1>;
+using EyeVector = Eigen::Matrix<double, kEyeJoints, 1>;
+
+enum JointIndex : int { kNeckPitch = 0, kNeckRoll = 1, kNeckYaw = 2, kEyeTilt = 3, kEyePan = 4 };
+
+inline const char* joint_name(int i) noexcept {
+  static const char* names[kJoints] = {"neck_pitch", "neck_roll", "neck_yaw", "eye_tilt", "eye_pan"};
+  return (i >= 0 && i < kJoints) ? names[i] : "unknown";
+}
+
+// Rigid-body parameters of one link, in that link's frame.
+struct Inertia {
+  double mass = 0.0;                 // [kg]
+  Vec3 com = Vec3::Zero();           // centre of mass [m], link frame
+  Mat3 inertia = Mat3::Zero();       // rotational inertia about the COM [kg m^2], link frame axes
+  bool estimated = false;            // true when the numbers are an estimate, not measured/CAD
+};
+
+struct Joint {
+  Transform placement;               // parent link frame -> joint frame at q = 0
+  Vec3 axis = Vec3::UnitZ();         // unit rotation axis, joint frame
+  double lower = 0.0, upper = 0.0;   // position limits [rad]
+  double velocity_limit = 0.0;       // [rad/s]
+  double effort_limit = 0.0;         // [N m]
+  Inertia link;                      // the child link's rigid-body parameters
+};
+
+// Quantities the algebraic IK needs, derived once from the chain by `finalize`.
+// All "base" vectors are at q = 0 in the base frame (product-of-exponentials form).
+struct IkGeometry {
+  Vec3 w1, w2, w3;        // neck joint axes [unit], base frame, q = 0
+  Vec3 c1;                // a point on the neck-pitch axis [m]
+  Vec3 O0;                // intersection of the neck-roll and neck-yaw axes [m]
+  Vec3 face0;             // face direction at q = 0 [unit]
+  Vec3 lateral0;          // face lateral axis (eye baseline) at q = 0 [unit]
+  double h = 0.0;         // r_f: signed distance from O to the face line along w3 [m]
+  double hc_offset = 0.0; // head centre = P + hc_offset * face, P the face line's foot on the yaw axis [m]
+  double upright = 1.0;   // sign of (w3 . up) at q = 0: which way "up" the face is
+  Vec3 P_yaw;             // P, the face line's foot on the yaw axis, in the neck-yaw link frame [m]
+  // Constants of the pitch-roll decomposition (Paden-Kahan subproblem 2 for directions).
+  double w12 = 0.0, w23 = 0.0, sp2_den = -1.0, n12_sq = 1.0, sp2_sign = 1.0;
+  Vec3 n12;               // w1 x w2
+  // Eye, expressed in the eye-tilt joint frame (which is fixed to the neck-yaw link).
+  Vec3 eye_center;        // [m], tilt joint frame
+  Vec3 eu, ew, ef;        // tilt axis, pan axis at tilt = 0, optical axis at zero eye angles [unit]
+  double sigma = 1.0;     // orientation of the eye triad: eu = sigma * (ew x ef)
+};
+
+struct HeadModel {
+  std::string name;
+  std::string eye_side;                 // "right" or "left" (informational)
+  std::array<Joint, kJoints> joints;
+  Transform T_pan_eye;                  // eye-pan link -> eye (camera) frame, optical axis +z
+  Transform T_yaw_head_center;          // neck-yaw link -> head-centre frame, z forward
+  Vec3 up = Vec3::UnitZ();              // the vertical (opposite to gravity), base frame [unit]
+  double head_radius = 0.07;            // targets closer than this to the face's yaw-axis point are inside the head [m]
+  std::string provenance;               // where the numbers come from
+  IkGeometry ik;                        // derived by finalize(); do not edit by hand
+
+  // Validates the model and derives `ik`. Throws std::invalid_argument naming the field.
+  void finalize();
+
+  JointVector lower() const noexcept {
+    JointVector v;
+    for (int i = 0; i < kJoints; ++i) v[i] = joints[i].lower;
+    return v;
+  }
+  JointVector upper() const noexcept {
+    JointVector v;
+    for (int i = 0; i < kJoints; ++i) v[i] = joints[i].upper;
+    return v;
+  }
+};
+
+// One row of an iKin-style DH table: H = Rz(theta + offset) Tz(d) Tx(a) Rx(alpha).
+struct DhRow {
+  double a = 0.0, d = 0.0, alpha = 0.0, offset = 0.0;  // [m], [m], [rad], [rad]
+  double lower = 0.0, upper = 0.0;                     // [rad]
+};
+
+// A DH description of an eye chain, as iKin writes it.
+struct DhTable {
+  Transform H0;                        // root -> first DH frame
+  std::vector<DhRow> fixed_rows;       // links before the neck (e.g. the torso), held at `fixed_angles`
+  std::vector<double> fixed_angles;    // one per fixed row [rad]
+  std::array<DhRow, kJoints> rows;     // neck pitch, roll, yaw, eye tilt, eye pan
+};
+
+namespace detail {
+
+[[noreturn]] inline void fail(const std::string& field, const std::string& what) {
+  throw std::invalid_argument("invalid head model: " + field + ": " + what);
+}
+
+inline void check_finite(const std::string& field, double v) {
+  if (!std::isfinite(v)) fail(field, "must be finite, got " + std::to_string(v));
+}
+
+inline void check_transform(const std::string& field, const Transform& T) {
+  for (int i = 0; i < 9; ++i) check_finite(field + ".R", T.R.data()[i]);
+  for (int i = 0; i < 3; ++i) check_finite(field + ".p", T.p[i]);
+  const double orth = (T.R.transpose() * T.R - Mat3::Identity()).norm();
+  if (orth > 1e-9 || T.R.determinant() < 0.0)
+    fail(field + ".R", "must be a rotation matrix (orthonormal, det +1); deviation " + std::to_string(orth));
+}
+
+// Closest points of two lines p + s u and q + t v (u, v unit, not parallel).
+inline void closest_points(const Vec3& p, const Vec3& u, const Vec3& q, const Vec3& v, Vec3* on_first,
+                           Vec3* on_second) {
+  const Vec3 r = p - q;
+  const double b = u.dot(v), d = u.dot(r), e = v.dot(r);
+  const double den = 1.0 - b * b;
+  const double s = (b * e - d) / den;
+  const double t = (e - b * d) / den;
+  *on_first = p + s * u;
+  *on_second = q + t * v;
+}
+
+}  // namespace detail
+
+inline void HeadModel::finalize() {
+  using detail::fail;
+  constexpr double kGeomTol = 1e-9;  // [m] / [rad]: structural conditions the algebraic IK relies on
+  for (int i = 0; i < kJoints; ++i) {
+    const std::string f = std::string("joints[") + std::to_string(i) + "] (" + joint_name(i) + ")";
+    const Joint& j = joints[i];
+    detail::check_transform(f + ".placement", j.placement);
+    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".axis", j.axis[k]);
+    if (std::abs(j.axis.norm() - 1.0) > 1e-9) fail(f + ".axis", "must be a unit vector, norm " + std::to_string(j.axis.norm()));
+    detail::check_finite(f + ".lower", j.lower);
+    detail::check_finite(f + ".upper", j.upper);
+    if (!(j.lower < j.upper))
+      fail(f + ".lower/upper", "lower limit must be below upper limit, got [" + std::to_string(j.lower) + ", " +
+                                   std::to_string(j.upper) + "] rad");
+    if (j.lower < -kPi || j.upper > kPi) fail(f + ".lower/upper", "limits must lie within [-pi, pi] rad");
+    if (!(j.velocity_limit > 0.0) || !std::isfinite(j.velocity_limit))
+      fail(f + ".velocity_limit", "must be finite and > 0 rad/s, got " + std::to_string(j.velocity_limit));
+    if (!(j.effort_limit > 0.0) || !std::isfinite(j.effort_limit))
+      fail(f + ".effort_limit", "must be finite and > 0 N m, got " + std::to_string(j.effort_limit));
+    if (!(j.link.mass >= 0.0) || !std::isfinite(j.link.mass)) fail(f + ".link.mass", "must be finite and >= 0 kg");
+    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".link.com", j.link.com[k]);
+    for (int k = 0; k < 9; ++k) detail::check_finite(f + ".link.inertia", j.link.inertia.data()[k]);
+    if ((j.link.inertia - j.link.inertia.transpose()).norm() > 1e-12) fail(f + ".link.inertia", "must be symmetric");
+    Eigen::SelfAdjointEigenSolver<Mat3> es(j.link.inertia, Eigen::EigenvaluesOnly);
+    if (es.eigenvalues().minCoeff() < -1e-12) fail(f + ".link.inertia", "must be positive semi-definite");
+  }
+  detail::check_transform("T_pan_eye", T_pan_eye);
+  detail::check_transform("T_yaw_head_center", T_yaw_head_center);
+  for (int k = 0; k < 3; ++k) detail::check_finite("up", up[k]);
+  if (std::abs(up.norm() - 1.0) > 1e-9) fail("up", "must be a unit vector");
+  detail::check_finite("head_radius", head_radius);
+  if (!(head_radius >= 0.0)) fail("head_radius", "must be >= 0 m");
+  if (joints[kEyePan].lower <= -kPi / 2 || joints[kEyePan].upper >= kPi / 2)
+    fail("joints[4] (eye_pan).lower/upper", "eye pan limits must lie within (-pi/2, pi/2) rad");
+
+  // Zero-pose frames of the chain, base frame.
+  std::array<Transform, kJoints> Tj;  // joint frames at q = 0 (= link frames at q = 0)
+  Transform T = Transform::identity();
+  for (int i = 0; i < kJoints; ++i) {
+    T = T * joints[i].placement;
+    Tj[i] = T;
+  }
+  IkGeometry g;
+  g.w1 = Tj[0].R * joints[0].axis;
+  g.w2 = Tj[1].R * joints[1].axis;
+  g.w3 = Tj[2].R * joints[2].axis;
+  g.c1 = Tj[0].p;
+  if (g.w1.cross(g.w2).norm() < 1e-6) fail("joints[0..1].axis", "neck pitch and roll axes must not be parallel");
+  Vec3 a, b;
+  if (g.w2.cross(g.w3).norm() < 1e-6) fail("joints[1..2].axis", "neck roll and yaw axes must not be parallel");
+  detail::closest_points(Tj[1].p, g.w2, Tj[2].p, g.w3, &a, &b);
+  if ((a - b).norm() > kGeomTol)
+    fail("joints[1..2]", "the algebraic Neck_IK needs the neck roll and yaw axes to intersect; they miss by " +
+                             std::to_string((a - b).norm()) + " m");
+  g.O0 = 0.5 * (a + b);
+
+  const Transform T_hc = Tj[2] * T_yaw_head_center;
+  g.face0 = T_hc.R.col(2);
+  g.lateral0 = T_hc.R.col(0);
+  if (std::abs(g.face0.dot(g.w3)) > kGeomTol)
+    fail("T_yaw_head_center", "the face direction (head-centre z) must be perpendicular to the neck-yaw axis");
+  if (std::abs(g.lateral0.dot(g.w3)) > kGeomTol)
+    fail("T_yaw_head_center", "the face lateral axis (head-centre x) must be perpendicular to the neck-yaw axis");
+  detail::closest_points(T_hc.p, g.face0, Tj[2].p, g.w3, &a, &b);
+  if ((a - b).norm() > kGeomTol)
+    fail("T_yaw_head_center", "the face line must intersect the neck-yaw axis; it misses by " +
+                                  std::to_string((a - b).norm()) + " m");
+  const Vec3 P0 = 0.5 * (a + b);
+  g.h = (P0 - g.O0).dot(g.w3);
+  g.hc_offset = (T_hc.p - P0).dot(g.face0);
+  g.P_yaw = Tj[2].inverse().apply(P0);
+  g.w12 = g.w1.dot(g.w2);
+  g.w23 = g.w2.dot(g.w3);
+  g.sp2_den = g.w12 * g.w12 - 1.0;
+  g.n12 = g.w1.cross(g.w2);
+  g.n12_sq = g.n12.squaredNorm();
+  g.sp2_sign = g.n12.dot(g.w3) < 0.0 ? -1.0 : 1.0;
+  const double wu = g.w3.dot(up);
+  if (std::abs(wu) < 1e-6) fail("up", "the neck-yaw axis at q = 0 must not be horizontal");
+  g.upright = wu > 0.0 ? 1.0 : -1.0;
+  if (std::abs(g.lateral0.dot(up)) > 1e-6)
+    fail("T_yaw_head_center", "the face must have no side tilt at q = 0 (lateral axis horizontal)");
+
+  // Eye: both eye axes must pass through one point (the eye centre), and the camera sits there.
+  const Transform& T_tilt_pan = joints[kEyePan].placement;
+  g.eu = joints[kEyeTilt].axis;
+  g.ew = T_tilt_pan.R * joints[kEyePan].axis;
+  g.ef = T_tilt_pan.R * T_pan_eye.R.col(2);
+  if (g.eu.cross(g.ew).norm() < 1e-6) fail("joints[3..4].axis", "eye tilt and pan axes must not be parallel");
+  detail::closest_points(Vec3::Zero(), g.eu, T_tilt_pan.p, g.ew, &a, &b);
+  if ((a - b).norm() > kGeomTol)
+    fail("joints[3..4]", "the eye tilt and pan axes must intersect (at the eye centre); they miss by " +
+                             std::to_string((a - b).norm()) + " m");
+  g.eye_center = 0.5 * (a + b);
+  const Vec3 cam = T_tilt_pan.apply(T_pan_eye.p);
+  if ((cam - g.eye_center).norm() > kGeomTol)
+    fail("T_pan_eye", "the camera origin must sit at the eye centre (where the eye axes meet)");
+  if (std::abs(g.eu.dot(g.ew)) > kGeomTol || std::abs(g.eu.dot(g.ef)) > kGeomTol || std::abs(g.ew.dot(g.ef)) > kGeomTol)
+    fail("joints[3..4] / T_pan_eye", "the eye tilt axis, pan axis and optical axis must be mutually perpendicular at zero");
+  g.sigma = g.eu.dot(g.ew.cross(g.ef)) > 0.0 ? 1.0 : -1.0;
+  ik = g;
+}
+
+// Builds a model from an iKin-style DH table. Velocity/effort limits and inertias are left for
+// the caller to fill (then call finalize() again); they start at placeholder values.
+inline HeadModel from_dh(const DhTable& table, const std::string& name = "dh") {
+  if (table.fixed_angles.size() != table.fixed_rows.size())
+    detail::fail("fixed_angles", "needs one angle per fixed row (" + std::to_string(table.fixed_rows.size()) +
+                                     "), got " + std::to_string(table.fixed_angles.size()));
+  auto check_row = [](const std::string& f, const DhRow& r) {
+    detail::check_finite(f + ".a", r.a);
+    detail::check_finite(f + ".d", r.d);
+    detail::check_finite(f + ".alpha", r.alpha);
+    detail::check_finite(f + ".offset", r.offset);
+  };
+  detail::check_transform("H0", table.H0);
+  Transform T = table.H0;
+  for (std::size_t i = 0; i < table.fixed_rows.size(); ++i) {
+    const DhRow& r = table.fixed_rows[i];
+    check_row("fixed_rows[" + std::to_string(i) + "]", r);
+    detail::check_finite("fixed_angles[" + std::to_string(i) + "]", table.fixed_angles[i]);
+    T = T * dh_transform(r.a, r.d, r.alpha, table.fixed_angles[i] + r.offset);
+  }
+  HeadModel m;
+  m.name = name;
+  // Joint i rotates about z of the frame before link i; link i's fixed part Rz(offset) Tz Tx Rx
+  // becomes the placement of the next joint (or of the eye frame after the last joint).
+  for (int i = 0; i < kJoints; ++i) {
+    const DhRow& r = table.rows[i];
+    check_row(std::string("rows[") + std::to_string(i) + "] (" + joint_name(i) + ")", r);
+    Joint& j = m.joints[i];
+    j.placement = T;
+    j.axis = Vec3::UnitZ();
+    j.lower = r.lower;
+    j.upper = r.upper;
+    j.velocity_limit = 1.0;
+    j.effort_limit = 1.0;
+    T = dh_transform(r.a, r.d, r.alpha, r.offset);
+  }
+  m.T_pan_eye = T;
+  // The head centre (iKin's iCubHeadCenter): the eye chain with the tilt link's d set to 0 and both
+  // eye joints at 0, i.e. the mid-point of the eye baseline, looking straight ahead.
+  const DhRow& tilt = table.rows[kEyeTilt];
+  const DhRow& pan = table.rows[kEyePan];
+  m.T_yaw_head_center = dh_transform(table.rows[kNeckYaw].a, table.rows[kNeckYaw].d, table.rows[kNeckYaw].alpha,
+                                     table.rows[kNeckYaw].offset) *
+                        dh_transform(tilt.a, 0.0, tilt.alpha, tilt.offset) *
+                        dh_transform(pan.a, pan.d, pan.alpha, pan.offset);
+  return m;
+}
+
+}  // namespace gazectl

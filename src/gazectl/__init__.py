@@ -1,0 +1,46 @@
+"""gazectl: algebraic gaze control for humanoid robot heads.
+
+Units: metres, radians, seconds. Poses are in the model's base frame (iCub: the root frame,
+x backward, y right, z up).
+"""
+
+from .model import (
+    DEFAULT_NECK_PASSES,
+    FRAME_NAMES,
+    JOINT_NAMES,
+    MAX_NECK_PASSES,
+    UNDEFINED_ERROR,
+    BatchResult,
+    GazeResult,
+    HeadModel,
+    NeckRule,
+    Status,
+    from_dh,
+    icub,
+    load_model,
+    model_from_dict,
+    paper_head,
+    with_changes,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DEFAULT_NECK_PASSES",
+    "FRAME_NAMES",
+    "JOINT_NAMES",
+    "MAX_NECK_PASSES",
+    "UNDEFINED_ERROR",
+    "BatchResult",
+    "GazeResult",
+    "HeadModel",
+    "NeckRule",
+    "Status",
+    "from_dh",
+    "icub",
+    "load_model",
+    "model_from_dict",
+    "paper_head",
+    "with_changes",
+    "__version__",
+]

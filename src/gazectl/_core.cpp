@@ -1,0 +1,313 @@
+// Python bindings of the gazectl C++ core. Bindings only: every algorithm lives in include/gazectl.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "gazectl/gazectl.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using gazectl::HeadModel;
+using gazectl::Mat3;
+using gazectl::Mat4;
+using gazectl::Transform;
+using gazectl::Vec3;
+
+namespace {
+
+template <typename T, size_t... Shape>
+using In = nb::ndarray<const T, nb::shape<Shape...>, nb::c_contig, nb::device::cpu>;
+using InMat4 = nb::ndarray<const double, nb::shape<4, 4>, nb::c_contig, nb::device::cpu>;
+using InVec3 = nb::ndarray<const double, nb::shape<3>, nb::c_contig, nb::device::cpu>;
+using InN3 = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using InAny = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+
+template <typename T>
+nb::ndarray<nb::numpy, T> new_array(std::initializer_list<size_t> shape, T** data) {
+  size_t n = 1;
+  for (size_t s : shape) n *= s;
+  T* buf = new T[n > 0 ? n : 1]();
+  nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<T*>(p); });
+  *data = buf;
+  return nb::ndarray<nb::numpy, T>(buf, shape.size(), shape.begin(), owner);
+}
+
+nb::ndarray<nb::numpy, double> mat4_out(const Transform& T) {
+  double* d;
+  auto a = new_array<double>({4, 4}, &d);
+  const Mat4 H = T.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) d[4 * r + c] = H(r, c);
+  return a;
+}
+
+nb::ndarray<nb::numpy, double> vec_out(const double* v, size_t n) {
+  double* d;
+  auto a = new_array<double>({n}, &d);
+  std::copy(v, v + n, d);
+  return a;
+}
+
+nb::ndarray<nb::numpy, double> mat3_out(const Mat3& M) {
+  double* d;
+  auto a = new_array<double>({3, 3}, &d);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) d[3 * r + c] = M(r, c);
+  return a;
+}
+
+Transform transform_in(const InMat4& a, const char* field) {
+  Mat4 H;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) H(r, c) = a(r, c);
+  for (int c = 0; c < 3; ++c)
+    if (H(3, c) != 0.0) throw std::invalid_argument(std::string(field) + ": last row must be [0, 0, 0, 1]");
+  if (H(3, 3) != 1.0) throw std::invalid_argument(std::string(field) + ": last row must be [0, 0, 0, 1]");
+  return Transform::from_matrix(H);
+}
+
+gazectl::EyeSide eye_side(const std::string& eye) {
+  if (eye == "right") return gazectl::EyeSide::Right;
+  if (eye == "left") return gazectl::EyeSide::Left;
+  throw std::invalid_argument("eye must be 'right' or 'left', got '" + eye + "'");
+}
+
+gazectl::NeckOptions neck_options(int rule, double roll, int passes) {
+  gazectl::NeckOptions o;
+  if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
+  o.rule = static_cast<gazectl::NeckRule>(rule);
+  o.roll = roll;
+  if (passes < 1 || passes > gazectl::kMaxNeckPasses)
+    throw std::invalid_argument("passes must be in [1, " + std::to_string(gazectl::kMaxNeckPasses) + "], got " +
+                                std::to_string(passes));
+  o.passes = passes;
+  return o;
+}
+
+Vec3 vec3_in(const InVec3& a) { return Vec3(a(0), a(1), a(2)); }
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+  m.doc() = "gazectl C++ core (bindings only)";
+  m.attr("NUM_JOINTS") = gazectl::kJoints;
+  m.attr("DEFAULT_NECK_PASSES") = gazectl::kDefaultNeckPasses;
+  m.attr("MAX_NECK_PASSES") = gazectl::kMaxNeckPasses;
+  m.attr("UNDEFINED_ERROR") = gazectl::kUndefinedError;
+
+  nb::class_<HeadModel>(m, "HeadModel")
+      .def_ro("name", &HeadModel::name)
+      .def_ro("eye_side", &HeadModel::eye_side)
+      .def_ro("provenance", &HeadModel::provenance)
+      .def_ro("head_radius", &HeadModel::head_radius)
+      .def("up", [](const HeadModel& h) { return vec_out(h.up.data(), 3); })
+      .def("lower", [](const HeadModel& h) { return vec_out(h.lower().data(), gazectl::kJoints); })
+      .def("upper", [](const HeadModel& h) { return vec_out(h.upper().data(), gazectl::kJoints); })
+      .def("velocity_limit",
+                   [](const HeadModel& h) {
+                     double v[gazectl::kJoints];
+                     for (int i = 0; i < gazectl::kJoints; ++i) v[i] = h.joints[i].velocity_limit;
+                     return vec_out(v, gazectl::kJoints);
+                   })
+      .def("effort_limit",
+                   [](const HeadModel& h) {
+                     double v[gazectl::kJoints];
+                     for (int i = 0; i < gazectl::kJoints; ++i) v[i] = h.joints[i].effort_limit;
+                     return vec_out(v, gazectl::kJoints);
+                   })
+      .def("placement", [](const HeadModel& h, int i) { return mat4_out(h.joints.at(i).placement); }, "joint"_a)
+      .def("axis", [](const HeadModel& h, int i) { return vec_out(h.joints.at(i).axis.data(), 3); }, "joint"_a)
+      .def("link_mass", [](const HeadModel& h, int i) { return h.joints.at(i).link.mass; }, "joint"_a)
+      .def("link_com", [](const HeadModel& h, int i) { return vec_out(h.joints.at(i).link.com.data(), 3); }, "joint"_a)
+      .def("link_inertia", [](const HeadModel& h, int i) { return mat3_out(h.joints.at(i).link.inertia); }, "joint"_a)
+      .def("link_estimated", [](const HeadModel& h, int i) { return h.joints.at(i).link.estimated; }, "joint"_a)
+      .def("T_pan_eye", [](const HeadModel& h) { return mat4_out(h.T_pan_eye); })
+      .def("T_yaw_head_center", [](const HeadModel& h) { return mat4_out(h.T_yaw_head_center); })
+      .def_prop_ro("r_f", [](const HeadModel& h) { return h.ik.h; })
+      .def("neck_pivot", [](const HeadModel& h) { return vec_out(h.ik.O0.data(), 3); });
+
+  m.def("icub", [](const std::string& eye) { return gazectl::icub(eye_side(eye)); }, "eye"_a = "right");
+  m.def("paper_head", [](const std::string& eye) { return gazectl::paper_head(eye_side(eye)); }, "eye"_a = "right");
+
+  m.def(
+      "from_dh",
+      [](const InMat4& H0, InAny fixed_rows, InAny fixed_angles, InAny rows, const std::string& name) {
+        gazectl::DhTable t;
+        t.H0 = transform_in(H0, "H0");
+        if (fixed_rows.size() > 0 && (fixed_rows.ndim() != 2 || fixed_rows.shape(1) != 4))
+          throw std::invalid_argument("fixed_rows must have shape (k, 4): a, d, alpha, offset");
+        const size_t k = fixed_rows.size() > 0 ? fixed_rows.shape(0) : 0;
+        if (fixed_angles.size() != k)
+          throw std::invalid_argument("fixed_angles must hold one angle per fixed row (" + std::to_string(k) + ")");
+        for (size_t i = 0; i < k; ++i) {
+          const double* r = fixed_rows.data() + 4 * i;
+          t.fixed_rows.push_back(gazectl::DhRow{r[0], r[1], r[2], r[3], 0.0, 0.0});
+          t.fixed_angles.push_back(fixed_angles.data()[i]);
+        }
+        if (rows.ndim() != 2 || rows.shape(0) != 5 || rows.shape(1) != 6)
+          throw std::invalid_argument(
+              "rows must have shape (5, 6): a, d, alpha, offset, lower, upper for neck pitch, roll, yaw, eye tilt, pan");
+        for (int i = 0; i < 5; ++i) {
+          const double* r = rows.data() + 6 * i;
+          t.rows[i] = gazectl::DhRow{r[0], r[1], r[2], r[3], r[4], r[5]};
+        }
+        return gazectl::from_dh(t, name);
+      },
+      "H0"_a, "fixed_rows"_a, "fixed_angles"_a, "rows"_a, "name"_a = "dh");
+
+  // A model from its parts (validated by finalize, which raises ValueError naming the field).
+  m.def(
+      "make_model",
+      [](const std::string& name, const std::string& eye_side_name, nb::ndarray<const double, nb::shape<5, 4, 4>, nb::c_contig, nb::device::cpu> placements,
+         nb::ndarray<const double, nb::shape<5, 3>, nb::c_contig, nb::device::cpu> axes,
+         nb::ndarray<const double, nb::shape<5, 4>, nb::c_contig, nb::device::cpu> limits,
+         nb::ndarray<const double, nb::shape<5>, nb::c_contig, nb::device::cpu> masses,
+         nb::ndarray<const double, nb::shape<5, 3>, nb::c_contig, nb::device::cpu> coms,
+         nb::ndarray<const double, nb::shape<5, 3, 3>, nb::c_contig, nb::device::cpu> inertias,
+         nb::ndarray<const bool, nb::shape<5>, nb::c_contig, nb::device::cpu> estimated, const InMat4& T_pan_eye,
+         const InMat4& T_yaw_head_center, const InVec3& up, double head_radius, const std::string& provenance) {
+        HeadModel h;
+        h.name = name;
+        h.eye_side = eye_side_name;
+        for (int i = 0; i < 5; ++i) {
+          Mat4 H;
+          for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) H(r, c) = placements(i, r, c);
+          h.joints[i].placement = Transform::from_matrix(H);
+          h.joints[i].axis = Vec3(axes(i, 0), axes(i, 1), axes(i, 2));
+          h.joints[i].lower = limits(i, 0);
+          h.joints[i].upper = limits(i, 1);
+          h.joints[i].velocity_limit = limits(i, 2);
+          h.joints[i].effort_limit = limits(i, 3);
+          h.joints[i].link.mass = masses(i);
+          h.joints[i].link.com = Vec3(coms(i, 0), coms(i, 1), coms(i, 2));
+          for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) h.joints[i].link.inertia(r, c) = inertias(i, r, c);
+          h.joints[i].link.estimated = estimated(i);
+        }
+        h.T_pan_eye = transform_in(T_pan_eye, "T_pan_eye");
+        h.T_yaw_head_center = transform_in(T_yaw_head_center, "T_yaw_head_center");
+        h.up = Vec3(up(0), up(1), up(2));
+        h.head_radius = head_radius;
+        h.provenance = provenance;
+        h.finalize();
+        return h;
+      },
+      "name"_a, "eye_side"_a, "placements"_a, "axes"_a, "limits"_a, "masses"_a, "coms"_a, "inertias"_a,
+      "estimated"_a, "T_pan_eye"_a, "T_yaw_head_center"_a, "up"_a, "head_radius"_a, "provenance"_a);
+
+  m.def(
+      "fk",
+      [](const HeadModel& h, In<double, 5> q) {
+        gazectl::JointVector qv;
+        for (int i = 0; i < 5; ++i) qv[i] = q(i);
+        const gazectl::Frames f = gazectl::fk(h, qv);
+        nb::dict out;
+        for (int i = 0; i < gazectl::kJoints; ++i) out[gazectl::joint_name(i)] = mat4_out(f.link[i]);
+        out["eye"] = mat4_out(f.eye);
+        out["head_center"] = mat4_out(f.head_center);
+        return out;
+      },
+      "model"_a, "q"_a);
+
+  m.def(
+      "solve",
+      [](const HeadModel& h, const InVec3& target, std::optional<In<double, 3>> neck, int rule, double roll, int passes) {
+        const gazectl::NeckOptions o = neck_options(rule, roll, passes);
+        gazectl::NeckVector nv;
+        if (neck) nv << (*neck)(0), (*neck)(1), (*neck)(2);
+        const gazectl::GazeResult r = gazectl::solve(h, vec3_in(target), neck ? &nv : nullptr, o);
+        return nb::make_tuple(vec_out(r.q.data(), 5), static_cast<int>(r.status), static_cast<int>(r.limited),
+                              r.gaze_error, r.face_error, r.side_tilt);
+      },
+      "model"_a, "target"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
+      "passes"_a = gazectl::kDefaultNeckPasses);
+
+  m.def(
+      "solve_batch",
+      [](const HeadModel& h, const InN3& targets, std::optional<InAny> neck, int rule, double roll, int passes,
+         int threads) {
+        const gazectl::NeckOptions o = neck_options(rule, roll, passes);
+        const size_t n = targets.shape(0);
+        int neck_mode = 0;  // 0 none, 1 one neck for all, 2 one per target
+        if (neck) {
+          if (neck->ndim() == 1 && neck->shape(0) == 3)
+            neck_mode = 1;
+          else if (neck->ndim() == 2 && neck->shape(0) == n && neck->shape(1) == 3)
+            neck_mode = 2;
+          else
+            throw std::invalid_argument("neck must have shape (3,) or (N, 3) with N = len(targets)");
+        }
+        double *q, *ge, *fe, *st;
+        std::uint8_t *status, *limited;
+        auto Q = new_array<double>({n, 5}, &q);
+        auto S = new_array<std::uint8_t>({n}, &status);
+        auto L = new_array<std::uint8_t>({n}, &limited);
+        auto G = new_array<double>({n}, &ge);
+        auto F = new_array<double>({n}, &fe);
+        auto T = new_array<double>({n}, &st);
+        const double* tp = targets.data();
+        const double* np = neck ? neck->data() : nullptr;
+        auto work = [&](size_t begin, size_t end) noexcept {
+          gazectl::NeckVector nv;
+          if (neck_mode == 1) nv << np[0], np[1], np[2];
+          for (size_t i = begin; i < end; ++i) {
+            if (neck_mode == 2) nv << np[3 * i], np[3 * i + 1], np[3 * i + 2];
+            const gazectl::GazeResult r =
+                gazectl::solve(h, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), neck_mode ? &nv : nullptr, o);
+            for (int j = 0; j < 5; ++j) q[5 * i + j] = r.q[j];
+            status[i] = static_cast<std::uint8_t>(r.status);
+            limited[i] = r.limited;
+            ge[i] = r.gaze_error;
+            fe[i] = r.face_error;
+            st[i] = r.side_tilt;
+          }
+        };
+        {
+          nb::gil_scoped_release release;
+          int nt = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+          if (n < 4096) nt = 1;
+          if (nt <= 1) {
+            work(0, n);
+          } else {
+            std::vector<std::thread> pool;
+            const size_t chunk = (n + nt - 1) / nt;
+            for (int t = 0; t < nt; ++t) {
+              const size_t b = t * chunk, e = std::min(n, b + chunk);
+              if (b < e) pool.emplace_back(work, b, e);
+            }
+            for (auto& th : pool) th.join();
+          }
+        }
+        return nb::make_tuple(Q, S, L, G, F, T);
+      },
+      "model"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
+      "passes"_a = gazectl::kDefaultNeckPasses, "threads"_a = 0);
+
+  m.def(
+      "neck_ik",
+      [](const HeadModel& h, const InVec3& target, int rule, double roll, int passes) {
+        const gazectl::NeckSolution s = gazectl::neck_ik(h, vec3_in(target), neck_options(rule, roll, passes));
+        return nb::make_tuple(vec_out(s.q.data(), 3), static_cast<int>(s.status), static_cast<int>(s.limited));
+      },
+      "model"_a, "target"_a, "rule"_a = 0, "roll"_a = 0.0, "passes"_a = gazectl::kDefaultNeckPasses);
+
+  m.def(
+      "eye_ik",
+      [](const HeadModel& h, const InVec3& target, In<double, 3> neck) {
+        gazectl::NeckVector nv;
+        nv << neck(0), neck(1), neck(2);
+        const gazectl::EyeSolution s = gazectl::eye_ik(h, vec3_in(target), nv);
+        return nb::make_tuple(vec_out(s.q.data(), 2), static_cast<int>(s.status), static_cast<int>(s.limited),
+                              s.gaze_error);
+      },
+      "model"_a, "target"_a, "neck"_a);
+}
