@@ -53,7 +53,7 @@ enum class NeckRule : std::uint8_t {
   FixedRoll = 1,   // the neck roll is held at `roll`; pitch and yaw point the face (closed form)
 };
 
-constexpr int kDefaultNeckPasses = 6;
+constexpr int kDefaultNeckPasses = 7;
 constexpr int kMaxNeckPasses = 16;
 
 struct NeckOptions {

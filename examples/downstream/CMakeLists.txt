@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.18)
+project(gazectl_consumer LANGUAGES CXX)
+find_package(gazectl REQUIRED)
+add_executable(consumer ../01_look_at.cpp)
+target_link_libraries(consumer PRIVATE gazectl::gazectl)

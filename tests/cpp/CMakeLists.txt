@@ -1,0 +1,6 @@
+foreach(t test_model test_ik test_alloc)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE gazectl::gazectl)
+  target_compile_options(${t} PRIVATE -Wall -Wextra $<$<STREQUAL:${t},test_alloc>:-Wno-mismatched-new-delete>)
+  add_test(NAME ${t} COMMAND ${t})
+endforeach()

@@ -1,0 +1,225 @@
+// The algebraic gaze IK: properties on many seeded random targets, checked through FK.
+#include <random>
+
+#include "check.hpp"
+#include "common.hpp"
+
+using namespace gazectl;
+using namespace testing_util;
+
+constexpr double kTol = 1e-9;  // [rad]
+
+struct FkErrors {
+  double gaze, face, tilt;
+};
+
+// Errors of q measured through the full FK (independent of the IK's own residuals).
+static FkErrors fk_errors(const HeadModel& m, const JointVector& q, const Vec3& t) {
+  const Frames f = fk(m, q);
+  return FkErrors{angle_between(f.eye.R.col(2), t - f.eye.p), angle_between(f.head_center.R.col(2), t - f.head_center.p),
+                  std::abs(std::asin(f.head_center.R.col(0).dot(m.up)))};
+}
+
+static bool within_limits(const HeadModel& m, const JointVector& q) {
+  for (int i = 0; i < kJoints; ++i)
+    if (!(q[i] >= m.joints[i].lower && q[i] <= m.joints[i].upper)) return false;
+  return true;
+}
+
+static void random_targets(const HeadModel& m, double scale, const char* label) {
+  std::mt19937_64 rng(12345);
+  const long n = check::scaled(100000, scale);
+  long counts[5] = {0, 0, 0, 0, 0};
+  double worst_gaze = 0, worst_face = 0, worst_tilt = 0, worst_report = 0;
+  for (long k = 0; k < n; ++k) {
+    // Wide: in front of the head, 0.1 .. 3 m, +-80 deg azimuth, +-60 deg elevation (many limited).
+    const Vec3 t = random_target(rng, m, 0.1, 3.0, deg2rad(80), deg2rad(60));
+    const GazeResult r = solve(m, t);
+    counts[static_cast<int>(r.status)]++;
+    CHECK_MSG(within_limits(m, r.q), "angles outside limits, status %s", status_name(r.status));
+    CHECK(r.q.allFinite() && std::isfinite(r.gaze_error) && std::isfinite(r.face_error) && std::isfinite(r.side_tilt));
+    const FkErrors e = fk_errors(m, r.q, t);
+    // The reported residuals are the real ones.
+    worst_report = std::max({worst_report, std::abs(e.gaze - r.gaze_error), std::abs(e.face - r.face_error)});
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) {
+      worst_gaze = std::max(worst_gaze, e.gaze);
+      CHECK_MSG(e.gaze <= kTol, "gaze error %g, status %s", e.gaze, status_name(r.status));
+    }
+    if (r.status == Status::Ok) {
+      worst_face = std::max(worst_face, e.face);
+      worst_tilt = std::max(worst_tilt, e.tilt);
+      CHECK_MSG(e.face <= kTol && e.tilt <= kTol, "face %g tilt %g", e.face, e.tilt);
+    }
+    if (r.status == Status::NeckLimited || r.status == Status::GazeUnreachable) CHECK(r.limited != 0);
+    if (r.status == Status::Ok) CHECK(r.limited == 0);
+  }
+  CHECK(worst_report < 1e-12);
+  CHECK_MSG(counts[0] > n / 4 && counts[1] > 0 && counts[2] > 0, "status mix %ld %ld %ld", counts[0], counts[1], counts[2]);
+  std::printf("%s: %ld targets: ok %ld, neck_limited %ld, gaze_unreachable %ld, too_close %ld, invalid %ld; "
+              "max gaze %.2e, face %.2e, side tilt %.2e rad\n",
+              label, n, counts[0], counts[1], counts[2], counts[3], counts[4], worst_gaze, worst_face, worst_tilt);
+}
+
+// Eye_IK from a measured neck that is not the Neck_IK result (the control loop's case).
+static void measured_neck(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  double worst = 0;
+  long reached = 0;
+  const long n = check::scaled(50000, scale);
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = random_target(rng, m, 0.2, 3.0, deg2rad(60), deg2rad(40));
+    const GazeResult ideal = solve(m, t);
+    if (ideal.status != Status::Ok) continue;
+    NeckVector neck = ideal.q.head<3>();
+    for (int i = 0; i < 3; ++i) neck[i] += 0.15 * U(rng);  // a neck still on its way
+    const GazeResult r = solve(m, t, &neck);
+    CHECK((r.q.head<3>() - ideal.q.head<3>()).norm() == 0.0);  // Neck_IK does not depend on the measured neck
+    JointVector qm;
+    qm << neck, r.q.tail<2>();
+    const FkErrors e = fk_errors(m, qm, t);
+    CHECK(std::abs(e.gaze - r.gaze_error) < 1e-12);
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) {
+      ++reached;
+      worst = std::max(worst, e.gaze);
+      CHECK_MSG(e.gaze <= kTol, "gaze %g from measured neck", e.gaze);
+    }
+  }
+  CHECK(reached > n / 2);
+  std::printf("measured neck: %ld reached, max gaze error %.2e rad\n", reached, worst);
+}
+
+static void fixed_roll(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  double worst = 0;
+  long ok = 0;
+  const long n = check::scaled(50000, scale);
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = random_target(rng, m, 0.15, 3.0, deg2rad(60), deg2rad(40));
+    NeckOptions o;
+    o.rule = NeckRule::FixedRoll;
+    o.roll = 0.3 * U(rng);
+    const GazeResult r = solve(m, t, nullptr, o);
+    CHECK(within_limits(m, r.q));
+    if (r.status == Status::Ok) {
+      ++ok;
+      CHECK(r.q[kNeckRoll] == o.roll);
+      const FkErrors e = fk_errors(m, r.q, t);
+      worst = std::max({worst, e.face, e.gaze});
+      CHECK_MSG(e.face <= kTol && e.gaze <= kTol, "fixed roll: face %g gaze %g", e.face, e.gaze);
+    }
+  }
+  CHECK(ok > n / 2);
+  std::printf("fixed roll: %ld ok, max face/gaze error %.2e rad\n", ok, worst);
+}
+
+// Small target moves give small angle changes: no branch jumps anywhere in the workspace.
+static void continuity(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(2024);
+  std::normal_distribution<double> N(0.0, 1.0);
+  double worst_ratio = 0;
+  const long n = check::scaled(50000, scale);
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = random_target(rng, m, 0.15, 3.0, deg2rad(80), deg2rad(60));
+    const GazeResult a = solve(m, t);
+    if (a.status == Status::TargetTooClose || a.status == Status::InvalidInput) continue;
+    const double step = 1e-6;
+    const Vec3 dt = step * Vec3(N(rng), N(rng), N(rng)).normalized();
+    const GazeResult b = solve(m, t + dt);
+    if (b.status == Status::TargetTooClose) continue;
+    const double dist = (t - fk(m, JointVector::Zero()).head_center.p).norm();
+    // Angles move like |dt| / distance; a branch jump would move them by O(1) rad.
+    const double ratio = (b.q - a.q).cwiseAbs().maxCoeff() / (step / dist);
+    worst_ratio = std::max(worst_ratio, ratio);
+    CHECK_MSG(ratio < 50.0, "angle jump %g rad for a %g m move at %g m", (b.q - a.q).cwiseAbs().maxCoeff(), step, dist);
+  }
+  // A sweep across the whole workspace along a line: consecutive solutions stay close.
+  const Vec3 hc = fk(m, JointVector::Zero()).head_center.p;
+  JointVector prev;
+  bool have = false;
+  double worst_step = 0;
+  for (int i = 0; i <= 20000; ++i) {
+    const double s = -1.0 + 2.0 * i / 20000.0;
+    const Vec3 t = hc + Vec3(-0.6, 1.5 * s, 0.8 * s);
+    const GazeResult r = solve(m, t);
+    if (have) worst_step = std::max(worst_step, (r.q - prev).cwiseAbs().maxCoeff());
+    prev = r.q;
+    have = true;
+  }
+  CHECK_MSG(worst_step < 5e-3, "sweep step %g rad", worst_step);
+  std::printf("continuity: max |dq| / (|dt|/r) = %.2f; sweep max step %.2e rad\n", worst_ratio, worst_step);
+}
+
+static void bad_input(const HeadModel& m) {
+  const double nan = std::nan(""), inf = std::numeric_limits<double>::infinity();
+  const Frames f0 = fk(m, JointVector::Zero());
+  auto finite_out = [&](const GazeResult& r) {
+    return r.q.allFinite() && within_limits(m, r.q) && std::isfinite(r.gaze_error) && std::isfinite(r.face_error) &&
+           std::isfinite(r.side_tilt);
+  };
+  for (const Vec3& t : {Vec3(nan, 0, 0), Vec3(0, inf, 0), Vec3(0, 0, -inf)}) {
+    const GazeResult r = solve(m, t);
+    CHECK(r.status == Status::InvalidInput && finite_out(r));
+  }
+  NeckVector bad_neck(0.1, nan, 0.0);
+  GazeResult r = solve(m, Vec3(-1, 0, 0.35), &bad_neck);
+  CHECK(r.status == Status::InvalidInput && finite_out(r));
+  // At the eye centre, at the head centre, inside the r_f radius: too close.
+  for (const Vec3& t : {f0.eye.p, f0.head_center.p, Vec3(m.ik.O0 + Vec3(-0.03, 0, 0.02))}) {
+    r = solve(m, t);
+    CHECK_MSG(r.status == Status::TargetTooClose && finite_out(r), "status %s", status_name(r.status));
+  }
+  // Behind the head: the neck saturates and the eyes cannot reach it.
+  r = solve(m, f0.head_center.p + Vec3(1.0, 0.1, 0.0));
+  CHECK_MSG(r.status == Status::GazeUnreachable && finite_out(r) && r.gaze_error > 1.0, "behind: %s", status_name(r.status));
+  // Fixed roll outside its limits: invalid.
+  NeckOptions o;
+  o.rule = NeckRule::FixedRoll;
+  o.roll = 3.0;
+  r = solve(m, Vec3(-1, 0, 0.35), nullptr, o);
+  CHECK(r.status == Status::InvalidInput && finite_out(r));
+  o.roll = nan;
+  r = solve(m, Vec3(-1, 0, 0.35), nullptr, o);
+  CHECK(r.status == Status::InvalidInput && finite_out(r));
+  // Far away targets are fine.
+  r = solve(m, f0.head_center.p + Vec3(-1e6, 1e5, 1e5));
+  CHECK(r.status == Status::Ok && finite_out(r) && r.gaze_error < kTol);
+}
+
+// The closest gaze when the eyes saturate: no point of the eye's joint box does better.
+static void closest_gaze(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(77);
+  long checked = 0;
+  for (long k = 0; k < check::scaled(2000, scale); ++k) {
+    const Vec3 t = random_target(rng, m, 0.3, 2.0, deg2rad(150), deg2rad(80));
+    const GazeResult r = solve(m, t);
+    if (r.status != Status::GazeUnreachable) continue;
+    ++checked;
+    double best = 1e9;
+    for (int i = 0; i <= 60; ++i)
+      for (int j = 0; j <= 60; ++j) {
+        JointVector q = r.q;
+        q[3] = m.joints[3].lower + (m.joints[3].upper - m.joints[3].lower) * i / 60.0;
+        q[4] = m.joints[4].lower + (m.joints[4].upper - m.joints[4].lower) * j / 60.0;
+        best = std::min(best, fk_errors(m, q, t).gaze);
+      }
+    CHECK_MSG(r.gaze_error <= best + 1e-12, "closest gaze %g but a grid point gives %g", r.gaze_error, best);
+  }
+  CHECK(checked > 100);
+  std::printf("closest gaze: %ld saturated cases no worse than a 61x61 grid of the eye's range\n", checked);
+}
+
+int main(int argc, char** argv) {
+  const double scale = check::cases_scale(argc, argv);
+  const HeadModel m = icub();
+  random_targets(m, scale, "icub right");
+  random_targets(icub(EyeSide::Left), scale * 0.2, "icub left");
+  random_targets(paper_head(), scale * 0.2, "paper head");
+  measured_neck(m, scale);
+  fixed_roll(m, scale);
+  continuity(m, scale);
+  bad_input(m);
+  closest_gaze(m, scale);
+  return check::finish("test_ik");
+}

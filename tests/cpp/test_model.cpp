@@ -1,0 +1,95 @@
+// The head model and FK: iCub numbers, FK against a direct DH evaluation, validation errors.
+#include <random>
+
+#include "check.hpp"
+#include "common.hpp"
+
+using namespace gazectl;
+using namespace testing_util;
+
+static void test_icub_zero_pose() {
+  for (EyeSide side : {EyeSide::Right, EyeSide::Left}) {
+    const HeadModel m = icub(side);
+    const Frames f = fk(m, JointVector::Zero());
+    const double y = side == EyeSide::Right ? 0.034 : -0.034;
+    // Computed from the DH table in the iCub reference: eye centre, head centre, forward = -x.
+    CHECK_MSG((f.eye.p - Vec3(-0.0564, y, 0.34685)).norm() < 1e-12, "eye at %g %g %g", f.eye.p.x(), f.eye.p.y(), f.eye.p.z());
+    CHECK((f.head_center.p - Vec3(-0.0564, 0.0, 0.34685)).norm() < 1e-12);
+    CHECK((f.eye.R.col(2) - Vec3(-1, 0, 0)).norm() < 1e-12);
+    CHECK((f.head_center.R.col(2) - Vec3(-1, 0, 0)).norm() < 1e-12);
+    CHECK((f.head_center.R.col(0) - Vec3(0, 1, 0)).norm() < 1e-12);  // toward the right eye
+    CHECK(std::abs(m.ik.h - 0.08205) < 1e-12);                       // r_f
+    CHECK(std::abs((m.ik.O0 - m.ik.c1).norm() - 0.0095) < 1e-12);    // the pitch-axis offset
+  }
+}
+
+static void test_fk_matches_dh(double scale) {
+  std::mt19937_64 rng(7);
+  for (EyeSide side : {EyeSide::Right, EyeSide::Left}) {
+    const HeadModel m = icub(side);
+    const DhTable t = icub_dh_table(side);
+    double worst = 0.0;
+    for (long k = 0; k < check::scaled(20000, scale); ++k) {
+      const JointVector q = random_q(rng, m);
+      const Frames f = fk(m, q);
+      const DhFrames d = dh_chain(t, q);
+      worst = std::max({worst, transform_distance(f.eye, d.eye), transform_distance(f.head_center, d.head_center)});
+    }
+    CHECK_MSG(worst < 1e-12, "FK vs DH chain: %g", worst);
+    std::printf("FK vs direct DH chain (%s eye): max deviation %.3g\n", side == EyeSide::Right ? "right" : "left", worst);
+  }
+}
+
+static void test_validation() {
+  // Inverted limits.
+  DhTable t = icub_dh_table();
+  t.rows[1].lower = 0.5;
+  t.rows[1].upper = -0.5;
+  HeadModel m = from_dh(t);
+  for (auto& j : m.joints) {
+    j.velocity_limit = 1.0;
+    j.effort_limit = 1.0;
+  }
+  CHECK_THROWS_WITH(m.finalize(), "joints[1] (neck_roll).lower/upper");
+  // A NaN DH parameter names its row and field.
+  t = icub_dh_table();
+  t.rows[2].d = std::nan("");
+  CHECK_THROWS_WITH(from_dh(t), "rows[2] (neck_yaw).d");
+  // Fixed angles must match the fixed rows.
+  t = icub_dh_table();
+  t.fixed_angles.pop_back();
+  CHECK_THROWS_WITH(from_dh(t), "fixed_angles");
+  // Roll and yaw axes that do not meet: the algebraic Neck_IK cannot handle it, and says so.
+  t = icub_dh_table();
+  t.rows[1].a = 0.01;  // moves the yaw axis off the roll axis
+  m = from_dh(t);
+  for (auto& j : m.joints) {
+    j.velocity_limit = 1.0;
+    j.effort_limit = 1.0;
+  }
+  CHECK_THROWS_WITH(m.finalize(), "roll and yaw axes to intersect");
+  // Non-positive effort limit.
+  m = icub();
+  m.joints[4].effort_limit = -1.0;
+  CHECK_THROWS_WITH(m.finalize(), "joints[4] (eye_pan).effort_limit");
+  // A negative mass.
+  m = icub();
+  m.joints[2].link.mass = -0.1;
+  CHECK_THROWS_WITH(m.finalize(), "joints[2] (neck_yaw).link.mass");
+  // Non-unit axis.
+  m = icub();
+  m.joints[0].axis = Vec3(0, 0, 2);
+  CHECK_THROWS_WITH(m.finalize(), "joints[0] (neck_pitch).axis");
+  // The built-in models are valid and keep their provenance.
+  CHECK(!icub().provenance.empty());
+  CHECK(paper_head().joints[0].lower == deg2rad(-50));
+  CHECK(icub().joints[kEyeTilt].link.estimated && !icub().joints[kNeckYaw].link.estimated);
+}
+
+int main(int argc, char** argv) {
+  const double scale = check::cases_scale(argc, argv);
+  test_icub_zero_pose();
+  test_fk_matches_dh(scale);
+  test_validation();
+  return check::finish("test_model");
+}
