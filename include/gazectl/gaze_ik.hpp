@@ -353,9 +353,10 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
   const Transform T_eye_neck = neck_frame(m, neck_for_eye);
   if (too_close || (target - T_eye_neck.apply(m.ik.P_yaw)).norm() < m.head_radius) {
-    // The head would have to contain the target: hold the neck the eyes are on, eyes centred.
-    for (int i = 0; i < kNeckJoints; ++i)
-      r.q[i] = detail::clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
+    // The head would have to contain the target: hold the measured neck (or the zero pose, clamped
+    // to the limits, when none is given), eyes centred.
+    if (measured_neck)
+      for (int i = 0; i < kNeckJoints; ++i) r.q[i] = detail::clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
     r.status = Status::TargetTooClose;
     face_errors(m, target, r.q.head<3>(), &r.face_error, &r.side_tilt);
     const Frames f = fk(m, r.q);

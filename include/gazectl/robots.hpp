@@ -122,8 +122,9 @@ inline HeadModel icub(EyeSide side = EyeSide::Right) {
   }
   m.provenance =
       "kinematics and position limits: iKin iCubEye v2 DH table (icub-main); neck/head inertia: icub-models 3.2.0 "
-      "iCubGenova04 URDF (neck_1, neck_2, head) moved into the DH link frames; eye inertia, velocity and effort "
-      "limits: estimates";
+      "iCubGenova04 URDF (neck_1, neck_2, head) moved into the DH link frames; eye inertia (30 g tilt carrier, 20 g "
+      "eyeball, added on top of the URDF head link, which likely already holds the eye mechanisms: ~3% double count), "
+      "velocity and effort limits: estimates";
   m.finalize();
   return m;
 }

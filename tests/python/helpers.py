@@ -1,0 +1,35 @@
+"""Shared helpers of the Python tests: seeded targets and an FK-based residual check."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import gazectl
+
+
+def random_targets(model: gazectl.HeadModel, n: int, seed: int, r=(0.1, 3.0), az_deg=80.0, el_deg=60.0) -> np.ndarray:
+    """n targets in front of the head centre (zero pose): distance r [m], azimuth and elevation
+    uniform within +-az_deg, +-el_deg around the face direction."""
+    rng = np.random.default_rng(seed)
+    T = model.fk(np.zeros(5))["head_center"]
+    fwd, lat, up = T[:3, 2], T[:3, 0], model.up
+    d = rng.uniform(*r, size=n)
+    a = np.radians(rng.uniform(-az_deg, az_deg, size=n))
+    e = np.radians(rng.uniform(-el_deg, el_deg, size=n))
+    dirs = (np.cos(e) * np.cos(a))[:, None] * fwd + (np.cos(e) * np.sin(a))[:, None] * lat + np.sin(e)[:, None] * up
+    return T[:3, 3] + d[:, None] * dirs
+
+
+def angle(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.arctan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b)))
+
+
+def fk_errors(model: gazectl.HeadModel, q: np.ndarray, t: np.ndarray):
+    """(gaze error, face error, |side tilt|) [rad] of q for target t, through FK."""
+    f = model.fk(q)
+    eye, hc = f["eye"], f["head_center"]
+    return (
+        angle(eye[:3, 2], t - eye[:3, 3]),
+        angle(hc[:3, 2], t - hc[:3, 3]),
+        abs(float(np.arcsin(np.clip(hc[:3, 0] @ model.up, -1, 1)))),
+    )
