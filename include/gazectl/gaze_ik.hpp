@@ -10,10 +10,16 @@
 // step); the pitch and roll follow from a3 (two rotations with sequence pitch-roll, unique on the
 // upright branch), the yaw from the face direction (eqs. 25-27).
 // Where the pitch axis is offset, O itself moves with the pitch, so the paper's construction is
-// exact only once O is known. We repeat the construction a fixed number of passes
-// (kDefaultNeckPasses), each pass closed-form and trig-free, placing O with the pitch of the
-// previous pass. Each pass shrinks the error by about (pitch offset)/|t - O| (< 0.1 for any target
-// outside the head); the residual is reported in every result, never assumed.
+// exact only once O is known: the exact condition is a scalar trigonometric equation in the
+// pitch, with no closed-form root we know of. The construction therefore runs at most a fixed
+// number of passes (kDefaultNeckPasses = 6; fewer once a pass reproduces its pitch to 1e-15 rad,
+// so the time is bounded by 6 passes), each closed-form (square roots and one subproblem-2 split),
+// placing O with the pitch of the previous estimate; from the third pass on that estimate is a
+// guarded secant step on the pitch. One pass is the paper's construction with O where it sits at
+// zero pitch: its residual on iCub reaches 5e-2 rad (tests/cpp/test_ik.cpp prints the table). Measured worst case over 300,000
+// targets on the whole sphere 0.1-3 m from the head centre (iCub, within limits): 1.3e-13 rad of
+// face error / side tilt after 6 passes (plain fixed-point passes: 9e-6). The residual is
+// reported in every result, never assumed.
 //
 // Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
 // there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
@@ -53,13 +59,16 @@ enum class NeckRule : std::uint8_t {
   FixedRoll = 1,   // the neck roll is held at `roll`; pitch and yaw point the face (closed form)
 };
 
-constexpr int kDefaultNeckPasses = 7;
+constexpr int kDefaultNeckPasses = 6;
 constexpr int kMaxNeckPasses = 16;
+// A pass whose output pitch differs from its input by no more than this [rad] is a fixed point to
+// double precision; the remaining passes would change nothing measurable, so Neck_IK stops there.
+constexpr double kNeckPitchConverged = 1e-15;
 
 struct NeckOptions {
   NeckRule rule = NeckRule::NoSideTilt;
   double roll = 0.0;                 // [rad], used by FixedRoll; must lie within the roll limits
-  int passes = kDefaultNeckPasses;   // NoSideTilt only: closed-form passes, clamped to [1, kMaxNeckPasses]
+  int passes = kDefaultNeckPasses;   // NoSideTilt only: at most this many construction passes, in [1, kMaxNeckPasses]
 };
 
 struct NeckSolution {
@@ -99,7 +108,7 @@ inline void sp1(const Vec3& w, const Vec3& p, const Vec3& c, double* co, double*
   const Vec3 cp = c - w.dot(c) * w;
   const double x = pp.dot(cp);
   const double y = w.dot(pp.cross(cp));
-  const double r = std::hypot(x, y);
+  const double r = std::sqrt(x * x + y * y);
   if (r < 1e-300) {
     *co = 1.0;
     *si = 0.0;
@@ -202,11 +211,44 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
   if (opt.rule == NeckRule::NoSideTilt) {
     const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
     Vec3 a3 = g.upright * m.up, mid = g.w3;
+    // Each pass maps the pitch phi that places O to the pitch F(phi) the construction then gives;
+    // the answer is its fixed point. From the second pass on, phi takes a secant step on
+    // G(phi) = sin(F(phi) - phi) (guarded: a slope outside (-1.9, -0.1) falls back to the plain
+    // step phi <- F), which converges superlinearly even where F contracts slowly (steep, close
+    // targets: F' up to ~0.25). phi is carried as (cos, sin); the step's rotation need not be
+    // exact, since only the last pass's own consistency sets the residual.
+    double cphi = 1.0, sphi = 0.0, prev_G = 0.0, prev_step = 0.0;
     for (int k = 0; k < passes; ++k) {
+      c1 = cphi;
+      s1 = sphi;
       if (!neck_pass(m, target, &c1, &s1, &a3, &mid)) {
         out.status = Status::TargetTooClose;
         return out;
       }
+      const double G = s1 * cphi - c1 * sphi;  // sin(F - phi)
+      if (std::abs(G) <= kNeckPitchConverged) break;  // the pass reproduced its pitch: done early
+      if (k + 1 == passes) break;
+      double step = 0.0;
+      bool secant = false;
+      if (k > 0 && prev_step != 0.0) {
+        const double slope = (G - prev_G) / prev_step;
+        if (slope < -0.1 && slope > -1.9) {
+          step = -G / slope;
+          secant = true;
+        }
+      }
+      if (!secant) {  // plain step: phi <- F
+        step = std::atan2(G, c1 * cphi + s1 * sphi);
+        cphi = c1;
+        sphi = s1;
+      } else {
+        const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
+        const double cn = cphi * cs - sphi * sn, snn = sphi * cs + cphi * sn, r = 1.0 / std::sqrt(cn * cn + snn * snn);
+        cphi = cn * r;
+        sphi = snn * r;
+      }
+      prev_G = G;
+      prev_step = step;
     }
     sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
     q1 = std::atan2(s1, c1);

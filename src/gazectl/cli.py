@@ -233,7 +233,13 @@ _POINT = re.compile(r"^\s*[-+0-9.eEnaifNAIF]+\s*(,\s*[-+0-9.eEnaifNAIF]+\s*){2}$
 
 def _points_as_options(argv: Sequence[str]) -> List[str]:
     """Bare 'x,y,z' arguments become '--target=x,y,z' (so '-0.8,0.1,0.4' is not read as an option)."""
-    return [f"--target={a}" if _POINT.match(a) else a for a in argv]
+    flags = {"--degrees", "--degrees-in", "-h", "--help"}
+    out: List[str] = []
+    for i, a in enumerate(argv):
+        prev = argv[i - 1] if i > 0 else ""
+        takes_value = prev.startswith("-") and "=" not in prev and prev not in flags and not _POINT.match(prev)
+        out.append(f"--target={a}" if _POINT.match(a) and not takes_value else a)
+    return out
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

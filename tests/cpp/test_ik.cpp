@@ -60,6 +60,30 @@ static void random_targets(const HeadModel& m, double scale, const char* label) 
               label, n, counts[0], counts[1], counts[2], counts[3], counts[4], worst_gaze, worst_face, worst_tilt);
 }
 
+// Targets on the whole sphere around the head, 0.1-3 m: steep and behind-the-head ones included.
+static void sphere_targets(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(4242);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const Vec3 hc = fk(m, JointVector::Zero()).head_center.p;
+  const long n = check::scaled(100000, scale);
+  double worst = 0;
+  long ok = 0;
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = hc + (0.1 + 2.9 * U(rng)) * Vec3(N(rng), N(rng), N(rng)).normalized();
+    const GazeResult r = solve(m, t);
+    CHECK(within_limits(m, r.q) && std::isfinite(r.gaze_error) && std::isfinite(r.face_error));
+    const FkErrors e = fk_errors(m, r.q, t);
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) CHECK_MSG(e.gaze <= kTol, "sphere gaze %g", e.gaze);
+    if (r.status == Status::Ok) {
+      ++ok;
+      worst = std::max({worst, e.face, e.tilt});
+      CHECK_MSG(e.face <= kTol && e.tilt <= kTol, "sphere face %g tilt %g", e.face, e.tilt);
+    }
+  }
+  std::printf("whole sphere: %ld targets, %ld ok, max face error / side tilt %.2e rad\n", n, ok, worst);
+}
+
 // Eye_IK from a measured neck that is not the Neck_IK result (the control loop's case).
 static void measured_neck(const HeadModel& m, double scale) {
   std::mt19937_64 rng(99);
@@ -210,12 +234,40 @@ static void closest_gaze(const HeadModel& m, double scale) {
   std::printf("closest gaze: %ld saturated cases no worse than a 61x61 grid of the eye's range\n", checked);
 }
 
+// The residual of the no-side-tilt rule against the number of construction passes: one pass (the
+// paper's construction, O where it sits at zero pitch) is not exact for iCub's 9.5 mm pitch
+// offset; the default count is, over the whole sphere of targets.
+static void passes_table(const HeadModel& m, double scale) {
+  double worst[kMaxNeckPasses + 1] = {0};
+  const long n = check::scaled(100000, scale);
+  for (int passes = 1; passes <= 8; ++passes) {
+    std::mt19937_64 rng(31);
+    std::normal_distribution<double> N(0.0, 1.0);
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    const Vec3 hc = fk(m, JointVector::Zero()).head_center.p;
+    for (long k = 0; k < n; ++k) {
+      const Vec3 t = hc + (0.1 + 2.9 * U(rng)) * Vec3(N(rng), N(rng), N(rng)).normalized();
+      NeckOptions o;
+      o.passes = passes;
+      const GazeResult r = solve(m, t, nullptr, o);
+      if (r.status == Status::Ok) worst[passes] = std::max({worst[passes], r.face_error, std::abs(r.side_tilt)});
+    }
+    std::printf("no-side-tilt Neck_IK, %d pass%s: max face error / side tilt over %ld whole-sphere targets = %.2e rad\n",
+                passes, passes == 1 ? "" : "es", n, worst[passes]);
+  }
+  CHECK_MSG(worst[1] > 1e-4, "one pass (the paper's construction) should not be exact here: %g", worst[1]);
+  CHECK_MSG(worst[kDefaultNeckPasses] <= kTol, "default passes: %g", worst[kDefaultNeckPasses]);
+  for (int p = 2; p <= 5; ++p) CHECK(worst[p] < worst[p - 1]);
+}
+
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   const HeadModel m = icub();
   random_targets(m, scale, "icub right");
+  passes_table(m, scale * 0.3);
   random_targets(icub(EyeSide::Left), scale * 0.2, "icub left");
   random_targets(paper_head(), scale * 0.2, "paper head");
+  sphere_targets(m, scale);
   measured_neck(m, scale);
   fixed_roll(m, scale);
   continuity(m, scale);
