@@ -151,8 +151,7 @@ inline double face_yaw(const HeadModel& m, const Vec3& target, double c1, double
 inline bool neck_pass(const HeadModel& m, const Vec3& target, double* c1, double* s1, Vec3* a3_io, Vec3* mid) noexcept {
   const IkGeometry& g = m.ik;
   const double h = g.h;
-  const Vec3 O = g.c1 + rotate(g.w1, *c1, *s1, g.O0 - g.c1);
-  const Vec3 w = target - O;
+  const Vec3 w = target - (g.Oa + *c1 * g.Ob + *s1 * g.Oc);  // from O, placed by the pitch
   const double L2 = w.squaredNorm();
   if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18) return false;
   const double inv_L = 1.0 / std::sqrt(L2);

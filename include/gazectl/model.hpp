@@ -70,6 +70,8 @@ struct IkGeometry {
   // Constants of the pitch-roll decomposition (Paden-Kahan subproblem 2 for directions).
   double w12 = 0.0, w23 = 0.0, sp2_den = -1.0, n12_sq = 1.0, sp2_sign = 1.0;
   Vec3 n12;               // w1 x w2
+  // O at pitch angle phi: O = Oa + cos(phi) Ob + sin(phi) Oc (Rodrigues about the pitch axis).
+  Vec3 Oa, Ob, Oc;
   // Eye, expressed in the eye-tilt joint frame (which is fixed to the neck-yaw link).
   Vec3 eye_center;        // [m], tilt joint frame
   Vec3 eu, ew, ef;        // tilt axis, pan axis at tilt = 0, optical axis at zero eye angles [unit]
@@ -225,6 +227,12 @@ inline void HeadModel::finalize() {
   g.n12 = g.w1.cross(g.w2);
   g.n12_sq = g.n12.squaredNorm();
   g.sp2_sign = g.n12.dot(g.w3) < 0.0 ? -1.0 : 1.0;
+  {
+    const Vec3 d0 = g.O0 - g.c1;
+    g.Oa = g.c1 + g.w1.dot(d0) * g.w1;
+    g.Ob = d0 - g.w1.dot(d0) * g.w1;
+    g.Oc = g.w1.cross(d0);
+  }
   const double wu = g.w3.dot(up);
   if (std::abs(wu) < 1e-6) fail("up", "the neck-yaw axis at q = 0 must not be horizontal");
   g.upright = wu > 0.0 ? 1.0 : -1.0;
