@@ -6,3 +6,4 @@
 #include "gazectl/kinematics.hpp"
 #include "gazectl/gaze_ik.hpp"
 #include "gazectl/robots.hpp"
+#include "gazectl/stereo.hpp"

@@ -27,6 +27,7 @@ using namespace gazectl;
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   const HeadModel m = icub();  // building a model may allocate (names, strings)
+  const StereoHead stereo = icub_stereo();
   std::mt19937_64 rng(3);
   const long n = check::scaled(20000, scale);
   std::vector<Vec3> targets;
@@ -50,11 +51,12 @@ int main(int argc, char** argv) {
     const GazeResult c = solve(m, targets[k], nullptr, o);
     const NeckSolution ns = neck_ik(m, targets[k]);
     const EyeSolution es = eye_ik(m, targets[k], neck);
-    sink += f.eye.p.x() + a.q[0] + b.q[1] + c.q[2] + ns.q[0] + es.q[0];
+    const StereoResult st = solve_stereo(stereo, targets[k], &neck);
+    sink += f.eye.p.x() + a.q[0] + b.q[1] + c.q[2] + ns.q[0] + es.q[0] + st.q[5];
   }
   g_counting = false;
-  CHECK_MSG(g_allocations.load() == 0, "%ld heap allocations in fk/solve/neck_ik/eye_ik", g_allocations.load());
-  std::printf("no heap allocation in %zu x (fk, 3 solves, neck_ik, eye_ik) (sink %g)\n", targets.size(), sink);
+  CHECK_MSG(g_allocations.load() == 0, "%ld heap allocations in fk/solve/neck_ik/eye_ik/solve_stereo", g_allocations.load());
+  std::printf("no heap allocation in %zu x (fk, 3 solves, neck_ik, eye_ik, solve_stereo) (sink %g)\n", targets.size(), sink);
   // The counter itself works: a deliberate allocation is seen.
   g_counting = true;
   auto* p = new std::vector<int>(10);

@@ -1,0 +1,110 @@
+// Both eyes: the stereo IK on many seeded random targets, checked through each eye's FK.
+#include <random>
+
+#include "check.hpp"
+#include "common.hpp"
+
+using namespace gazectl;
+using namespace testing_util;
+
+constexpr double kTol = 1e-9;
+
+static bool within(const StereoHead& s, const StereoVector& q) {
+  for (int i = 0; i < 4; ++i)
+    if (!(q[i] >= s.right.joints[i].lower && q[i] <= s.right.joints[i].upper)) return false;
+  const JointVector r = s.eye_joints(q, true), l = s.eye_joints(q, false);
+  return q[kVersion] >= s.version_lower && q[kVersion] <= s.version_upper && q[kVergence] >= s.vergence_lower &&
+         q[kVergence] <= s.vergence_upper && r[kEyePan] >= s.right.joints[kEyePan].lower - 1e-15 &&
+         r[kEyePan] <= s.right.joints[kEyePan].upper + 1e-15 && l[kEyePan] >= s.left.joints[kEyePan].lower - 1e-15 &&
+         l[kEyePan] <= s.left.joints[kEyePan].upper + 1e-15;
+}
+
+static void random_stereo(const StereoHead& s, double scale) {
+  std::mt19937_64 rng(606);
+  const long n = check::scaled(100000, scale);
+  long counts[5] = {0, 0, 0, 0, 0};
+  double worst_gaze = 0, worst_fix = 0;
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = random_target(rng, s.right, 0.2, 3.0, deg2rad(80), deg2rad(60));
+    const StereoResult r = solve_stereo(s, t);
+    counts[static_cast<int>(r.status)]++;
+    CHECK_MSG(within(s, r.q), "stereo angles outside limits (%s)", status_name(r.status));
+    CHECK(r.q.allFinite() && std::isfinite(r.gaze_error_right) && std::isfinite(r.gaze_error_left) &&
+          std::isfinite(r.fixation_error));
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) {
+      const Frames fr = fk(s.right, s.eye_joints(r.q, true)), fl = fk(s.left, s.eye_joints(r.q, false));
+      const double er = angle_between(fr.eye.R.col(2), t - fr.eye.p), el = angle_between(fl.eye.R.col(2), t - fl.eye.p);
+      Vec3 mid;
+      CHECK(detail::closest_point_of_rays(fr.eye.p, fr.eye.R.col(2), fl.eye.p, fl.eye.R.col(2), &mid));
+      const double fix = (mid - t).norm();
+      worst_gaze = std::max({worst_gaze, er, el});
+      worst_fix = std::max(worst_fix, fix);
+      CHECK_MSG(er <= kTol && el <= kTol && fix <= 1e-9, "stereo gaze %g %g fixation %g m", er, el, fix);
+      CHECK(std::abs(er - r.gaze_error_right) < 1e-12 && std::abs(el - r.gaze_error_left) < 1e-12);
+      CHECK(r.q[kVergence] > 0.0);
+    }
+    if (r.status == Status::Ok) CHECK(r.face_error <= kTol && std::abs(r.side_tilt) <= kTol);
+  }
+  CHECK(counts[0] > n / 4 && counts[2] > 0);
+  std::printf("stereo: %ld targets 0.2-3 m: ok %ld, neck_limited %ld, gaze_unreachable %ld, too_close %ld; "
+              "max gaze error %.2e rad, max fixation error %.2e m\n",
+              n, counts[0], counts[1], counts[2], counts[3], worst_gaze, worst_fix);
+}
+
+// A target approaching the face straight ahead: vergence grows until its 45 deg limit, then
+// the result says too close.
+static void approaching(const StereoHead& s) {
+  const Frames f0 = fk(s.right, JointVector::Zero());
+  const Vec3 hc = f0.head_center.p, fwd = f0.head_center.R.col(2);
+  double prev = -1.0, last_ok = 0.0;
+  bool saw_too_close = false;
+  for (int i = 0; i <= 2000; ++i) {
+    const double d = 2.0 - 1.99 * i / 2000.0;  // 2 m down to 1 cm
+    const StereoResult r = solve_stereo(s, hc + d * fwd);
+    if (r.status == Status::Ok) {
+      CHECK_MSG(r.q[kVergence] > prev, "vergence should grow as the target approaches");
+      prev = r.q[kVergence];
+      last_ok = d;
+      // Symmetric: straight ahead, version is zero and vergence = 2 atan(b / d), b the half baseline.
+      CHECK(std::abs(r.q[kVersion]) < 1e-12);
+      CHECK(std::abs(r.q[kVergence] - 2.0 * std::atan(0.034 / d)) < 1e-12);
+    } else {
+      CHECK(r.status == Status::TargetTooClose);
+      saw_too_close = true;
+      CHECK(within(s, r.q));
+    }
+  }
+  CHECK(saw_too_close);
+  const double d_min = 0.034 / std::tan(0.5 * s.vergence_upper);
+  CHECK_MSG(std::abs(last_ok - d_min) < 2e-3, "last fixated distance %g, 45 deg vergence limit at %g", last_ok, d_min);
+  std::printf("approach: fixated down to %.4f m (45 deg vergence reached at %.4f m), then too close\n", last_ok, d_min);
+}
+
+static void bad_input(const StereoHead& s) {
+  StereoResult r = solve_stereo(s, Vec3(std::nan(""), 0, 0));
+  CHECK(r.status == Status::InvalidInput && within(s, r.q) && std::isfinite(r.gaze_error_right));
+  const Frames f0 = fk(s.right, JointVector::Zero());
+  r = solve_stereo(s, f0.head_center.p);
+  CHECK(r.status == Status::TargetTooClose && within(s, r.q));
+  r = solve_stereo(s, f0.head_center.p + Vec3(1.0, 0.0, 0.0));  // behind
+  CHECK(r.status == Status::GazeUnreachable && within(s, r.q));
+  // A left model that is not the right model's twin is refused, naming the field.
+  StereoHead bad = s;
+  bad.left.joints[kNeckYaw].upper = 0.5;
+  CHECK_THROWS_WITH(bad.finalize(), "left.joints[2] (neck_yaw).lower/upper");
+  bad = s;
+  bad.vergence_lower = -0.1;
+  CHECK_THROWS_WITH(bad.finalize(), "vergence_lower");
+  bad = s;
+  std::swap(bad.left, bad.right);
+  CHECK_THROWS_WITH(bad.finalize(), "right eye must lie on the +tilt-axis side");
+}
+
+int main(int argc, char** argv) {
+  const double scale = check::cases_scale(argc, argv);
+  const StereoHead s = icub_stereo();
+  random_stereo(s, scale);
+  approaching(s);
+  bad_input(s);
+  return check::finish("test_stereo");
+}
