@@ -69,7 +69,22 @@ struct NeckOptions {
   NeckRule rule = NeckRule::NoSideTilt;
   double roll = 0.0;                 // [rad], used by FixedRoll; must lie within the roll limits
   int passes = kDefaultNeckPasses;   // NoSideTilt only: at most this many construction passes, in [1, kMaxNeckPasses]
+  // The vertical that "no side tilt" levels the eye baseline against, in the base frame [unit].
+  // Zero (the default): the model's `up`, i.e. level with respect to the head's base (the torso).
+  // Pass the measured gravity direction (opposite) to level with respect to gravity instead.
+  Vec3 up = Vec3::Zero();
 };
+
+namespace detail {
+// The vertical a solve levels against: opt.up if set (normalised), else the model's. False if
+// opt.up is not finite.
+inline bool level_up(const HeadModel& m, const NeckOptions& opt, Vec3* up) noexcept {
+  const double n = opt.up.norm();
+  if (!std::isfinite(n)) return false;
+  *up = n > 1e-12 ? Vec3(opt.up / n) : m.up;
+  return true;
+}
+}  // namespace detail
 
 struct NeckSolution {
   NeckVector q = NeckVector::Zero();  // [rad], always within limits
@@ -148,7 +163,8 @@ inline double face_yaw(const HeadModel& m, const Vec3& target, double c1, double
 // roll/yaw intersection O placed where the pitch (c1, s1) puts it. Updates (c1, s1) and returns the
 // intermediate direction of the pitch-roll decomposition in `mid`. False if the target lies inside
 // the r_f radius.
-inline bool neck_pass(const HeadModel& m, const Vec3& target, double* c1, double* s1, Vec3* a3_io, Vec3* mid) noexcept {
+inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, double* c1, double* s1, Vec3* a3_io,
+                      Vec3* mid) noexcept {
   const IkGeometry& g = m.ik;
   const double h = g.h;
   const Vec3 w = target - (g.Oa + *c1 * g.Ob + *s1 * g.Oc);  // from O, placed by the pitch
@@ -157,7 +173,7 @@ inline bool neck_pass(const HeadModel& m, const Vec3& target, double* c1, double
   const double inv_L = 1.0 / std::sqrt(L2);
   const Vec3 wh = w * inv_L;
   // "Up" within the vertical plane through O and the target; the face has no side tilt there.
-  Vec3 mv = m.up - m.up.dot(wh) * wh;
+  Vec3 mv = up - up.dot(wh) * wh;
   double mn2 = mv.squaredNorm();
   if (mn2 < 1e-18) {  // target straight above or below O: keep the yaw axis's previous lean
     mv = *a3_io - a3_io->dot(wh) * wh;
@@ -200,7 +216,8 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
   NeckSolution out;
   const IkGeometry& g = m.ik;
   for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
-  if (!finite3(target) || !std::isfinite(opt.roll) ||
+  Vec3 up = m.up;
+  if (!finite3(target) || !std::isfinite(opt.roll) || !level_up(m, opt, &up) ||
       (opt.rule == NeckRule::FixedRoll && (opt.roll < m.joints[kNeckRoll].lower || opt.roll > m.joints[kNeckRoll].upper))) {
     out.status = Status::InvalidInput;
     return out;
@@ -209,7 +226,7 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
   double q1 = 0.0, q2 = 0.0;
   if (opt.rule == NeckRule::NoSideTilt) {
     const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
-    Vec3 a3 = g.upright * m.up, mid = g.w3;
+    Vec3 a3 = g.upright * up, mid = g.w3;
     // Each pass maps the pitch phi that places O to the pitch F(phi) the construction then gives;
     // the answer is its fixed point. From the second pass on, phi takes a secant step on
     // G(phi) = sin(F(phi) - phi) (guarded: a slope outside (-1.9, -0.1) falls back to the plain
@@ -220,7 +237,7 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
     for (int k = 0; k < passes; ++k) {
       c1 = cphi;
       s1 = sphi;
-      if (!neck_pass(m, target, &c1, &s1, &a3, &mid)) {
+      if (!neck_pass(m, up, target, &c1, &s1, &a3, &mid)) {
         out.status = Status::TargetTooClose;
         return out;
       }
@@ -340,12 +357,12 @@ inline EyeSolution eye_ik_from_frame(const HeadModel& m, const Vec3& target, con
 }
 
 // Face error and side tilt [rad] of the neck-yaw link frame T_yaw.
-inline void face_errors_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw, double* face_error,
-                                   double* side_tilt) noexcept {
+inline void face_errors_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw, const Vec3& up,
+                                   double* face_error, double* side_tilt) noexcept {
   const Transform hc = T_yaw * m.T_yaw_head_center;
   const Vec3 d = target - hc.p;
   *face_error = d.norm() > 1e-12 ? angle_between(hc.R.col(2), d) : kUndefinedError;
-  const double s = hc.R.col(0).dot(m.up);
+  const double s = hc.R.col(0).dot(up);
   *side_tilt = std::asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
 }
 
@@ -365,9 +382,10 @@ inline EyeSolution eye_ik(const HeadModel& m, const Vec3& target, const NeckVect
 }
 
 // Residual errors of a neck posture: face error and side tilt [rad].
+// Side tilt against `up` (base frame, unit; default the model's).
 inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
-                        double* side_tilt) noexcept {
-  detail::face_errors_from_frame(m, target, neck_frame(m, neck), face_error, side_tilt);
+                        double* side_tilt, const Vec3* up = nullptr) noexcept {
+  detail::face_errors_from_frame(m, target, neck_frame(m, neck), up ? *up : m.up, face_error, side_tilt);
 }
 
 // The full gaze IK for one target [m, base frame]. If `measured_neck` is given (the control loop's
@@ -389,6 +407,8 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
     r.gaze_error = r.face_error = kUndefinedError;
     return r;
   }
+  Vec3 up = m.up;
+  detail::level_up(m, opt, &up);  // finite here: neck_ik refused a non-finite opt.up
   const bool too_close = ns.status == Status::TargetTooClose;
   // The neck the eyes sit on: measured, or the Neck_IK result (held at its clamped zero if too close).
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
@@ -399,7 +419,7 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
     if (measured_neck)
       for (int i = 0; i < kNeckJoints; ++i) r.q[i] = detail::clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
     r.status = Status::TargetTooClose;
-    face_errors(m, target, r.q.head<3>(), &r.face_error, &r.side_tilt);
+    face_errors(m, target, r.q.head<3>(), &r.face_error, &r.side_tilt, &up);
     const Frames f = fk(m, r.q);
     const Vec3 d = target - f.eye.p;
     r.gaze_error = d.norm() > 1e-12 ? angle_between(f.eye.R.col(2), d) : kUndefinedError;
@@ -411,9 +431,9 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
   r.limited = static_cast<std::uint8_t>(ns.limited | es.limited);
   r.gaze_error = es.gaze_error;
   if (measured_neck)
-    face_errors(m, target, ns.q, &r.face_error, &r.side_tilt);
+    face_errors(m, target, ns.q, &r.face_error, &r.side_tilt, &up);
   else
-    detail::face_errors_from_frame(m, target, T_eye_neck, &r.face_error, &r.side_tilt);
+    detail::face_errors_from_frame(m, target, T_eye_neck, up, &r.face_error, &r.side_tilt);
   if (es.status == Status::GazeUnreachable)
     r.status = Status::GazeUnreachable;
   else if (ns.status == Status::NeckLimited)

@@ -138,6 +138,35 @@ static void fixed_roll(const HeadModel& m, double scale) {
   std::printf("fixed roll: %ld ok, max face/gaze error %.2e rad\n", ok, worst);
 }
 
+// Levelling against another vertical (a tilted torso levelled to gravity): the side tilt is
+// measured against that vertical, and the face still reaches the target.
+static void other_vertical(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(808);
+  std::normal_distribution<double> N(0.0, 1.0);
+  double worst = 0;
+  long ok = 0;
+  const long n = check::scaled(30000, scale);
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = random_target(rng, m, 0.15, 3.0, deg2rad(60), deg2rad(40));
+    NeckOptions o;
+    o.up = (m.up + 0.25 * Vec3(N(rng), N(rng), N(rng))).normalized();  // up to ~15-30 deg off
+    const GazeResult r = solve(m, t, nullptr, o);
+    if (r.status != Status::Ok) continue;
+    ++ok;
+    const Frames f = fk(m, r.q);
+    const double tilt = std::abs(std::asin(f.head_center.R.col(0).dot(o.up)));
+    const double face = angle_between(f.head_center.R.col(2), t - f.head_center.p);
+    CHECK(std::abs(tilt - std::abs(r.side_tilt)) < 1e-12);
+    worst = std::max({worst, tilt, face});
+    CHECK_MSG(tilt <= kTol && face <= kTol, "other vertical: tilt %g face %g", tilt, face);
+  }
+  CHECK(ok > n / 3);
+  NeckOptions bad;
+  bad.up = Vec3(std::nan(""), 0, 1);
+  CHECK(solve(m, Vec3(-1, 0, 0.4), nullptr, bad).status == Status::InvalidInput);
+  std::printf("levelled to another vertical: %ld ok, max side tilt / face error %.2e rad\n", ok, worst);
+}
+
 // Small target moves give small angle changes: no branch jumps anywhere in the workspace.
 static void continuity(const HeadModel& m, double scale) {
   std::mt19937_64 rng(2024);
@@ -270,6 +299,7 @@ int main(int argc, char** argv) {
   sphere_targets(m, scale);
   measured_neck(m, scale);
   fixed_roll(m, scale);
+  other_vertical(m, scale);
   continuity(m, scale);
   bad_input(m);
   closest_gaze(m, scale);
