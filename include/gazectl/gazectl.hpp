@@ -7,3 +7,4 @@
 #include "gazectl/gaze_ik.hpp"
 #include "gazectl/robots.hpp"
 #include "gazectl/stereo.hpp"
+#include "gazectl/control.hpp"

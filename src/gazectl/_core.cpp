@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "gazectl/control.hpp"
 #include "gazectl/gazectl.hpp"
 
 namespace nb = nanobind;
@@ -310,4 +311,41 @@ NB_MODULE(_core, m) {
                               s.gaze_error);
       },
       "model"_a, "target"_a, "neck"_a);
+
+  // The sliding-mode law (include/gazectl/control.hpp): gains validated, inputs must be finite.
+  m.def(
+      "smc_law",
+      [](In<double, 5> q, In<double, 5> qd, In<double, 5> q_des, In<double, 5, 5> M, In<double, 5> bias,
+         In<double, 5> effort_limit, In<double, 3> neck, In<double, 3> eye, int switching,
+         std::optional<In<double, 5>> qd_des, std::optional<In<double, 5>> qdd_des) {
+        if (switching < 0 || switching > 2)
+          throw std::invalid_argument("switch must be 0 (sign), 1 (sat) or 2 (paper), got " + std::to_string(switching));
+        gazectl::SmcParams p;
+        p.neck = gazectl::SmcGains{neck(0), neck(1), neck(2)};
+        p.eye = gazectl::SmcGains{eye(0), eye(1), eye(2)};
+        p.switching = static_cast<gazectl::SwitchFunction>(switching);
+        gazectl::validate(p);
+        auto v5 = [](const In<double, 5>& a) {
+          gazectl::JointVector v;
+          for (int i = 0; i < 5; ++i) v[i] = a(i);
+          return v;
+        };
+        gazectl::JointMatrix Mm;
+        for (int r = 0; r < 5; ++r)
+          for (int c = 0; c < 5; ++c) Mm(r, c) = M(r, c);
+        const gazectl::JointVector lim = v5(effort_limit);
+        gazectl::validate_effort_limit(lim);
+        gazectl::JointVector vd, ad;
+        if (qd_des) vd = v5(*qd_des);
+        if (qdd_des) ad = v5(*qdd_des);
+        const gazectl::SmcOutput o = gazectl::smc_law(p, v5(q), v5(qd), v5(q_des), Mm, v5(bias), lim,
+                                                      qd_des ? &vd : nullptr, qdd_des ? &ad : nullptr);
+        if (!o.valid) throw std::invalid_argument("smc_law: q, qd, q_des, M, bias, qd_des and qdd_des must be finite");
+        return nb::make_tuple(vec_out(o.tau.data(), 5), vec_out(o.S.data(), 5), static_cast<int>(o.saturated));
+      },
+      "q"_a, "qd"_a, "q_des"_a, "M"_a, "bias"_a, "effort_limit"_a, "neck"_a, "eye"_a, "switch"_a = 1,
+      "qd_des"_a = nb::none(), "qdd_des"_a = nb::none(),
+      "The sliding-mode law: (tau [N m] (5,), S [rad/s] (5,), saturated bit mask). neck/eye = (lambda, k, eps).");
+  m.attr("DEFAULT_NECK_EPS") = gazectl::kDefaultNeckEps;
+  m.attr("DEFAULT_EYE_EPS") = gazectl::kDefaultEyeEps;
 }
