@@ -42,6 +42,29 @@ if(SKBUILD)
   find_package(Threads REQUIRED)
   target_link_libraries(_core PRIVATE Threads::Threads)
   install(TARGETS _core LIBRARY DESTINATION gazectl)
+
+  # The closed-loop simulator (_sim): Pinocchio used header-only (its templates instantiated here,
+  # no libpinocchio linked), from the cmeel prefix of PyPI's `pin` on the build Python's sys.path
+  # (pip's isolated build environment included), found like cmeel-eigen above.
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+            "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isfile(os.path.join(p, 'cmeel.prefix', 'include', 'pinocchio', 'multibody.hpp'))), ''))"
+    OUTPUT_VARIABLE GAZECTL_PIN_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT GAZECTL_PIN_PREFIX)
+    message(FATAL_ERROR "Pinocchio's headers not found: the simulator needs PyPI's `pin` (see pyproject.toml)")
+  endif()
+  message(STATUS "gazectl: Pinocchio headers from ${GAZECTL_PIN_PREFIX}/include")
+  nanobind_add_module(_sim NB_STATIC src/gazectl/_sim.cpp)
+  target_link_libraries(_sim PRIVATE gazectl)
+  target_include_directories(_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GAZECTL_PIN_PREFIX}/include
+                                          ${GAZECTL_PIN_PREFIX}/include/pinocchio/deprecated)
+  # Pinocchio's own interface definitions (pinocchioTargets.cmake), without template instantiation.
+  target_compile_definitions(_sim PRIVATE NDEBUG BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+                                          BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
+  if(NOT MSVC)
+    target_compile_options(_sim PRIVATE -O3)
+  endif()
+  install(TARGETS _sim LIBRARY DESTINATION gazectl)
 else()
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)

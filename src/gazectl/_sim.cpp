@@ -1,0 +1,233 @@
+// Python bindings of the gazectl closed-loop simulator (src/sim, Pinocchio header-only).
+// Bindings only: the loop lives in src/sim, the law in include/gazectl/control.hpp. The public
+// Python API is gazectl.simulate; the functions here are private (validated there too).
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "sim/closed_loop.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using gazectl::HeadModel;
+using gazectl::JointMatrix;
+using gazectl::JointVector;
+
+namespace {
+
+using InVec5 = nb::ndarray<const double, nb::shape<5>, nb::c_contig, nb::device::cpu>;
+using InVec3 = nb::ndarray<const double, nb::shape<3>, nb::c_contig, nb::device::cpu>;
+using InN3 = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+
+template <typename T>
+nb::ndarray<nb::numpy, T> new_array(std::initializer_list<size_t> shape, T** data) {
+  size_t n = 1;
+  for (size_t s : shape) n *= s;
+  T* buf = new T[n > 0 ? n : 1]();
+  nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<T*>(p); });
+  *data = buf;
+  return nb::ndarray<nb::numpy, T>(buf, shape.size(), shape.begin(), owner);
+}
+
+JointVector vec5(const InVec5& a) {
+  JointVector v;
+  for (int i = 0; i < 5; ++i) v[i] = a(i);
+  return v;
+}
+
+gazectl::SmcGains gains(const InVec3& a) { return gazectl::SmcGains{a(0), a(1), a(2)}; }
+
+gazectl::SwitchFunction switch_function(int s) {
+  if (s < 0 || s > 2) throw std::invalid_argument("switch must be 0 (sign), 1 (sat) or 2 (paper), got " + std::to_string(s));
+  return static_cast<gazectl::SwitchFunction>(s);
+}
+
+nb::ndarray<nb::numpy, double> mat5_out(const JointMatrix& M) {
+  double* d;
+  auto a = new_array<double>({5, 5}, &d);
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) d[5 * r + c] = M(r, c);
+  return a;
+}
+
+nb::ndarray<nb::numpy, double> vec5_out(const JointVector& v) {
+  double* d;
+  auto a = new_array<double>({5}, &d);
+  for (int i = 0; i < 5; ++i) d[i] = v[i];
+  return a;
+}
+
+}  // namespace
+
+NB_MODULE(_sim, m) {
+  m.doc() = "gazectl closed-loop simulator (bindings only; use gazectl.simulate)";
+  m.attr("GRAVITY") = gazectl::sim::kGravity;
+
+  m.def(
+      "run",
+      [](const HeadModel& model, const InN3& targets, const InVec5& q0, const InVec5& qd0, double rate, int substeps,
+         bool gravity, bool torque_limits, bool feedforward, const InVec3& neck, const InVec3& eye, int switching,
+         int rule, double roll) {
+        gazectl::sim::LoopConfig c;
+        c.rate = rate;
+        c.substeps = substeps;
+        c.gravity = gravity;
+        c.torque_limits = torque_limits;
+        c.feedforward = feedforward;
+        c.law.neck = gains(neck);
+        c.law.eye = gains(eye);
+        c.law.switching = switch_function(switching);
+        if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
+        c.neck.rule = static_cast<gazectl::NeckRule>(rule);
+        c.neck.roll = roll;
+        c.q0 = vec5(q0);
+        c.qd0 = vec5(qd0);
+        gazectl::sim::validate(model, c);
+        const size_t n = targets.shape(0);
+        if (n < 1) throw std::invalid_argument("targets must have at least one row");
+        gazectl::sim::Recording r;
+        auto T = new_array<double>({n}, &r.t);
+        auto TG = new_array<double>({n, 3}, &r.target);
+        auto Q = new_array<double>({n, 5}, &r.q);
+        auto QD = new_array<double>({n, 5}, &r.qd);
+        auto QDES = new_array<double>({n, 5}, &r.q_des);
+        auto TAU = new_array<double>({n, 5}, &r.tau);
+        auto S = new_array<double>({n, 5}, &r.S);
+        auto GP = new_array<double>({n, 3}, &r.gaze_point);
+        auto GE = new_array<double>({n}, &r.gaze_error);
+        auto FE = new_array<double>({n}, &r.face_error);
+        auto ST = new_array<std::uint8_t>({n}, &r.ik_status);
+        auto SAT = new_array<std::uint8_t>({n}, &r.tau_saturated);
+        auto LIM = new_array<std::uint8_t>({n}, &r.at_limit);
+        std::vector<gazectl::sim::Event> events;
+        gazectl::sim::Timing timing;
+        {
+          nb::gil_scoped_release release;
+          gazectl::sim::run(model, c, targets.data(), static_cast<long>(n), r, &events, &timing);
+        }
+        nb::dict rec;
+        rec["t"] = T;
+        rec["target"] = TG;
+        rec["q"] = Q;
+        rec["qd"] = QD;
+        rec["q_des"] = QDES;
+        rec["tau"] = TAU;
+        rec["S"] = S;
+        rec["gaze_point"] = GP;
+        rec["gaze_error"] = GE;
+        rec["face_error"] = FE;
+        rec["ik_status"] = ST;
+        rec["tau_saturated"] = SAT;
+        rec["at_limit"] = LIM;
+        nb::list ev;
+        for (const auto& e : events) {
+          nb::dict d;
+          d["tick"] = e.tick;
+          d["t"] = e.t;
+          d["kind"] = e.kind;
+          d["message"] = e.message;
+          ev.append(d);
+        }
+        nb::dict tm;
+        tm["ik"] = timing.ik;
+        tm["dynamics"] = timing.dynamics;
+        tm["integration"] = timing.integration;
+        tm["other"] = timing.other;
+        tm["total"] = timing.total;
+        return nb::make_tuple(rec, ev, tm);
+      },
+      "model"_a, "targets"_a, "q0"_a, "qd0"_a, "rate"_a, "substeps"_a, "gravity"_a, "torque_limits"_a,
+      "feedforward"_a, "neck"_a, "eye"_a, "switch"_a, "rule"_a, "roll"_a,
+      "The closed loop over N ticks; returns (recording dict, events list, timing dict [s]).");
+
+  // Debug/test access to the C++ Pinocchio model.
+  m.def(
+      "dynamics_terms",
+      [](const HeadModel& model, const InVec5& q, const InVec5& qd, bool gravity) {
+        gazectl::sim::Plant plant(model, gravity, true);
+        JointMatrix M;
+        JointVector b;
+        plant.terms(vec5(q), vec5(qd), &M, &b);
+        return nb::make_tuple(mat5_out(M), vec5_out(b));
+      },
+      "model"_a, "q"_a, "qd"_a, "gravity"_a = true, "(M(q) (5, 5), C(q, qd) qd + G(q) (5,)) by the C++ model.");
+
+  m.def(
+      "forward_dynamics",
+      [](const HeadModel& model, const InVec5& q, const InVec5& qd, const InVec5& tau, bool gravity) {
+        gazectl::sim::Plant plant(model, gravity, true);
+        return nb::make_tuple(vec5_out(plant.forward(vec5(q), vec5(qd), vec5(tau))),
+                              vec5_out(plant.forward_aba(vec5(q), vec5(qd), vec5(tau))));
+      },
+      "model"_a, "q"_a, "qd"_a, "tau"_a, "gravity"_a = true,
+      "qdd on the C++ model: (the plant's M^-1 (tau - b), ABA).");
+
+  m.def(
+      "model_info",
+      [](const HeadModel& model, bool gravity) {
+        const gazectl::sim::Model pm = gazectl::sim::to_pinocchio(model, gravity);
+        nb::dict d;
+        d["nq"] = pm.nq;
+        d["nv"] = pm.nv;
+        d["njoints"] = pm.njoints;
+        nb::list names, shortnames, frames, masses;
+        for (int i = 0; i < pm.njoints; ++i) {
+          names.append(pm.names[i]);
+          shortnames.append(pm.joints[i].shortname());
+          masses.append(pm.inertias[i].mass());
+        }
+        for (const auto& f : pm.frames) frames.append(nb::make_tuple(f.name, static_cast<int>(f.parentJoint)));
+        d["names"] = names;
+        d["joint_types"] = shortnames;
+        d["frames"] = frames;
+        d["masses"] = masses;
+        auto vec = [](const Eigen::VectorXd& v) {
+          double* p;
+          auto a = new_array<double>({static_cast<size_t>(v.size())}, &p);
+          for (Eigen::Index i = 0; i < v.size(); ++i) p[i] = v[i];
+          return a;
+        };
+        d["lowerPositionLimit"] = vec(pm.lowerPositionLimit);
+        d["upperPositionLimit"] = vec(pm.upperPositionLimit);
+        d["lowerVelocityLimit"] = vec(pm.lowerVelocityLimit);
+        d["upperVelocityLimit"] = vec(pm.upperVelocityLimit);
+        d["lowerEffortLimit"] = vec(pm.lowerEffortLimit);
+        d["upperEffortLimit"] = vec(pm.upperEffortLimit);
+        d["gravity"] = vec(pm.gravity.toVector());
+        return d;
+      },
+      "model"_a, "gravity"_a = true, "The C++ Pinocchio model's data (names, joint types, frames, limits, gravity).");
+
+  m.def(
+      "rollout",
+      [](const HeadModel& model, const InVec5& q0, const InVec5& qd0, const InVec5& tau, double rate, int substeps,
+         long ticks, bool gravity, bool joint_limits) {
+        if (!(rate > 0.0) || substeps < 1 || ticks < 1)
+          throw std::invalid_argument("rollout needs rate > 0, substeps >= 1, ticks >= 1");
+        gazectl::sim::Plant plant(model, gravity, joint_limits);
+        const size_t n = static_cast<size_t>(ticks);
+        double *qo, *qdo;
+        auto Q = new_array<double>({n, 5}, &qo);
+        auto QD = new_array<double>({n, 5}, &qdo);
+        JointVector q = vec5(q0), qd = vec5(qd0);
+        const JointVector t = vec5(tau);
+        {
+          nb::gil_scoped_release release;
+          for (size_t k = 0; k < n; ++k) {
+            for (int i = 0; i < 5; ++i) {
+              qo[5 * k + i] = q[i];
+              qdo[5 * k + i] = qd[i];
+            }
+            if (k + 1 < n) plant.step(&q, &qd, t, 1.0 / rate / substeps, substeps);
+          }
+        }
+        return nb::make_tuple(Q, QD);
+      },
+      "model"_a, "q0"_a, "qd0"_a, "tau"_a, "rate"_a, "substeps"_a, "ticks"_a, "gravity"_a, "joint_limits"_a,
+      "The plant alone under a constant torque: (q (N, 5), qd (N, 5)) at the ticks.");
+}
