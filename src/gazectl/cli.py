@@ -3,6 +3,9 @@
     gazectl ik X,Y,Z [X,Y,Z ...] [--targets FILE.csv|FILE.npy] [--model icub|paper|FILE] [--out FILE]
     gazectl info [--model ...]
     gazectl bench ik [--n N] [--out FILE.json]
+    gazectl simulate SCENARIO [--model ...] [--profile paper|tuned] [--gains k=v,...] [--rate HZ]
+                     [--duration S] [--out DIR]
+    gazectl paper [--out DIR] [--model paper|icub]
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
 """
@@ -17,7 +20,7 @@ import math
 import re
 import sys
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -184,6 +187,53 @@ def cmd_bench_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_gains(text: Optional[str]) -> Dict[str, str]:
+    """'neck_lambda=3.5,neck_k=15' -> {'neck_lambda': '3.5', 'neck_k': '15'} (typed later)."""
+    out: Dict[str, str] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip() or not value.strip():
+            raise CliError(f"--gains takes key=value pairs separated by commas, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from . import paper
+    from .scenarios import get_scenario
+
+    model = _model(args.model, args.eye)
+    scenario = get_scenario(args.scenario, model)
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        raise CliError(f"--rate must be a positive number [Hz], got {args.rate}")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise CliError(f"--duration must be a positive number [s], got {args.duration}")
+    try:
+        controller = paper.controller_for(args.profile, _parse_gains(args.gains))
+    except RuntimeError as e:
+        raise CliError(str(e)) from None
+    out = Path(args.out) if args.out else Path("out") / f"{scenario.name}-{args.profile}"
+    run = paper.run_scenario(scenario, model, controller, profile=args.profile, rate=args.rate,
+                             duration=args.duration, out_dir=out, figures=not args.no_figures)
+    print(paper.format_run(run, out))
+    return 0
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from . import paper
+
+    try:
+        summary = paper.run_paper(Path(args.out), model=_model(args.model, "right"), rate=args.rate,
+                                  figures=not args.no_figures, progress=not args.no_progress)
+    except RuntimeError as e:
+        raise CliError(str(e)) from None
+    print(paper.summary_markdown(summary))
+    print(f"wrote {args.out}: summary.md, summary.json and one folder per run")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gazectl", description="Algebraic gaze control for humanoid robot heads.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -225,6 +275,28 @@ def build_parser() -> argparse.ArgumentParser:
     bik.add_argument("--seed", type=int, default=0)
     bik.add_argument("--out", help="write the results as JSON")
     bik.set_defaults(func=cmd_bench_ik)
+
+    sim = sub.add_parser("simulate", help="closed-loop run of a scenario: time series, metrics and figures")
+    sim.add_argument("scenario",
+                     help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, or a .toml/.json file")
+    model_args(sim)
+    sim.add_argument("--profile", default="paper", choices=["paper", "tuned"],
+                     help="controller profile: the paper's law and gains, or feedforward with tuned gains")
+    sim.add_argument("--gains", help="override controller fields, e.g. neck_lambda=3.5,neck_k=15,switch=sat")
+    sim.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
+    sim.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
+    sim.add_argument("--out", help="output folder (default out/<scenario>-<profile>)")
+    sim.add_argument("--no-figures", action="store_true", help="skip the figures")
+    sim.set_defaults(func=cmd_simulate)
+
+    pap = sub.add_parser("paper", help="reproduce the paper's step, moving and circular scenarios; summary table")
+    pap.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
+    pap.add_argument("--model", default="paper", choices=["paper", "icub"],
+                     help="paper (default: the paper's joint limits) or icub")
+    pap.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
+    pap.add_argument("--no-figures", action="store_true", help="skip the figures")
+    pap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    pap.set_defaults(func=cmd_paper)
     return p
 
 
