@@ -23,6 +23,8 @@ from .model import (
     with_changes,
 )
 
+from .stereo import STEREO_JOINT_NAMES, StereoHead, icub_stereo
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -42,5 +44,8 @@ __all__ = [
     "model_from_dict",
     "paper_head",
     "with_changes",
+    "STEREO_JOINT_NAMES",
+    "StereoHead",
+    "icub_stereo",
     "__version__",
 ]

@@ -81,8 +81,11 @@ gazectl::EyeSide eye_side(const std::string& eye) {
   throw std::invalid_argument("eye must be 'right' or 'left', got '" + eye + "'");
 }
 
-gazectl::NeckOptions neck_options(int rule, double roll, int passes) {
+gazectl::NeckOptions neck_options(int rule, double roll, int passes,
+                                  const std::optional<nb::ndarray<const double, nb::shape<3>, nb::c_contig, nb::device::cpu>>& up =
+                                      std::nullopt) {
   gazectl::NeckOptions o;
+  if (up) o.up = Vec3((*up)(0), (*up)(1), (*up)(2));
   if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
   o.rule = static_cast<gazectl::NeckRule>(rule);
   o.roll = roll;
@@ -221,8 +224,9 @@ NB_MODULE(_core, m) {
 
   m.def(
       "solve",
-      [](const HeadModel& h, const InVec3& target, std::optional<In<double, 3>> neck, int rule, double roll, int passes) {
-        const gazectl::NeckOptions o = neck_options(rule, roll, passes);
+      [](const HeadModel& h, const InVec3& target, std::optional<In<double, 3>> neck, int rule, double roll, int passes,
+         std::optional<InVec3> up) {
+        const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         gazectl::NeckVector nv;
         if (neck) nv << (*neck)(0), (*neck)(1), (*neck)(2);
         const gazectl::GazeResult r = gazectl::solve(h, vec3_in(target), neck ? &nv : nullptr, o);
@@ -230,13 +234,13 @@ NB_MODULE(_core, m) {
                               r.gaze_error, r.face_error, r.side_tilt);
       },
       "model"_a, "target"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
-      "passes"_a = gazectl::kDefaultNeckPasses);
+      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none());
 
   m.def(
       "solve_batch",
       [](const HeadModel& h, const InN3& targets, std::optional<InAny> neck, int rule, double roll, int passes,
-         int threads) {
-        const gazectl::NeckOptions o = neck_options(rule, roll, passes);
+         int threads, std::optional<InVec3> up) {
+        const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         const size_t n = targets.shape(0);
         int neck_mode = 0;  // 0 none, 1 one neck for all, 2 one per target
         if (neck) {
@@ -291,15 +295,16 @@ NB_MODULE(_core, m) {
         return nb::make_tuple(Q, S, L, G, F, T);
       },
       "model"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
-      "passes"_a = gazectl::kDefaultNeckPasses, "threads"_a = 0);
+      "passes"_a = gazectl::kDefaultNeckPasses, "threads"_a = 0, "up"_a = nb::none());
 
   m.def(
       "neck_ik",
-      [](const HeadModel& h, const InVec3& target, int rule, double roll, int passes) {
-        const gazectl::NeckSolution s = gazectl::neck_ik(h, vec3_in(target), neck_options(rule, roll, passes));
+      [](const HeadModel& h, const InVec3& target, int rule, double roll, int passes, std::optional<InVec3> up) {
+        const gazectl::NeckSolution s = gazectl::neck_ik(h, vec3_in(target), neck_options(rule, roll, passes, up));
         return nb::make_tuple(vec_out(s.q.data(), 3), static_cast<int>(s.status), static_cast<int>(s.limited));
       },
-      "model"_a, "target"_a, "rule"_a = 0, "roll"_a = 0.0, "passes"_a = gazectl::kDefaultNeckPasses);
+      "model"_a, "target"_a, "rule"_a = 0, "roll"_a = 0.0, "passes"_a = gazectl::kDefaultNeckPasses,
+      "up"_a = nb::none());
 
   m.def(
       "eye_ik",
@@ -348,4 +353,95 @@ NB_MODULE(_core, m) {
       "The sliding-mode law: (tau [N m] (5,), S [rad/s] (5,), saturated bit mask). neck/eye = (lambda, k, eps).");
   m.attr("DEFAULT_NECK_EPS") = gazectl::kDefaultNeckEps;
   m.attr("DEFAULT_EYE_EPS") = gazectl::kDefaultEyeEps;
+
+  // ---- both eyes -------------------------------------------------------------------------------
+  nb::class_<gazectl::StereoHead>(m, "StereoHead")
+      .def_ro("right", &gazectl::StereoHead::right)
+      .def_ro("left", &gazectl::StereoHead::left)
+      .def_ro("version_lower", &gazectl::StereoHead::version_lower)
+      .def_ro("version_upper", &gazectl::StereoHead::version_upper)
+      .def_ro("vergence_lower", &gazectl::StereoHead::vergence_lower)
+      .def_ro("vergence_upper", &gazectl::StereoHead::vergence_upper);
+
+  m.def("icub_stereo", []() { return gazectl::icub_stereo(); });
+
+  m.def(
+      "stereo_fk",
+      [](const gazectl::StereoHead& s, In<double, 6> q) {
+        gazectl::StereoVector qv;
+        for (int i = 0; i < 6; ++i) qv[i] = q(i);
+        const gazectl::Frames fr = gazectl::fk(s.right, s.eye_joints(qv, true));
+        const gazectl::Frames fl = gazectl::fk(s.left, s.eye_joints(qv, false));
+        nb::dict out;
+        for (int i = 0; i < 4; ++i) out[gazectl::joint_name(i)] = mat4_out(fr.link[i]);
+        out["eye_pan_right"] = mat4_out(fr.link[gazectl::kEyePan]);
+        out["eye_pan_left"] = mat4_out(fl.link[gazectl::kEyePan]);
+        out["eye_right"] = mat4_out(fr.eye);
+        out["eye_left"] = mat4_out(fl.eye);
+        out["head_center"] = mat4_out(fr.head_center);
+        return out;
+      },
+      "stereo"_a, "q"_a);
+
+  m.def(
+      "solve_stereo_batch",
+      [](const gazectl::StereoHead& s, const InN3& targets, std::optional<InAny> neck, int rule, double roll, int passes,
+         std::optional<InVec3> up) {
+        const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
+        const size_t n = targets.shape(0);
+        int neck_mode = 0;
+        if (neck) {
+          if (neck->ndim() == 1 && neck->shape(0) == 3)
+            neck_mode = 1;
+          else if (neck->ndim() == 2 && neck->shape(0) == n && neck->shape(1) == 3)
+            neck_mode = 2;
+          else
+            throw std::invalid_argument("neck must have shape (3,) or (N, 3) with N = len(targets)");
+        }
+        double *q, *er, *el, *fe, *st, *fx, *fxe;
+        std::uint8_t *status, *limited;
+        auto Q = new_array<double>({n, 6}, &q);
+        auto S = new_array<std::uint8_t>({n}, &status);
+        auto L = new_array<std::uint8_t>({n}, &limited);
+        auto ER = new_array<double>({n}, &er);
+        auto EL = new_array<double>({n}, &el);
+        auto F = new_array<double>({n}, &fe);
+        auto T = new_array<double>({n}, &st);
+        auto FX = new_array<double>({n, 3}, &fx);
+        auto FXE = new_array<double>({n}, &fxe);
+        const double* tp = targets.data();
+        const double* np = neck ? neck->data() : nullptr;
+        {
+          nb::gil_scoped_release release;
+          gazectl::NeckVector nv;
+          if (neck_mode == 1) nv << np[0], np[1], np[2];
+          for (size_t i = 0; i < n; ++i) {
+            if (neck_mode == 2) nv << np[3 * i], np[3 * i + 1], np[3 * i + 2];
+            const gazectl::StereoResult r = gazectl::solve_stereo(s, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]),
+                                                                  neck_mode ? &nv : nullptr, o);
+            for (int j = 0; j < 6; ++j) q[6 * i + j] = r.q[j];
+            status[i] = static_cast<std::uint8_t>(r.status);
+            limited[i] = r.limited;
+            er[i] = r.gaze_error_right;
+            el[i] = r.gaze_error_left;
+            fe[i] = r.face_error;
+            st[i] = r.side_tilt;
+            for (int j = 0; j < 3; ++j) fx[3 * i + j] = r.fixation[j];
+            fxe[i] = r.fixation_error;
+          }
+        }
+        nb::dict out;
+        out["q"] = Q;
+        out["status"] = S;
+        out["limited"] = L;
+        out["gaze_error_right"] = ER;
+        out["gaze_error_left"] = EL;
+        out["face_error"] = F;
+        out["side_tilt"] = T;
+        out["fixation"] = FX;
+        out["fixation_error"] = FXE;
+        return out;
+      },
+      "stereo"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
+      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none());
 }

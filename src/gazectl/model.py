@@ -271,6 +271,15 @@ class HeadModel:
         return T[:3, 3].copy(), T[:3, 2].copy()
 
     # ---- gaze IK -----------------------------------------------------------------------------
+    @staticmethod
+    def _up(up: Optional[ArrayLike]) -> Optional[np.ndarray]:
+        if up is None:
+            return None
+        u = _as_vec(up, 3, "up")
+        if not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-12:
+            raise ValueError(f"up must be a finite, non-zero vector (base frame), got {u}")
+        return u / np.linalg.norm(u)
+
     def _rule(self, rule: Union[str, NeckRule], roll: float, passes: int) -> Tuple[int, float, int]:
         r = NeckRule.parse(rule)
         try:
@@ -297,6 +306,7 @@ class HeadModel:
         rule: Union[str, NeckRule] = NeckRule.NO_SIDE_TILT,
         roll: float = 0.0,
         passes: int = DEFAULT_NECK_PASSES,
+        up: Optional[ArrayLike] = None,
     ) -> GazeResult:
         """The algebraic gaze IK for one target.
 
@@ -306,7 +316,10 @@ class HeadModel:
                 loop's feedback); ``q[:3]`` is always the Neck_IK result.
             rule: ``"no_side_tilt"`` (the paper's virtual face) or ``"fixed_roll"``.
             roll: the held neck roll [rad] for ``"fixed_roll"``.
-            passes: closed-form passes of Neck_IK (no_side_tilt only).
+            passes: at most this many closed-form passes of Neck_IK (no_side_tilt only).
+            up: the vertical the eye baseline is levelled against, base frame (default the
+                model's up, i.e. level with the torso; pass the measured gravity direction,
+                negated, to level with respect to gravity on a tilted base).
         Returns:
             a :class:`GazeResult`. NaN or inf in ``target`` or ``neck`` gives
             ``Status.INVALID_INPUT`` (never NaN angles).
@@ -314,7 +327,7 @@ class HeadModel:
         t = _as_vec(target, 3, "target")
         n = None if neck is None else _as_vec(neck, 3, "neck")
         r, roll_f, p = self._rule(rule, roll, passes)
-        q, status, limited, ge, fe, st = _core.solve(self._core, t, n, r, roll_f, p)
+        q, status, limited, ge, fe, st = _core.solve(self._core, t, n, r, roll_f, p, self._up(up))
         return GazeResult(q, Status(status), _limited_names(limited), ge, fe, st)
 
     def solve_batch(
@@ -326,6 +339,7 @@ class HeadModel:
         roll: float = 0.0,
         passes: int = DEFAULT_NECK_PASSES,
         threads: int = 0,
+        up: Optional[ArrayLike] = None,
     ) -> BatchResult:
         """The gaze IK for N targets, looped in C++.
 
@@ -350,7 +364,7 @@ class HeadModel:
         if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
             raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
         r, roll_f, p = self._rule(rule, roll, passes)
-        Q, S, L, G, F, ST = _core.solve_batch(self._core, T, n, r, roll_f, p, int(threads))
+        Q, S, L, G, F, ST = _core.solve_batch(self._core, T, n, r, roll_f, p, int(threads), self._up(up))
         return BatchResult(Q, S, L, G, F, ST)
 
     def neck_ik(
@@ -360,10 +374,11 @@ class HeadModel:
         rule: Union[str, NeckRule] = NeckRule.NO_SIDE_TILT,
         roll: float = 0.0,
         passes: int = DEFAULT_NECK_PASSES,
+        up: Optional[ArrayLike] = None,
     ) -> Tuple[np.ndarray, Status, Tuple[str, ...]]:
         """Neck_IK alone: (neck angles [rad] (3,), status, clamped joints)."""
         r, roll_f, p = self._rule(rule, roll, passes)
-        q, status, limited = _core.neck_ik(self._core, _as_vec(target, 3, "target"), r, roll_f, p)
+        q, status, limited = _core.neck_ik(self._core, _as_vec(target, 3, "target"), r, roll_f, p, self._up(up))
         return q, Status(status), _limited_names(limited)
 
     def eye_ik(self, target: ArrayLike, neck: ArrayLike) -> Tuple[np.ndarray, Status, Tuple[str, ...], float]:
