@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   const HeadModel m = icub();  // building a model may allocate (names, strings)
   const StereoHead stereo = icub_stereo();
+  const SmcParams smc{};
+  const JointMatrix M = JointMatrix::Identity() * 0.01;
+  JointVector effort;
+  for (int i = 0; i < kJoints; ++i) effort[i] = m.joints[i].effort_limit;
   std::mt19937_64 rng(3);
   const long n = check::scaled(20000, scale);
   std::vector<Vec3> targets;
@@ -52,11 +56,12 @@ int main(int argc, char** argv) {
     const NeckSolution ns = neck_ik(m, targets[k]);
     const EyeSolution es = eye_ik(m, targets[k], neck);
     const StereoResult st = solve_stereo(stereo, targets[k], &neck);
-    sink += f.eye.p.x() + a.q[0] + b.q[1] + c.q[2] + ns.q[0] + es.q[0] + st.q[5];
+    const SmcOutput law = smc_law(smc, qs[k % qs.size()], a.q, a.q, M, a.q, effort);
+    sink += f.eye.p.x() + a.q[0] + b.q[1] + c.q[2] + ns.q[0] + es.q[0] + st.q[5] + law.tau[0];
   }
   g_counting = false;
-  CHECK_MSG(g_allocations.load() == 0, "%ld heap allocations in fk/solve/neck_ik/eye_ik/solve_stereo", g_allocations.load());
-  std::printf("no heap allocation in %zu x (fk, 3 solves, neck_ik, eye_ik, solve_stereo) (sink %g)\n", targets.size(), sink);
+  CHECK_MSG(g_allocations.load() == 0, "%ld heap allocations in fk/solve/neck_ik/eye_ik/solve_stereo/smc_law", g_allocations.load());
+  std::printf("no heap allocation in %zu x (fk, 3 solves, neck_ik, eye_ik, solve_stereo, smc_law) (sink %g)\n", targets.size(), sink);
   // The counter itself works: a deliberate allocation is seen.
   g_counting = true;
   auto* p = new std::vector<int>(10);
