@@ -1,7 +1,9 @@
 # Examples built against the same target a downstream project links (gazectl::gazectl).
-add_executable(01_look_at 01_look_at.cpp)
-target_link_libraries(01_look_at PRIVATE gazectl::gazectl)
-add_test(NAME example_01_look_at COMMAND 01_look_at)
+foreach(example 01_look_at 02_control_tick)
+  add_executable(${example} ${example}.cpp)
+  target_link_libraries(${example} PRIVATE gazectl::gazectl)
+  add_test(NAME example_${example} COMMAND ${example})
+endforeach()
 
 # A downstream project: install gazectl into a scratch prefix, then configure, build and run a
 # consumer that finds it with find_package(gazectl).
