@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sim/closed_loop.hpp"
+#include "sim/torso.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -62,6 +63,105 @@ nb::ndarray<nb::numpy, double> vec5_out(const JointVector& v) {
   return a;
 }
 
+nb::tuple run_impl(const HeadModel& model, const InN3& targets, const InVec5& q0, const InVec5& qd0, double rate,
+                   int substeps, bool gravity, bool torque_limits, bool feedforward, const InVec3& neck,
+                   const InVec3& eye, int switching, int rule, double roll, const gazectl::sim::TorsoTrack* torso,
+                   const gazectl::sim::TorsoOptions& topt) {
+  gazectl::sim::LoopConfig c;
+  c.rate = rate;
+  c.substeps = substeps;
+  c.gravity = gravity;
+  c.torque_limits = torque_limits;
+  c.feedforward = feedforward;
+  c.law.neck = gains(neck);
+  c.law.eye = gains(eye);
+  c.law.switching = switch_function(switching);
+  if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
+  c.neck.rule = static_cast<gazectl::NeckRule>(rule);
+  c.neck.roll = roll;
+  c.q0 = vec5(q0);
+  c.qd0 = vec5(qd0);
+  gazectl::sim::validate(model, c);
+  const size_t n = targets.shape(0);
+  if (n < 1) throw std::invalid_argument("targets must have at least one row");
+  if (torso && torso->rows != 2L * substeps * static_cast<long>(n - 1) + 1)
+    throw std::invalid_argument("torso track must have 2 * substeps * (N - 1) + 1 rows, got " +
+                                std::to_string(torso->rows));
+  gazectl::sim::Recording r;
+  auto T = new_array<double>({n}, &r.t);
+  auto TG = new_array<double>({n, 3}, &r.target);
+  auto Q = new_array<double>({n, 5}, &r.q);
+  auto QD = new_array<double>({n, 5}, &r.qd);
+  auto QDES = new_array<double>({n, 5}, &r.q_des);
+  auto TAU = new_array<double>({n, 5}, &r.tau);
+  auto S = new_array<double>({n, 5}, &r.S);
+  auto GP = new_array<double>({n, 3}, &r.gaze_point);
+  auto GE = new_array<double>({n}, &r.gaze_error);
+  auto FE = new_array<double>({n}, &r.face_error);
+  auto ST = new_array<std::uint8_t>({n}, &r.ik_status);
+  auto SAT = new_array<std::uint8_t>({n}, &r.tau_saturated);
+  auto LIM = new_array<std::uint8_t>({n}, &r.at_limit);
+  nb::dict rec;
+  if (torso) {
+    rec["torso"] = new_array<double>({n, 3}, &r.torso_q);
+    rec["side_tilt_world"] = new_array<double>({n}, &r.side_tilt_world);
+  }
+  std::vector<gazectl::sim::Event> events;
+  gazectl::sim::Timing timing;
+  {
+    nb::gil_scoped_release release;
+    gazectl::sim::run(model, c, targets.data(), static_cast<long>(n), r, &events, &timing, torso, topt);
+  }
+  rec["t"] = T;
+  rec["target"] = TG;
+  rec["q"] = Q;
+  rec["qd"] = QD;
+  rec["q_des"] = QDES;
+  rec["tau"] = TAU;
+  rec["S"] = S;
+  rec["gaze_point"] = GP;
+  rec["gaze_error"] = GE;
+  rec["face_error"] = FE;
+  rec["ik_status"] = ST;
+  rec["tau_saturated"] = SAT;
+  rec["at_limit"] = LIM;
+  nb::list ev;
+  for (const auto& e : events) {
+    nb::dict d;
+    d["tick"] = e.tick;
+    d["t"] = e.t;
+    d["kind"] = e.kind;
+    d["message"] = e.message;
+    ev.append(d);
+  }
+  nb::dict tm;
+  tm["ik"] = timing.ik;
+  tm["dynamics"] = timing.dynamics;
+  tm["integration"] = timing.integration;
+  tm["other"] = timing.other;
+  tm["total"] = timing.total;
+  return nb::make_tuple(rec, ev, tm);
+}
+
+gazectl::sim::TorsoState torso_state(const InVec3& q, const InVec3& v, const InVec3& a) {
+  gazectl::sim::TorsoState s;
+  for (int i = 0; i < 3; ++i) {
+    s.q[i] = q(i);
+    s.v[i] = v(i);
+    s.a[i] = a(i);
+  }
+  return s;
+}
+
+nb::ndarray<nb::numpy, double> mat4_out(const gazectl::Transform& T) {
+  double* d;
+  auto a = new_array<double>({4, 4}, &d);
+  const gazectl::Mat4 H = T.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) d[4 * r + c] = H(r, c);
+  return a;
+}
+
 }  // namespace
 
 NB_MODULE(_sim, m) {
@@ -73,77 +173,67 @@ NB_MODULE(_sim, m) {
       [](const HeadModel& model, const InN3& targets, const InVec5& q0, const InVec5& qd0, double rate, int substeps,
          bool gravity, bool torque_limits, bool feedforward, const InVec3& neck, const InVec3& eye, int switching,
          int rule, double roll) {
-        gazectl::sim::LoopConfig c;
-        c.rate = rate;
-        c.substeps = substeps;
-        c.gravity = gravity;
-        c.torque_limits = torque_limits;
-        c.feedforward = feedforward;
-        c.law.neck = gains(neck);
-        c.law.eye = gains(eye);
-        c.law.switching = switch_function(switching);
-        if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
-        c.neck.rule = static_cast<gazectl::NeckRule>(rule);
-        c.neck.roll = roll;
-        c.q0 = vec5(q0);
-        c.qd0 = vec5(qd0);
-        gazectl::sim::validate(model, c);
-        const size_t n = targets.shape(0);
-        if (n < 1) throw std::invalid_argument("targets must have at least one row");
-        gazectl::sim::Recording r;
-        auto T = new_array<double>({n}, &r.t);
-        auto TG = new_array<double>({n, 3}, &r.target);
-        auto Q = new_array<double>({n, 5}, &r.q);
-        auto QD = new_array<double>({n, 5}, &r.qd);
-        auto QDES = new_array<double>({n, 5}, &r.q_des);
-        auto TAU = new_array<double>({n, 5}, &r.tau);
-        auto S = new_array<double>({n, 5}, &r.S);
-        auto GP = new_array<double>({n, 3}, &r.gaze_point);
-        auto GE = new_array<double>({n}, &r.gaze_error);
-        auto FE = new_array<double>({n}, &r.face_error);
-        auto ST = new_array<std::uint8_t>({n}, &r.ik_status);
-        auto SAT = new_array<std::uint8_t>({n}, &r.tau_saturated);
-        auto LIM = new_array<std::uint8_t>({n}, &r.at_limit);
-        std::vector<gazectl::sim::Event> events;
-        gazectl::sim::Timing timing;
-        {
-          nb::gil_scoped_release release;
-          gazectl::sim::run(model, c, targets.data(), static_cast<long>(n), r, &events, &timing);
-        }
-        nb::dict rec;
-        rec["t"] = T;
-        rec["target"] = TG;
-        rec["q"] = Q;
-        rec["qd"] = QD;
-        rec["q_des"] = QDES;
-        rec["tau"] = TAU;
-        rec["S"] = S;
-        rec["gaze_point"] = GP;
-        rec["gaze_error"] = GE;
-        rec["face_error"] = FE;
-        rec["ik_status"] = ST;
-        rec["tau_saturated"] = SAT;
-        rec["at_limit"] = LIM;
-        nb::list ev;
-        for (const auto& e : events) {
-          nb::dict d;
-          d["tick"] = e.tick;
-          d["t"] = e.t;
-          d["kind"] = e.kind;
-          d["message"] = e.message;
-          ev.append(d);
-        }
-        nb::dict tm;
-        tm["ik"] = timing.ik;
-        tm["dynamics"] = timing.dynamics;
-        tm["integration"] = timing.integration;
-        tm["other"] = timing.other;
-        tm["total"] = timing.total;
-        return nb::make_tuple(rec, ev, tm);
+        return run_impl(model, targets, q0, qd0, rate, substeps, gravity, torque_limits, feedforward, neck, eye,
+                        switching, rule, roll, nullptr, gazectl::sim::TorsoOptions());
       },
       "model"_a, "targets"_a, "q0"_a, "qd0"_a, "rate"_a, "substeps"_a, "gravity"_a, "torque_limits"_a,
       "feedforward"_a, "neck"_a, "eye"_a, "switch"_a, "rule"_a, "roll"_a,
       "The closed loop over N ticks; returns (recording dict, events list, timing dict [s]).");
+
+  m.def(
+      "run_torso",
+      [](const HeadModel& model, const InN3& targets, const InVec5& q0, const InVec5& qd0, double rate, int substeps,
+         bool gravity, bool torque_limits, bool feedforward, const InVec3& neck, const InVec3& eye, int switching,
+         int rule, double roll, const InN3& torso_q, const InN3& torso_v, const InN3& torso_a, bool compensate,
+         bool base_dynamics, int level) {
+        if (level != 0 && level != 1) throw std::invalid_argument("level must be 0 (torso) or 1 (gravity)");
+        const size_t rows = torso_q.shape(0);
+        if (torso_v.shape(0) != rows || torso_a.shape(0) != rows)
+          throw std::invalid_argument("torso_q, torso_v and torso_a must have the same number of rows");
+        gazectl::sim::TorsoTrack tr{torso_q.data(), torso_v.data(), torso_a.data(), static_cast<long>(rows)};
+        gazectl::sim::TorsoOptions o;
+        o.compensate = compensate;
+        o.base_dynamics = base_dynamics;
+        o.level = static_cast<gazectl::sim::Level>(level);
+        return run_impl(model, targets, q0, qd0, rate, substeps, gravity, torque_limits, feedforward, neck, eye,
+                        switching, rule, roll, &tr, o);
+      },
+      "model"_a, "targets"_a, "q0"_a, "qd0"_a, "rate"_a, "substeps"_a, "gravity"_a, "torque_limits"_a,
+      "feedforward"_a, "neck"_a, "eye"_a, "switch"_a, "rule"_a, "roll"_a, "torso_q"_a, "torso_v"_a, "torso_a"_a,
+      "compensate"_a, "base_dynamics"_a, "level"_a,
+      "The closed loop on a moving torso (targets in the world); torso rows every half substep.");
+
+  m.def(
+      "torso_base_pose",
+      [](const InVec3& theta) {
+        gazectl::sim::TorsoVector t;
+        for (int i = 0; i < 3; ++i) t[i] = theta(i);
+        return mat4_out(gazectl::sim::TorsoChain().world_base(t));
+      },
+      "theta"_a, "T_world_base(theta) = A(theta) A(0)^-1 (4, 4) for torso angles [rad] (pitch, roll, yaw).");
+
+  m.def(
+      "torso_terms",
+      [](const HeadModel& model, const InVec3& tq, const InVec3& tv, const InVec3& ta, const InVec5& q,
+         const InVec5& qd, bool gravity) {
+        gazectl::sim::TorsoPlant plant(model, gravity, true);
+        JointMatrix M;
+        JointVector b;
+        plant.terms(vec5(q), vec5(qd), torso_state(tq, tv, ta), &M, &b);
+        return nb::make_tuple(mat5_out(M), vec5_out(b));
+      },
+      "model"_a, "torso_q"_a, "torso_v"_a, "torso_a"_a, "q"_a, "qd"_a, "gravity"_a = true,
+      "(M_hh (5, 5), b_h + M_ht a_t (5,)) of the 8-DOF plant with the torso prescribed.");
+
+  m.def(
+      "torso_forward",
+      [](const HeadModel& model, const InVec3& tq, const InVec3& tv, const InVec3& ta, const InVec5& q,
+         const InVec5& qd, const InVec5& tau, bool gravity) {
+        gazectl::sim::TorsoPlant plant(model, gravity, true);
+        return vec5_out(plant.forward(vec5(q), vec5(qd), torso_state(tq, tv, ta), vec5(tau)));
+      },
+      "model"_a, "torso_q"_a, "torso_v"_a, "torso_a"_a, "q"_a, "qd"_a, "tau"_a, "gravity"_a = true,
+      "The head's accelerations [rad/s^2] on the prescribed torso.");
 
   // Debug/test access to the C++ Pinocchio model.
   m.def(

@@ -9,6 +9,34 @@ in the plant as inelastic stops (see ``src/sim/plant.hpp``).
 
 Units: metres, radians, seconds, newton-metres; every point in the model's base frame.
 
+A moving base (``SimConfig.torso``, a :class:`gazectl.torso.TorsoMotion`): iCub's torso pitch,
+roll and yaw (iKin's links 0-2) follow a prescribed trajectory the controller does not command.
+Then the targets and every recorded point are in the WORLD (iCub's root frame; the base frame of
+the head model is the world at zero torso, so a fixed-base run reads the same), and
+
+* the plant (``src/sim/torso.hpp``) is the 8-DOF Pinocchio model (massless torso links in front
+  of the head) with the torso's q, v, a prescribed at every RK4 stage; the head's accelerations
+  solve M_hh a_h = tau_h - b_h - M_ht a_t: the inertial effects of the moving base;
+* each tick the controller measures the torso (angles, velocities, accelerations: what the
+  encoders and an IMU give, exact here). With ``compensate`` the target goes into the measured
+  base frame, p_base = T_world_base(theta)^-1 p_world with T_world_base = A(theta) A(0)^-1
+  (A: root -> neck base through H0 and the torso DH rows), so the eyes and the neck reject the
+  motion like a VOR (with ``ControllerConfig.feedforward`` the law also gets the rate of the
+  moving q_des). Without it the IK ignores the base motion (the target as if the torso were at
+  zero, the model's up);
+* ``base_dynamics``: the law's M and b are the head block and b_h + M_ht a_t at the measured
+  torso, so the law cancels the base's inertial effects too; off: the fixed-base M, b of the head
+  alone (as without a torso). ``compensate=False`` with ``base_dynamics=True`` isolates the IK's
+  share; the benchmark's "off" switches both off;
+* ``level``: what the "no side tilt" rule levels the eye baseline against. ``"gravity"``
+  (default): the world's horizontal (NeckOptions.up = the world vertical in the measured base
+  frame): the neck's roll counters the torso's roll and pitch so the camera's horizon stays level,
+  which is what a camera stabiliser wants (and what the VOR's counter-roll does, partly, in
+  humans). ``"torso"``: the torso's horizontal (NeckOptions.up = 0: the model's up): the head
+  keeps the torso's side tilt, the neck roll stays near zero (less neck motion; the image rolls
+  with the torso). Both give the same gaze direction error up to the IK's redundancy (the eyes
+  point at the target either way); ``SimResult.side_tilt_world`` shows the difference.
+
 Example::
 
     import numpy as np, gazectl
@@ -34,6 +62,7 @@ import numpy as np
 
 from . import _core
 from .model import JOINT_NAMES, HeadModel, NeckRule, Status
+from .torso import TorsoMotion
 
 __all__ = [
     "ControllerConfig",
@@ -45,7 +74,11 @@ __all__ = [
     "DEFAULT_NECK_EPS",
     "DEFAULT_EYE_EPS",
     "MAX_TICKS",
+    "LEVELS",
 ]
+
+#: What "no side tilt" levels against on a moving base, by name -> code of the C++ loop.
+LEVELS: Dict[str, int] = {"torso": 0, "gravity": 1}
 
 #: Boundary-layer half-widths of the default/paper profile [rad/s] (justified in control.hpp).
 DEFAULT_NECK_EPS: float = _core.DEFAULT_NECK_EPS
@@ -212,6 +245,14 @@ class SimConfig:
         qd0: initial joint velocities [rad/s], (5,).
         gravity: gravity (-9.81 m/s^2 along the model's up) in the plant and the controller.
         torque_limits: saturate the torques at the model's effort limits.
+        torso: a prescribed torso motion (:class:`gazectl.torso.TorsoMotion`), iCub's torso
+            kinematics (iKin v2); None (default): a fixed base, exactly the simulator without it.
+            With a torso, targets are in the world (iCub's root) frame.
+        level: ``"gravity"`` (default) or ``"torso"``: what "no side tilt" levels against on a
+            moving base (see the module's docstring).
+        compensate: the IK uses the measured base pose (True, default) or ignores the base motion.
+        base_dynamics: the law's M, b include the measured base motion (True, default) or are the
+            fixed-base terms.
     """
 
     duration: float
@@ -221,6 +262,10 @@ class SimConfig:
     qd0: np.ndarray = field(default_factory=lambda: np.zeros(5))
     gravity: bool = True
     torque_limits: bool = True
+    torso: Optional[TorsoMotion] = None
+    level: str = "gravity"
+    compensate: bool = True
+    base_dynamics: bool = True
 
     def __eq__(self, other: object) -> bool:  # the arrays compared by value
         if not isinstance(other, SimConfig):
@@ -228,6 +273,8 @@ class SimConfig:
         return all(
             np.array_equal(np.asarray(getattr(self, f)), np.asarray(getattr(other, f)))
             for f in ("duration", "rate", "substeps", "q0", "qd0", "gravity", "torque_limits")
+        ) and (self.torso == other.torso) and all(
+            getattr(self, f) == getattr(other, f) for f in ("level", "compensate", "base_dynamics")
         )
 
     @property
@@ -272,6 +319,20 @@ class SimConfig:
                 )
         _bool("gravity", self.gravity)
         _bool("torque_limits", self.torque_limits)
+        if self.torso is not None:
+            if not isinstance(self.torso, TorsoMotion):
+                raise ValueError(f"torso must be a gazectl.torso.TorsoMotion or None, got {type(self.torso).__name__}")
+            self.torso.validate()
+        if not isinstance(self.level, str) or self.level not in LEVELS:
+            raise ValueError(f"level must be one of {', '.join(repr(k) for k in LEVELS)}, got {self.level!r}")
+        _bool("compensate", self.compensate)
+        _bool("base_dynamics", self.base_dynamics)
+
+    def torso_times(self) -> np.ndarray:
+        """The times the plant needs the torso at: every half RK4 substep, j / (2 substeps rate),
+        j = 0 .. 2 substeps (N - 1) [s]."""
+        m = 2 * int(self.substeps)
+        return np.arange(m * (self.n_ticks - 1) + 1, dtype=np.float64) / (m * float(self.rate))
 
 
 _ARRAY_FIELDS = (
@@ -317,6 +378,11 @@ class SimResult:
         timing: seconds inside C++ (steady_clock): ``ik``, ``dynamics`` (M and bias for the law),
             ``integration`` (the plant's RK4), ``other`` (law, feedforward, FK, recording, setup),
             ``total``.
+        torso: the torso angles (pitch, roll, yaw) [rad], (N, 3), on a moving base; None on a
+            fixed one. On a moving base target, gaze_point, gaze_error and face_error are in the
+            world (the camera's view of the world target).
+        side_tilt_world: the eye baseline's angle out of the world's horizontal [rad], (N,), on a
+            moving base (the image's roll); None on a fixed one.
     """
 
     t: np.ndarray
@@ -338,6 +404,8 @@ class SimResult:
     config: SimConfig
     wall_time: float
     timing: Dict[str, float]
+    torso: Optional[np.ndarray] = None
+    side_tilt_world: Optional[np.ndarray] = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -394,6 +462,7 @@ class SimResult:
         cfg = asdict(self.config)
         cfg["q0"] = [float(x) for x in np.asarray(self.config.q0, dtype=float)]
         cfg["qd0"] = [float(x) for x in np.asarray(self.config.qd0, dtype=float)]
+        cfg["torso"] = None if self.config.torso is None else self.config.torso.to_dict()
         d: Dict[str, Any] = {
             "model_name": self.model_name,
             "controller": asdict(self.controller),
@@ -494,7 +563,7 @@ def simulate(
     _warn_sampling(controller, float(config.rate))
     targets = _targets(target, config)
     neck, eye, sw = controller._law_args()
-    rec, events, timing = _sim.run(
+    args = (
         model._core,
         targets,
         _vec5("q0", config.q0),
@@ -510,8 +579,24 @@ def simulate(
         controller._rule_code(),
         float(controller.roll),
     )
+    if config.torso is None:
+        rec, events, timing = _sim.run(*args)
+    else:
+        tq, tv, ta = config.torso.evaluate(config.torso_times())
+        config.torso.check_limits(tq)
+        rec, events, timing = _sim.run_torso(
+            *args,
+            np.ascontiguousarray(tq),
+            np.ascontiguousarray(tv),
+            np.ascontiguousarray(ta),
+            bool(config.compensate),
+            bool(config.base_dynamics),
+            LEVELS[config.level],
+        )
     return SimResult(
         **{k: rec[k] for k in _ARRAY_FIELDS},
+        torso=rec.get("torso"),
+        side_tilt_world=rec.get("side_tilt_world"),
         events=list(events),
         model_name=model.name,
         controller=copy.deepcopy(controller),  # what ran, whatever the caller changes later

@@ -11,6 +11,19 @@
 //   5. the row of tick k is recorded (the state at t_k and what the controller did with it);
 //   6. the torque is held over [t_k, t_k+1) while the plant is integrated (sim::Plant).
 // Timing: steady_clock around each part, summed over the run ("where the time goes").
+//
+// A moving base (`torso` given, see sim/torso.hpp): the targets are in the WORLD (iCub's root);
+// the plant is sim::TorsoPlant with the torso prescribed. Per tick the controller measures the
+// torso angles (encoders; the base pose an IMU plus the encoders give) and, with
+// TorsoOptions.compensate, moves the target into the measured base frame,
+// p_base = T_world_base(theta)^-1 p_world, and levels "no side tilt" against the world vertical in
+// the base frame (Level::Gravity: NeckOptions.up = R_world_base^T up) or the torso's (Level::Torso:
+// NeckOptions.up = 0, the model's up); without it the IK takes p_world as if the base were at zero.
+// With TorsoOptions.base_dynamics the law's M and b are the head block and b_h + M_ht a_t at the
+// measured torso (q_t, v_t, a_t): the law cancels the base's inertial effects; without it, the
+// fixed-base M, b of the head alone. The recorded target, gaze point, gaze and face errors are in
+// the world (the camera's view); `torso_q` the torso angles, `side_tilt_world` the eye baseline's
+// angle out of the world's horizontal. With torso == nullptr the loop is exactly the one above.
 #pragma once
 
 #include <chrono>
@@ -18,12 +31,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "gazectl/control.hpp"
 #include "gazectl/gaze_ik.hpp"
 #include "sim/plant.hpp"
+#include "sim/torso.hpp"
 
 namespace gazectl::sim {
 
@@ -87,6 +102,8 @@ struct Recording {
   std::uint8_t* ik_status;
   std::uint8_t* tau_saturated;
   std::uint8_t* at_limit;
+  double* torso_q = nullptr;          // (N, 3) torso angles [rad] (moving base only)
+  double* side_tilt_world = nullptr;  // (N) eye baseline vs the world horizontal [rad] (moving base only)
 };
 
 namespace detail {
@@ -110,13 +127,22 @@ inline bool ik_usable(Status s) noexcept {
 // Runs the loop over N ticks (targets: (N, 3), row-major). Validates first (throws
 // std::invalid_argument); the loop itself never throws apart from std::bad_alloc on an event.
 inline void run(const HeadModel& m, const LoopConfig& c, const double* targets, long N, const Recording& rec,
-                std::vector<Event>* events, Timing* timing) {
+                std::vector<Event>* events, Timing* timing, const TorsoTrack* torso = nullptr,
+                const TorsoOptions& topt = TorsoOptions()) {
   validate(m, c);
+  if (torso && torso->rows != 2L * c.substeps * (N - 1) + 1)
+    throw std::invalid_argument("torso track must have 2 * substeps * (N - 1) + 1 rows, got " +
+                                std::to_string(torso->rows));
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   clock::duration d_ik{}, d_dyn{}, d_int{};
 
   Plant plant(m, c.gravity, /*joint_limits=*/true);
+  std::unique_ptr<TorsoPlant> tplant;
+  TorsoChain chain;
+  if (torso) tplant = std::make_unique<TorsoPlant>(m, c.gravity, /*joint_limits=*/true);
+  const long stride = 2L * c.substeps;  // torso rows per tick
+  const Vec3 world_up = m.up;           // the world vertical (the base's at zero torso)
   const double dt = 1.0 / c.rate;
   const double h = dt / c.substeps;
   const JointVector effort = c.torque_limits ? effort_limits(m) : no_effort_limit();
@@ -142,6 +168,12 @@ inline void run(const HeadModel& m, const LoopConfig& c, const double* targets, 
   long k = 0;
   for (; k < N; ++k) {
     const auto t0 = clock::now();
+    TorsoState ts;  // the torso at t_k (measured = true)
+    Transform T_wb = Transform::identity();
+    if (torso) {
+      ts = torso->at(stride * k);
+      T_wb = chain.world_base(ts.q);
+    }
     const double* p = targets + 3 * k;
     const Vec3 raw(p[0], p[1], p[2]);
     if (gazectl::detail::finite3(raw)) {
@@ -165,7 +197,14 @@ inline void run(const HeadModel& m, const LoopConfig& c, const double* targets, 
     const NeckVector neck = q.head<kNeckJoints>();
     Status status = Status::InvalidInput;
     if (have_target) {
-      const GazeResult r = solve(m, target, &neck, c.neck);
+      GazeResult r;
+      if (torso && topt.compensate) {
+        NeckOptions opt = c.neck;
+        opt.up = topt.level == Level::Gravity ? Vec3(T_wb.R.transpose() * world_up) : Vec3::Zero();
+        r = solve(m, T_wb.inverse().apply(target), &neck, opt);
+      } else {
+        r = solve(m, target, &neck, c.neck);
+      }
       status = r.status;
       if (detail::ik_usable(status)) {
         q_des = r.q;
@@ -188,16 +227,29 @@ inline void run(const HeadModel& m, const LoopConfig& c, const double* targets, 
     ReferenceDerivatives ref;
     if (c.feedforward) ref = diff.update(q_des, dt, max_step);
     const auto t2 = clock::now();
-    plant.terms(q, qd, &M, &bias);
+    const bool reuse = !torso || topt.base_dynamics;  // the law's terms are the plant's at this state
+    if (torso && topt.base_dynamics)
+      tplant->terms(q, qd, ts, &M, &bias);
+    else
+      plant.terms(q, qd, &M, &bias);
     const auto t3 = clock::now();
     const SmcOutput u = c.feedforward ? smc_law(c.law, q, qd, q_des, M, bias, effort, &ref.qd, &ref.qdd)
                                       : smc_law(c.law, q, qd, q_des, M, bias, effort);
 
     // 5. Record row k.
-    const Frames f = fk(m, q);
+    Frames f = fk(m, q);
+    if (torso) {  // into the world
+      f.eye = T_wb * f.eye;
+      f.head_center = T_wb * f.head_center;
+    }
     const Vec3 eye = f.eye.p, gaze = f.eye.R.col(2);
     const Vec3 to_target = target - eye;
     const Vec3 to_target_face = target - f.head_center.p;
+    if (torso) {
+      for (int i = 0; i < 3; ++i) rec.torso_q[3 * k + i] = ts.q[i];
+      const double s = f.head_center.R.col(0).dot(world_up);
+      rec.side_tilt_world[k] = std::asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+    }
     rec.t[k] = k / c.rate;  // t_k = k / rate exactly as SimConfig.times()
     for (int i = 0; i < 3; ++i) rec.target[3 * k + i] = target[i];
     for (int i = 0; i < kJoints; ++i) {
@@ -218,7 +270,18 @@ inline void run(const HeadModel& m, const LoopConfig& c, const double* targets, 
     const auto t4 = clock::now();
 
     // 6. Zero-order hold over [t_k, t_k+1).
-    if (k + 1 < N) plant.step(&q, &qd, u.tau, h, c.substeps, &M, &bias);
+    if (k + 1 < N) {
+      if (torso) {
+        for (int n = 0; n < c.substeps; ++n) {
+          const long j = stride * k + 2L * n;
+          const bool first = n == 0 && reuse;
+          tplant->substep(&q, &qd, u.tau, h, torso->at(j), torso->at(j + 1), torso->at(j + 2), first ? &M : nullptr,
+                          first ? &bias : nullptr);
+        }
+      } else {
+        plant.step(&q, &qd, u.tau, h, c.substeps, &M, &bias);
+      }
+    }
     const auto t5 = clock::now();
     d_ik += t1 - t0;
     d_dyn += t3 - t2;
@@ -238,6 +301,11 @@ inline void run(const HeadModel& m, const LoopConfig& c, const double* targets, 
     for (int i = 0; i < kJoints; ++i)
       rec.q[5 * k + i] = rec.qd[5 * k + i] = rec.q_des[5 * k + i] = rec.tau[5 * k + i] = rec.S[5 * k + i] = nan;
     rec.gaze_error[k] = rec.face_error[k] = nan;
+    if (torso) {
+      const TorsoState ts = torso->at(stride * k);
+      for (int i = 0; i < 3; ++i) rec.torso_q[3 * k + i] = ts.q[i];
+      rec.side_tilt_world[k] = nan;
+    }
     rec.ik_status[k] = static_cast<std::uint8_t>(Status::InvalidInput);
     rec.tau_saturated[k] = rec.at_limit[k] = 0;
   }
