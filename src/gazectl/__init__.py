@@ -24,6 +24,7 @@ from .model import (
 )
 
 from .stereo import STEREO_JOINT_NAMES, StereoHead, icub_stereo
+from .controller import GazeController, Intrinsics
 
 __version__ = "0.1.0"
 
@@ -47,5 +48,7 @@ __all__ = [
     "STEREO_JOINT_NAMES",
     "StereoHead",
     "icub_stereo",
+    "GazeController",
+    "Intrinsics",
     "__version__",
 ]
