@@ -5,7 +5,11 @@
 // gazectl::solve reports Status::Ok. Timed with std::chrono::steady_clock:
 //   * "single": every call timed on its own (includes the clock's own overhead, reported too);
 //   * "block64": blocks of 64 consecutive calls timed together, divided by 64.
-// Functions: solve (the full gaze IK), fk (all frames), neck_ik, eye_ik (from the Neck_IK neck).
+// Functions: solve (the full gaze IK), fk (all frames), neck_ik, eye_ik (from the Neck_IK neck);
+// for attributing the time: neck_ik_1pass (NeckOptions::passes = 1, the paper's one construction
+// pass: the difference to neck_ik is the extra passes) and libm_atan2_sincos (one std::atan2 and one
+// std::sin/std::cos pair of the same angle, the library calls a solve needs five of each of, by
+// honesty: every returned angle is an atan2, every residual starts from the returned angles' sincos).
 // Each distribution pools `repeats` passes over the targets, after one warm-up pass; p50/p99 use
 // linear interpolation between order statistics (numpy's default).
 //
@@ -227,6 +231,19 @@ int main(int argc, char** argv) {
     keep(s);
   });
 
+  gazectl::NeckOptions one_pass;
+  one_pass.passes = 1;
+  const std::string neck1_json = measure(n, repeats, [&](int i) {
+    const gazectl::NeckSolution s = gazectl::neck_ik(m, targets[i], one_pass);
+    keep(s);
+  });
+  const std::string libm_json = measure(n, repeats, [&](int i) {
+    const double a = std::atan2(targets[i].y(), -targets[i].x());
+    const double c = std::cos(a), s = std::sin(a);
+    keep(c);
+    keep(s);
+  });
+
   std::ostringstream o;
   o.precision(6);
   o << "{\n";
@@ -260,7 +277,9 @@ int main(int argc, char** argv) {
   o << "  \"solve\": " << solve_json << ",\n";
   o << "  \"fk\": " << fk_json << ",\n";
   o << "  \"neck_ik\": " << neck_json << ",\n";
-  o << "  \"eye_ik\": " << eye_json << "\n";
+  o << "  \"eye_ik\": " << eye_json << ",\n";
+  o << "  \"neck_ik_1pass\": " << neck1_json << ",\n";
+  o << "  \"libm_atan2_sincos\": " << libm_json << "\n";
   o << "}\n";
   if (out.empty()) {
     std::cout << o.str();

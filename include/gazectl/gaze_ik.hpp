@@ -147,16 +147,45 @@ inline double limit_violation(double x, double lo, double hi) noexcept {
   return x < lo ? lo - x : (x > hi ? x - hi : 0.0);
 }
 
+// atan2(y, x) for the residual errors (near 0 when a solve is exact) and the Neck_IK step size,
+// never for a returned angle. For |y| <= x / 8 the odd Taylor series of atan(y / x) through z^17 is
+// exact to rounding (the first dropped term, z^19 / 19, is below 2^-57 relative); about 25
+// instructions instead of ~140 for glibc's atan2. Everything else goes to std::atan2.
+inline double atan2_small(double y, double x) noexcept {
+  if (x > 0.0 && std::abs(y) <= 0.125 * x) {
+    const double z = y / x, z2 = z * z;
+    double p = 1.0 / 17;
+    p = 1.0 / 15 - z2 * p;
+    p = 1.0 / 13 - z2 * p;
+    p = 1.0 / 11 - z2 * p;
+    p = 1.0 / 9 - z2 * p;
+    p = 1.0 / 7 - z2 * p;
+    p = 1.0 / 5 - z2 * p;
+    p = 1.0 / 3 - z2 * p;
+    return z - z * z2 * p;
+  }
+  return std::atan2(y, x);
+}
+
+// angle_between (types.hpp) with the small-angle fast path above.
+inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
+  return atan2_small(a.cross(b).norm(), a.dot(b));
+}
+
+// asin(s), |s| <= 1, as atan2(s, sqrt(1 - s^2)) with the fast path: the side tilt is a residual.
+inline double asin_small(double s) noexcept { return atan2_small(s, std::sqrt((1.0 - s) * (1.0 + s))); }
+
 // Yaw that turns the face toward `target` given the pitch and roll (as cos, sin): eqs. 25-27.
 inline double face_yaw(const HeadModel& m, const Vec3& target, double c1, double s1, double c2, double s2) noexcept {
   const IkGeometry& g = m.ik;
-  const Vec3 O = g.c1 + rotate(g.w1, c1, s1, g.O0 - g.c1);
-  const Vec3 a3 = rotate(g.w1, c1, s1, rotate(g.w2, c2, s2, g.w3));
-  // The target seen from P, taken back to the zero pose, where the yaw axis is w3.
-  const Vec3 v = rotate(g.w2, c2, -s2, rotate(g.w1, c1, -s1, target - (O + g.h * a3)));
-  double c, s;
-  sp1(g.w3, g.face0, v, &c, &s);
-  return std::atan2(s, c);
+  const Vec3 O = g.Oa + c1 * g.Ob + s1 * g.Oc;
+  // The target seen from O, taken back to the zero pose, where the yaw axis is w3. (The paper takes
+  // it from P = O + h a3; a3 maps to w3 here, which the projection normal to w3 below removes.)
+  const Vec3 v = rotate(g.w2, c2, -s2, rotate(g.w1, c1, -s1, target - O));
+  // Subproblem 1 about w3 taking face0 to v: cos/sin components against the projected face0.
+  const double x = g.face_p.dot(v), y = g.face_q.dot(v);
+  if (x * x + y * y == 0.0) return 0.0;  // undefined: no yaw (sp1's guard)
+  return std::atan2(y, x);
 }
 
 // One closed-form pass of the virtual-point construction (eqs. 20-21, Algorithm 1) with the
@@ -170,40 +199,56 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
   const Vec3 w = target - (g.Oa + *c1 * g.Ob + *s1 * g.Oc);  // from O, placed by the pitch
   const double L2 = w.squaredNorm();
   if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18) return false;
-  const double inv_L = 1.0 / std::sqrt(L2);
-  const Vec3 wh = w * inv_L;
-  // "Up" within the vertical plane through O and the target; the face has no side tilt there.
-  Vec3 mv = up - up.dot(wh) * wh;
-  double mn2 = mv.squaredNorm();
-  if (mn2 < 1e-18) {  // target straight above or below O: keep the yaw axis's previous lean
-    mv = *a3_io - a3_io->dot(wh) * wh;
-    mn2 = mv.squaredNorm();
-    if (mn2 < 1e-24) {
-      mv = g.face0 - g.face0.dot(wh) * wh;
-      mn2 = mv.squaredNorm();
-    }
-    mv /= std::sqrt(mn2);
-  } else {
-    mv *= g.upright / std::sqrt(mn2);
-  }
   const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
-  const Vec3 a3 = (h * wh + rd * mv) * inv_L;  // yaw axis, perpendicular to the face (eq. 21)
+  // "Up" within the vertical plane through O and the target; the face has no side tilt there:
+  // mv = up - (up . w) w / L2, taken here as L2 * mv so that no square root is needed before it.
+  // Each pass is a chain of square roots and divisions (it is latency-bound); the |w| and |mv|
+  // normalisations below are independent, so they overlap instead of following one another.
+  const double uw = up.dot(w);
+  Vec3 mv = L2 * up - uw * w;
+  const double mn2 = mv.squaredNorm();  // L2^2 sin^2(angle of w from up)
+  Vec3 a3;
+  // The fast form needs L2 * mn2 ~ L2^3 finite: any target closer than 1e50 m.
+  if (L2 < 1e100 && mn2 >= 1e-18 * L2 * L2) {
+    // a3 = (h wh + rd mv / |mv|) / L: the yaw axis, perpendicular to the face (eq. 21).
+    a3 = (h / L2) * w + (g.upright * rd / std::sqrt(L2 * mn2)) * mv;
+  } else {  // the same with unit vectors (no overflow), and the vertical case
+    const Vec3 wh = w / std::sqrt(L2);
+    mv = up - up.dot(wh) * wh;
+    double n2 = mv.squaredNorm();
+    double sign = g.upright;
+    if (n2 < 1e-18) {  // target straight above or below O: keep the yaw axis's previous lean
+      mv = *a3_io - a3_io->dot(wh) * wh;
+      n2 = mv.squaredNorm();
+      if (n2 < 1e-24) {
+        mv = g.face0 - g.face0.dot(wh) * wh;
+        n2 = mv.squaredNorm();
+      }
+      sign = 1.0;
+    }
+    a3 = (h * wh + (sign * rd / std::sqrt(n2)) * mv) / std::sqrt(L2);
+  }
   *a3_io = a3;
   // Pitch-roll decomposition of a3 (subproblem 2, upright branch): mid = exp(w2 q2) w3.
-  const double d1 = g.w1.dot(a3);
-  const double alpha = (g.w12 * g.w23 - d1) / g.sp2_den;
-  const double beta = (g.w12 * d1 - g.w23) / g.sp2_den;
-  const double g2 = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * g.w12) / g.n12_sq;
-  const Vec3 c = alpha * g.w1 + beta * g.w2 + (g.sp2_sign * std::sqrt(g2 > 0.0 ? g2 : 0.0)) * g.n12;
-  *mid = c;
-  // Pitch: the rotation about w1 taking mid to a3.
-  const Vec3 cp = c - g.w1.dot(c) * g.w1;
-  const Vec3 ap = a3 - d1 * g.w1;
-  const double x = cp.dot(ap), y = g.w1.dot(cp.cross(ap));
-  const double r = std::sqrt(x * x + y * y);
-  if (r > 1e-300) {
-    *c1 = x / r;
-    *s1 = y / r;
+  const double d1 = g.w1.dot(a3), d2 = g.w2.dot(a3), d3 = g.n12.dot(a3);
+  const double alpha = (g.w12 * g.w23 - d1) * g.sp2_inv_den;
+  const double beta = (g.w12 * d1 - g.w23) * g.sp2_inv_den;
+  const double g2p = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * g.w12) * g.inv_n12_sq;
+  const double g2 = g2p > 0.0 ? g2p : 0.0;
+  const double gamma = g.sp2_sign * std::sqrt(g2);
+  *mid = alpha * g.w1 + beta * g.w2 + gamma * g.n12;
+  // Pitch: the rotation about w1 taking mid to a3, i.e. x = mid_p . a3_p, y = w1 . (mid_p x a3_p)
+  // with _p the projections normal to w1. Expanded in the (w1, w2, n12) basis of mid (n12 = w1 x w2,
+  // w1 x n12 = w12 w1 - w2) both reduce to the dot products above.
+  const double e = d2 - g.w12 * d1;
+  const double x = beta * e + gamma * d3, y = beta * d3 - gamma * e;
+  // |(x, y)|^2 by Lagrange's identity, (beta^2 + gamma^2) (e^2 + d3^2): available before gamma's
+  // square root, so the normalisation overlaps it instead of following it.
+  const double r2 = (beta * beta + g2) * (e * e + d3 * d3);
+  if (r2 > 0.0) {
+    const double inv_r = 1.0 / std::sqrt(r2);
+    *c1 = x * inv_r;
+    *s1 = y * inv_r;
   }
   return true;
 }
@@ -247,19 +292,24 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
       double step = 0.0;
       bool secant = false;
       if (k > 0 && prev_step != 0.0) {
-        const double slope = (G - prev_G) / prev_step;
+        const double dG = G - prev_G;
+        const double slope = dG / prev_step;
         if (slope < -0.1 && slope > -1.9) {
-          step = -G / slope;
+          step = -G * prev_step / dG;  // -G / slope, not waiting for the slope's division
           secant = true;
         }
       }
       if (!secant) {  // plain step: phi <- F
-        step = std::atan2(G, c1 * cphi + s1 * sphi);
+        step = atan2_small(G, c1 * cphi + s1 * sphi);  // an intermediate: the fast path is fine
         cphi = c1;
         sphi = s1;
       } else {
         const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
-        const double cn = cphi * cs - sphi * sn, snn = sphi * cs + cphi * sn, r = 1.0 / std::sqrt(cn * cn + snn * snn);
+        const double cn = cphi * cs - sphi * sn, snn = sphi * cs + cphi * sn, n2 = cn * cn + snn * snn;
+        // |n2 - 1| < step^4 / 12, so for |step| < 1e-2 one Newton step for 1/sqrt(n2), 1.5 - n2 / 2
+        // (error 3/8 (n2 - 1)^2 < 3e-19), equals 1/sqrt(n2) to rounding, without a square root and a
+        // division on the loop's critical path.
+        const double r = std::abs(step) < 1e-2 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
         cphi = cn * r;
         sphi = snn * r;
       }
@@ -317,23 +367,24 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
 
 namespace detail {
 
-// Eye_IK from the neck-yaw link frame: eqs. 12-19 in the virtual gaze frame (eye joints at zero).
-inline EyeSolution eye_ik_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw) noexcept {
+// Eye_IK from the target in the neck-yaw link frame, t_yaw = T_yaw^-1 target: eqs. 12-19 in the
+// virtual gaze frame (eye joints at zero), with the eye constants already in the yaw link frame
+// (IkGeometry::*_yaw), so no frame product is needed.
+inline EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw) noexcept {
   EyeSolution out;
   const IkGeometry& g = m.ik;
   const Joint& jt = m.joints[kEyeTilt];
   const Joint& jp = m.joints[kEyePan];
   out.q << clamp(0.0, jt.lower, jt.upper), clamp(0.0, jp.lower, jp.upper);
-  const Transform T_tilt = T_yaw * jt.placement;
-  const Vec3 d = target - T_tilt.apply(g.eye_center);
+  const Vec3 d = t_yaw - g.eye_center_yaw;
   const double n = d.norm();
   if (!(n >= 1e-9)) {
     out.status = n >= 0.0 ? Status::TargetTooClose : Status::InvalidInput;
     out.gaze_error = kUndefinedError;
     return out;
   }
-  const Vec3 v = T_tilt.R.transpose() * d / n;
-  const double su = g.sigma * v.dot(g.eu), vf = v.dot(g.ef), vw = v.dot(g.ew);
+  const Vec3 v = d / n;
+  const double su = g.sigma * v.dot(g.eu_yaw), vf = v.dot(g.ef_yaw), vw = v.dot(g.ew_yaw);
   // gaze(tilt, pan) = cos(pan) (cos(tilt) ef - sigma sin(tilt) ew) + sigma sin(pan) eu
   double tilt = std::atan2(-g.sigma * vw, vf);
   double pan = std::atan2(su, std::sqrt(vf * vf + vw * vw));
@@ -349,21 +400,38 @@ inline EyeSolution eye_ik_from_frame(const HeadModel& m, const Vec3& target, con
     out.status = Status::GazeUnreachable;
   }
   out.q << tilt, pan;
-  // Residual from the returned angles.
+  // Residual from the returned angles: the optical axis by FK (cos/sin of tilt and pan).
   const double cp = std::cos(pan), sp = std::sin(pan), ct = std::cos(tilt), st = std::sin(tilt);
-  const Vec3 gaze = cp * (ct * g.ef - g.sigma * st * g.ew) + g.sigma * sp * g.eu;
-  out.gaze_error = angle_between(gaze, v);
+  const Vec3 gaze = cp * (ct * g.ef_yaw - g.sigma * st * g.ew_yaw) + g.sigma * sp * g.eu_yaw;
+  out.gaze_error = angle_between_small(gaze, v);
   return out;
+}
+
+// The target in the neck-yaw link frame T_yaw: R^T (target - p).
+inline Vec3 to_yaw_frame(const Transform& T_yaw, const Vec3& target) noexcept {
+  return T_yaw.R.transpose() * (target - T_yaw.p);
+}
+
+// Eye_IK from the neck-yaw link frame (the base-frame form of eye_ik_local).
+inline EyeSolution eye_ik_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw) noexcept {
+  return eye_ik_local(m, to_yaw_frame(T_yaw, target));
+}
+
+// Face error and side tilt [rad] of the neck-yaw link frame T_yaw, with the target already in that
+// frame (t_yaw); angles are frame-independent, so the face axes need not be taken to the base.
+inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Transform& T_yaw, const Vec3& up,
+                              double* face_error, double* side_tilt) noexcept {
+  const Transform& H = m.T_yaw_head_center;
+  const Vec3 d = t_yaw - H.p;
+  *face_error = d.norm() > 1e-12 ? angle_between_small(H.R.col(2), d) : kUndefinedError;
+  const double s = (T_yaw.R * H.R.col(0)).dot(up);
+  *side_tilt = asin_small(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
 }
 
 // Face error and side tilt [rad] of the neck-yaw link frame T_yaw.
 inline void face_errors_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw, const Vec3& up,
                                    double* face_error, double* side_tilt) noexcept {
-  const Transform hc = T_yaw * m.T_yaw_head_center;
-  const Vec3 d = target - hc.p;
-  *face_error = d.norm() > 1e-12 ? angle_between(hc.R.col(2), d) : kUndefinedError;
-  const double s = hc.R.col(0).dot(up);
-  *side_tilt = std::asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+  face_errors_local(m, to_yaw_frame(T_yaw, target), T_yaw, up, face_error, side_tilt);
 }
 
 }  // namespace detail
@@ -412,8 +480,9 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
   const bool too_close = ns.status == Status::TargetTooClose;
   // The neck the eyes sit on: measured, or the Neck_IK result (held at its clamped zero if too close).
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
-  const Transform T_eye_neck = neck_frame(m, neck_for_eye);
-  if (too_close || (target - T_eye_neck.apply(m.ik.P_yaw)).norm() < m.head_radius) {
+  const Transform T_eye_neck = neck_frame(m, neck_for_eye);  // FK of the returned (or measured) neck
+  const Vec3 t_yaw = detail::to_yaw_frame(T_eye_neck, target);  // shared by the head check, Eye_IK, face errors
+  if (too_close || (t_yaw - m.ik.P_yaw).norm() < m.head_radius) {
     // The head would have to contain the target: hold the measured neck (or the zero pose, clamped
     // to the limits, when none is given), eyes centred.
     if (measured_neck)
@@ -425,7 +494,7 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
     r.gaze_error = d.norm() > 1e-12 ? angle_between(f.eye.R.col(2), d) : kUndefinedError;
     return r;
   }
-  const EyeSolution es = detail::eye_ik_from_frame(m, target, T_eye_neck);
+  const EyeSolution es = detail::eye_ik_local(m, t_yaw);
   r.q.head<3>() = ns.q;
   r.q.tail<2>() = es.q;
   r.limited = static_cast<std::uint8_t>(ns.limited | es.limited);
@@ -433,7 +502,7 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
   if (measured_neck)
     face_errors(m, target, ns.q, &r.face_error, &r.side_tilt, &up);
   else
-    detail::face_errors_from_frame(m, target, T_eye_neck, up, &r.face_error, &r.side_tilt);
+    detail::face_errors_local(m, t_yaw, T_eye_neck, up, &r.face_error, &r.side_tilt);
   if (es.status == Status::GazeUnreachable)
     r.status = Status::GazeUnreachable;
   else if (ns.status == Status::NeckLimited)

@@ -8,3 +8,4 @@
 #include "gazectl/robots.hpp"
 #include "gazectl/stereo.hpp"
 #include "gazectl/control.hpp"
+#include "gazectl/controller.hpp"

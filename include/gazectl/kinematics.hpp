@@ -20,14 +20,17 @@ struct Ray {
 
 inline Transform joint_motion(const Joint& j, double q) noexcept {
   Transform T = j.placement;
-  T.R = j.placement.R * axis_rotation(j.axis, q);
+  post_rotate(&T.R, j.axis, std::cos(q), std::sin(q));
   return T;
 }
 
 inline void fk(const HeadModel& m, const JointVector& q, Frames* out) noexcept {
-  Transform T = Transform::identity();
+  // T_i = T_{i-1} * placement_i * rot(axis_i, q_i), composed as (T_{i-1} * placement_i) then the
+  // joint rotation applied to the columns (post_rotate): one 3x3 product per joint, not two.
+  Transform T = m.joints[0].placement;
   for (int i = 0; i < kJoints; ++i) {
-    T = T * joint_motion(m.joints[i], q[i]);
+    if (i > 0) T = T * m.joints[i].placement;
+    post_rotate(&T.R, m.joints[i].axis, std::cos(q[i]), std::sin(q[i]));
     out->link[i] = T;
   }
   out->eye = out->link[kEyePan] * m.T_pan_eye;
@@ -43,11 +46,10 @@ inline Frames fk(const HeadModel& m, const JointVector& q) noexcept {
 // The neck-yaw link frame from the cosines and sines of the neck angles (eye joints do not move it).
 inline Transform neck_frame(const HeadModel& m, const double* c, const double* s) noexcept {
   Transform T = m.joints[0].placement;
-  T.R = T.R * axis_rotation(m.joints[0].axis, c[0], s[0]);
+  post_rotate(&T.R, m.joints[0].axis, c[0], s[0]);
   for (int i = 1; i < kNeckJoints; ++i) {
-    Transform J = m.joints[i].placement;
-    J.R = J.R * axis_rotation(m.joints[i].axis, c[i], s[i]);
-    T = T * J;
+    T = T * m.joints[i].placement;
+    post_rotate(&T.R, m.joints[i].axis, c[i], s[i]);
   }
   return T;
 }

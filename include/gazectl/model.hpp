@@ -76,6 +76,12 @@ struct IkGeometry {
   Vec3 eye_center;        // [m], tilt joint frame
   Vec3 eu, ew, ef;        // tilt axis, pan axis at tilt = 0, optical axis at zero eye angles [unit]
   double sigma = 1.0;     // orientation of the eye triad: eu = sigma * (ew x ef)
+  // Precomputed for speed only (the solve's hot path); each is a product of the constants above.
+  double sp2_inv_den = -1.0, inv_n12_sq = 1.0;  // 1 / sp2_den, 1 / n12_sq
+  Vec3 face_p, face_q;    // face0 projected normal to w3, and w3 x face_p: the yaw's subproblem-1 pair
+  // The eye in the neck-yaw link frame (tilt joint placement folded in), so that Eye_IK needs no
+  // 3x3 product: eye_center_yaw = P_tilt(eye_center), eu_yaw = R_tilt eu, ...
+  Vec3 eye_center_yaw, eu_yaw, ew_yaw, ef_yaw;
 };
 
 struct HeadModel {
@@ -256,6 +262,15 @@ inline void HeadModel::finalize() {
   if (std::abs(g.eu.dot(g.ew)) > kGeomTol || std::abs(g.eu.dot(g.ef)) > kGeomTol || std::abs(g.ew.dot(g.ef)) > kGeomTol)
     fail("joints[3..4] / T_pan_eye", "the eye tilt axis, pan axis and optical axis must be mutually perpendicular at zero");
   g.sigma = g.eu.dot(g.ew.cross(g.ef)) > 0.0 ? 1.0 : -1.0;
+  g.sp2_inv_den = 1.0 / g.sp2_den;
+  g.inv_n12_sq = 1.0 / g.n12_sq;
+  g.face_p = g.face0 - g.w3.dot(g.face0) * g.w3;
+  g.face_q = g.w3.cross(g.face_p);
+  const Transform& T_yaw_tilt = joints[kEyeTilt].placement;
+  g.eye_center_yaw = T_yaw_tilt.apply(g.eye_center);
+  g.eu_yaw = T_yaw_tilt.R * g.eu;
+  g.ew_yaw = T_yaw_tilt.R * g.ew;
+  g.ef_yaw = T_yaw_tilt.R * g.ef;
   ik = g;
 }
 

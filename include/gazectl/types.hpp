@@ -63,6 +63,20 @@ inline Vec3 rotate(const Vec3& a, double c, double s, const Vec3& v) noexcept {
   return c * v + s * a.cross(v) + ((1.0 - c) * a.dot(v)) * a;
 }
 
+// R * axis_rotation(a, c, s), the hot step of forward kinematics. Every joint of a DH model turns
+// about its frame's z axis, where the product only mixes the first two columns of R (12 flops
+// instead of building a matrix and a 27-multiply product); other axes take the general path.
+inline void post_rotate(Mat3* R, const Vec3& a, double c, double s) noexcept {
+  if (a.x() == 0.0 && a.y() == 0.0 && a.z() == 1.0) {
+    const Vec3 x = R->col(0), y = R->col(1);
+    R->col(0) = c * x + s * y;
+    R->col(1) = c * y - s * x;
+  } else {
+    const Mat3 A = *R;
+    R->noalias() = A * axis_rotation(a, c, s);
+  }
+}
+
 inline Mat3 axis_rotation(const Vec3& axis, double angle) noexcept {
   return axis_rotation(axis, std::cos(angle), std::sin(angle));
 }

@@ -86,10 +86,57 @@ static void test_validation() {
   CHECK(icub().joints[kEyeTilt].link.estimated && !icub().joints[kNeckYaw].link.estimated);
 }
 
+// The same head with every joint frame turned by a random rotation (so no joint axis is z): FK of
+// the eye and head centre and the IK must not change. Exercises the general-axis paths.
+static void test_general_axes(double scale) {
+  const HeadModel m = icub();
+  HeadModel g = m;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::array<Mat3, kJoints> Q;
+  for (int i = 0; i < kJoints; ++i) Q[i] = Eigen::Quaterniond(N(rng), N(rng), N(rng), N(rng)).normalized().toRotationMatrix();
+  for (int i = 0; i < kJoints; ++i) {
+    Joint& j = g.joints[i];
+    j.placement.R = j.placement.R * Q[i];
+    if (i > 0) {  // the parent link frame turned by Q[i-1]
+      j.placement.R = Q[i - 1].transpose() * j.placement.R;
+      j.placement.p = Q[i - 1].transpose() * j.placement.p;
+    }
+    j.axis = Q[i].transpose() * m.joints[i].axis;
+    j.link.com = Q[i].transpose() * m.joints[i].link.com;
+    j.link.inertia = Q[i].transpose() * m.joints[i].link.inertia * Q[i];
+  }
+  g.T_pan_eye.R = Q[kEyePan].transpose() * m.T_pan_eye.R;
+  g.T_pan_eye.p = Q[kEyePan].transpose() * m.T_pan_eye.p;
+  g.T_yaw_head_center.R = Q[kNeckYaw].transpose() * m.T_yaw_head_center.R;
+  g.T_yaw_head_center.p = Q[kNeckYaw].transpose() * m.T_yaw_head_center.p;
+  g.finalize();
+  CHECK(std::abs(g.joints[0].axis.z()) < 0.999);
+  double worst_fk = 0, worst_q = 0;
+  for (long k = 0; k < check::scaled(5000, scale); ++k) {
+    const JointVector q = random_q(rng, m);
+    const Frames a = fk(m, q), b = fk(g, q);
+    worst_fk = std::max({worst_fk, transform_distance(a.eye, b.eye), transform_distance(a.head_center, b.head_center)});
+    for (int i = 0; i < kJoints; ++i) {
+      Transform bi = b.link[i];
+      bi.R = bi.R * Q[i].transpose();
+      worst_fk = std::max(worst_fk, transform_distance(a.link[i], bi));
+    }
+    const Vec3 t = random_target(rng, m, 0.2, 3.0, deg2rad(60), deg2rad(40));
+    const GazeResult ra = solve(m, t), rb = solve(g, t);
+    CHECK(ra.status == rb.status);
+    worst_q = std::max(worst_q, (ra.q - rb.q).cwiseAbs().maxCoeff());
+  }
+  CHECK_MSG(worst_fk < 1e-12, "general axes FK %g", worst_fk);
+  CHECK_MSG(worst_q < 1e-10, "general axes IK %g", worst_q);
+  std::printf("general joint axes: FK deviation %.2e, IK angle deviation %.2e rad\n", worst_fk, worst_q);
+}
+
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   test_icub_zero_pose();
   test_fk_matches_dh(scale);
   test_validation();
+  test_general_axes(scale);
   return check::finish("test_model");
 }
