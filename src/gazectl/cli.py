@@ -204,8 +204,43 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from . import paper
     from .scenarios import get_scenario
 
+    from .scenarios import torso_scenario, torso_scenario_names
+
+    from .scenarios import stereo_scenario, stereo_scenario_names
+
+    if args.scenario in stereo_scenario_names():  # both eyes: the 6-joint stereo head
+        from .stereo import icub_stereo
+
+        if args.model != "icub":
+            raise CliError(f"the stereo scenarios {list(stereo_scenario_names())} run on --model icub only")
+        if not (math.isfinite(args.rate) and args.rate > 0):
+            raise CliError(f"--rate must be a positive number [Hz], got {args.rate}")
+        if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+            raise CliError(f"--duration must be a positive number [s], got {args.duration}")
+        if args.no_compensation or args.level != "gravity":
+            raise CliError("--no-compensation and --level apply to the moving-torso scenarios only")
+        try:
+            controller = paper.controller_for(args.profile, _parse_gains(args.gains))
+        except RuntimeError as e:
+            raise CliError(str(e)) from None
+        stereo = icub_stereo()
+        sc = stereo_scenario(args.scenario, stereo)
+        out = Path(args.out) if args.out else Path("out") / f"{sc.name}-{args.profile}"
+        run = paper.run_stereo_scenario(sc, stereo, controller, profile=args.profile, rate=args.rate,
+                                        duration=args.duration, out_dir=out, figures=not args.no_figures)
+        print(paper.format_stereo_run(run, out))
+        return 0
+
     model = _model(args.model, args.eye)
-    scenario = get_scenario(args.scenario, model)
+    torso = None
+    if args.scenario in torso_scenario_names():
+        ts = torso_scenario(args.scenario, model)
+        scenario, torso = ts.scenario, ts.torso
+    else:
+        try:
+            scenario = get_scenario(args.scenario, model)
+        except ValueError as e:
+            raise CliError(f"{e}; moving-torso scenarios: {list(torso_scenario_names())}") from None
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise CliError(f"--rate must be a positive number [Hz], got {args.rate}")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
@@ -215,8 +250,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     except RuntimeError as e:
         raise CliError(str(e)) from None
     out = Path(args.out) if args.out else Path("out") / f"{scenario.name}-{args.profile}"
+    if torso is None and (args.no_compensation or args.level != "gravity"):
+        raise CliError("--no-compensation and --level apply to the moving-torso scenarios only")
     run = paper.run_scenario(scenario, model, controller, profile=args.profile, rate=args.rate,
-                             duration=args.duration, out_dir=out, figures=not args.no_figures)
+                             duration=args.duration, out_dir=out, figures=not args.no_figures, torso=torso,
+                             compensate=not args.no_compensation, level=args.level)
     print(paper.format_run(run, out))
     return 0
 
@@ -278,7 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="closed-loop run of a scenario: time series, metrics and figures")
     sim.add_argument("scenario",
-                     help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, or a .toml/.json file")
+                     help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, a moving-torso scenario "
+                          "(torso-sway-yaw, torso-sway-pitch, torso-sway-roll, torso-walk), or a .toml/.json file")
     model_args(sim)
     sim.add_argument("--profile", default="paper", choices=["paper", "tuned"],
                      help="controller profile: the paper's law and gains, or feedforward with tuned gains")
@@ -287,6 +326,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     sim.add_argument("--out", help="output folder (default out/<scenario>-<profile>)")
     sim.add_argument("--no-figures", action="store_true", help="skip the figures")
+    sim.add_argument("--no-compensation", action="store_true",
+                     help="moving-torso scenarios: the IK ignores the base motion (the plant still moves)")
+    sim.add_argument("--level", default="gravity", choices=["gravity", "torso"],
+                     help="moving-torso scenarios: level the eye baseline to gravity (default) or to the torso")
     sim.set_defaults(func=cmd_simulate)
 
     pap = sub.add_parser("paper", help="reproduce the paper's step, moving and circular scenarios; summary table")

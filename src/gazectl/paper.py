@@ -130,16 +130,20 @@ class RunOutput:
 
 def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profile: str = "custom",
                  rate: float = 1000.0, duration: Optional[float] = None, out_dir: Optional[Path] = None,
-                 figures: bool = True, progress: Optional["Progress"] = None) -> RunOutput:
+                 figures: bool = True, progress: Optional["Progress"] = None, torso: Any = None,
+                 compensate: bool = True, level: str = "gravity") -> RunOutput:
     """Simulate ``scenario`` and, with ``out_dir``, write ``timeseries.csv``, ``metrics.json`` and the
     figures (``figures/*.png|svg``).
 
     Args:
         rate: control rate [Hz]. duration: simulated time [s] (default: the scenario's).
+        torso: a :class:`gazectl.torso.TorsoMotion` moving the head's base (None: fixed base);
+            compensate: the IK uses the measured base pose; level: "gravity" or "torso".
     """
     sim = simulator()
     d = scenario.duration if duration is None else float(duration)
-    config = sim.SimConfig(rate=float(rate), duration=d, q0=scenario.q0.copy(), qd0=scenario.qd0.copy())
+    extra = {} if torso is None else dict(torso=torso, compensate=bool(compensate), level=level)
+    config = sim.SimConfig(rate=float(rate), duration=d, q0=scenario.q0.copy(), qd0=scenario.qd0.copy(), **extra)
     config.validate(model)  # q0 against the model's limits
     controller.validate(model)
     if progress:
@@ -474,4 +478,72 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
               "limit': within 0.5° of it at the phase's steady state (the last 10%); the simulator's "
               "at_limit flag in brackets. Paper profile: paper_head() limits, the paper's law and gains, "
               "no feedforward.", ""]
+    return "\n".join(lines)
+
+
+# ---- both eyes: the stereo scenarios -------------------------------------------------------------
+
+
+def run_stereo_scenario(scenario: Any, stereo: Any, controller: Any, *, profile: str = "custom",
+                        rate: float = 1000.0, duration: Optional[float] = None, out_dir: Optional[Path] = None,
+                        figures: bool = True) -> RunOutput:
+    """Simulate a :class:`gazectl.scenarios.StereoScenario` on the 6-joint stereo head
+    (:func:`gazectl.simulate.simulate_stereo`) and, with ``out_dir``, write ``timeseries.csv``,
+    ``metrics.json`` (:func:`gazectl.metrics.evaluate_stereo`) and ``figures/stereo_*.png|svg``."""
+    sim = simulator()
+    from .metrics import evaluate_stereo
+
+    d = scenario.duration if duration is None else float(duration)
+    config = sim.SimConfig(rate=float(rate), duration=d, q0=scenario.q0.copy(), qd0=scenario.qd0.copy())
+    result = sim.simulate_stereo(stereo, scenario.target, controller=controller, config=config)
+    met = evaluate_stereo(result, scenario.phases)
+    doc = {
+        "scenario": scenario.to_dict(),
+        "model": result.model_name,
+        "eye": "both",
+        "profile": profile,
+        "controller": _jsonable(result.controller),
+        "config": _jsonable(result.config),
+        "wall_time": float(result.wall_time),
+        "timing": _jsonable(result.timing),
+        "metrics": met,
+        "events": _jsonable(list(result.events)[:200]),
+    }
+    files: List[Path] = []
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        result.to_csv(out / "timeseries.csv")
+        (out / "metrics.json").write_text(json.dumps(_jsonable(doc), indent=2, allow_nan=False) + "\n")
+        files += [out / "timeseries.csv", out / "metrics.json"]
+        if figures:
+            from .plots import save_stereo_figures
+
+            files += save_stereo_figures(result, out / "figures", scenario)
+    return RunOutput(scenario, stereo.right, result, met, files, profile)
+
+
+def format_stereo_run(run: RunOutput, out_dir: Optional[Path] = None) -> str:
+    """A short human summary of one stereo run."""
+    m, r = run.metrics, run.result
+
+    def f(x: Any, unit: str, nd: int = 3) -> str:
+        return "never" if x is None else f"{x:.{nd}g} {unit}"
+
+    lines = [f"gazectl simulate: {run.scenario.name} on {r.model_name} (both eyes), profile {run.profile}, "
+             f"{m['duration']:.3g} s at {r.config.rate:g} Hz, wall time {r.wall_time:.3g} s "
+             f"({m['real_time_factor']:.0f}x real time)"]
+    for ph in m["phases"]:
+        st = ph.get("steady", {})
+        lines.append(f"  {ph['phase']}: both eyes < {m['fixate_threshold_deg']:g}° after "
+                     f"{f(ph.get('first_fixate_latency'), 's')}, for good after {f(ph.get('fixate_latency'), 's')}; "
+                     f"steady gaze error R {f(st.get('gaze_error_right_deg'), '°')} L "
+                     f"{f(st.get('gaze_error_left_deg'), '°')}, vergence error {f(st.get('vergence_error_deg'), '°')}, "
+                     f"fixation error {f(st.get('fixation_error_mm'), 'mm')}")
+    lines.append(f"  max vergence {m['max_vergence_deg']:.4g}° (limit {m['vergence_limit_deg']:.4g}°); "
+                 f"target_too_close first at {f(m['too_close_first_t'], 's')}"
+                 + ("" if m["too_close_first_distance_m"] is None else
+                    f" ({m['too_close_first_distance_m']:.3f} m from the cyclopean point)"))
+    if out_dir is not None:
+        lines.append(f"  wrote {out_dir}: timeseries.csv, metrics.json" + (", figures/" if len(run.files) > 2 else ""))
     return "\n".join(lines)

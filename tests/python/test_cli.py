@@ -86,3 +86,19 @@ def test_info(capsys):
     assert main(["info", "--eye", "left"]) == 0
     out = capsys.readouterr().out
     assert "icub" in out and "(estimate)" in out and "eye_pan" in out
+
+
+def test_simulate_torso_scenario(tmp_path, capsys):
+    """A moving-torso scenario runs from the CLI, with and without compensation."""
+    import json as _json
+
+    out_on, out_off = tmp_path / "on", tmp_path / "off"
+    args = ["simulate", "torso-sway-yaw", "--profile", "tuned", "--duration", "1.0", "--no-figures"]
+    assert main(args + ["--out", str(out_on)]) == 0
+    assert main(args + ["--out", str(out_off), "--no-compensation"]) == 0
+    on = _json.loads((out_on / "metrics.json").read_text())
+    off = _json.loads((out_off / "metrics.json").read_text())
+    assert on["config"]["compensate"] is True and off["config"]["compensate"] is False
+    assert main(["simulate", "paper-step", "--no-compensation", "--duration", "0.1", "--no-figures",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "moving-torso scenarios only" in capsys.readouterr().err
