@@ -6,7 +6,8 @@
 //   tau = M(q) (qdd_ff + lambda J~' + k sw(S)) + b(q, qd),  b = C(q, qd) qd + G(q)   (eq. 32)
 // where qdd_ff = qdd_des with feedforward and 0 without (eq. 32 assumes a constant desired state).
 // With the plant M qdd + b = tau and no saturation this gives S' = -k sw(S) exactly (eq. 34).
-// lambda, k and eps are separate for the neck (joints 0-2) and the eyes (3-4).
+// lambda, k and eps are separate for the neck (joints 0-2) and the eyes (3-4; 3-5 for the
+// 6-joint stereo head: smc_law_n<6>, ReferenceDifferentiatorN<6>).
 //
 // Units: lambda [1/s]; S, eps [rad/s]; k [rad/s^2]; tau [N m].
 //
@@ -68,12 +69,17 @@ struct SmcParams {
   SwitchFunction switching = SwitchFunction::Saturation;
 };
 
-struct SmcOutput {
-  JointVector tau = JointVector::Zero();  // [N m], within +-effort_limit
-  JointVector S = JointVector::Zero();    // sliding variable [rad/s]
-  std::uint8_t saturated = 0;             // bit i set: tau_i was clamped at its effort limit
+// The law's output for N joints (N <= 8: the masks are 8 bits). SmcOutput: the 5-joint one.
+template <int N>
+struct SmcOutputN {
+  static_assert(N >= 1 && N <= 8, "1..8 joints (8-bit masks)");
+  using Vector = Eigen::Matrix<double, N, 1>;
+  Vector tau = Vector::Zero();  // [N m], within +-effort_limit
+  Vector S = Vector::Zero();    // sliding variable [rad/s]
+  std::uint8_t saturated = 0;   // bit i set: tau_i was clamped at its effort limit
   bool valid = true;  // false: a non-finite input; then tau = 0 and S = 0 (no command, never NaN)
 };
+using SmcOutput = SmcOutputN<kJoints>;
 
 namespace detail {
 
@@ -138,22 +144,28 @@ inline double switch_function(SwitchFunction f, double s, double eps) noexcept {
   return 0.0;
 }
 
-// The law (eqs. 28, 32, 33) at one instant. `M` the joint-space mass matrix (both triangles),
-// `bias` = C(q, qd) qd + G(q), `effort_limit` the torque bounds (+inf: none). `qd_des` and
-// `qdd_des` are the feedforward; nullptr means zero (the paper). Preconditions: `p` passed
-// `validate`, `effort_limit` passed `validate_effort_limit`.
-inline SmcOutput smc_law(const SmcParams& p, const JointVector& q, const JointVector& qd, const JointVector& q_des,
-                         const JointMatrix& M, const JointVector& bias, const JointVector& effort_limit,
-                         const JointVector* qd_des = nullptr, const JointVector* qdd_des = nullptr) noexcept {
-  SmcOutput out;
+// The law (eqs. 28, 32, 33) at one instant, for N joints: joints 0-2 take the neck gains, the
+// others the eye gains (N = 5: the one-eye head; N = 6: the stereo head, eye tilt, version and
+// vergence). `M` the joint-space mass matrix (both triangles), `bias` = C(q, qd) qd + G(q),
+// `effort_limit` the torque bounds (+inf: none). `qd_des` and `qdd_des` are the feedforward;
+// nullptr means zero (the paper). Preconditions: `p` passed `validate`, every effort limit > 0.
+template <int N>
+inline SmcOutputN<N> smc_law_n(const SmcParams& p, const Eigen::Matrix<double, N, 1>& q,
+                               const Eigen::Matrix<double, N, 1>& qd, const Eigen::Matrix<double, N, 1>& q_des,
+                               const Eigen::Matrix<double, N, N>& M, const Eigen::Matrix<double, N, 1>& bias,
+                               const Eigen::Matrix<double, N, 1>& effort_limit,
+                               const Eigen::Matrix<double, N, 1>* qd_des = nullptr,
+                               const Eigen::Matrix<double, N, 1>* qdd_des = nullptr) noexcept {
+  using Vector = Eigen::Matrix<double, N, 1>;
+  SmcOutputN<N> out;
   const bool finite = q.allFinite() && qd.allFinite() && q_des.allFinite() && M.allFinite() && bias.allFinite() &&
                       (qd_des == nullptr || qd_des->allFinite()) && (qdd_des == nullptr || qdd_des->allFinite());
   if (!finite) {
     out.valid = false;
     return out;
   }
-  JointVector acc;  // the commanded joint acceleration qdd_ff + lambda J~' + k sw(S)
-  for (int i = 0; i < kJoints; ++i) {
+  Vector acc;  // the commanded joint acceleration qdd_ff + lambda J~' + k sw(S)
+  for (int i = 0; i < N; ++i) {
     const SmcGains& g = i < kNeckJoints ? p.neck : p.eye;
     const double e = q_des[i] - q[i];
     const double ed = (qd_des ? (*qd_des)[i] : 0.0) - qd[i];
@@ -163,7 +175,7 @@ inline SmcOutput smc_law(const SmcParams& p, const JointVector& q, const JointVe
   }
   out.tau.noalias() = M * acc;
   out.tau += bias;
-  for (int i = 0; i < kJoints; ++i) {
+  for (int i = 0; i < N; ++i) {
     const double lim = effort_limit[i];
     if (out.tau[i] > lim) {
       out.tau[i] = lim;
@@ -176,6 +188,13 @@ inline SmcOutput smc_law(const SmcParams& p, const JointVector& q, const JointVe
   return out;
 }
 
+// The 5-joint law (the one-eye head): smc_law_n<5>.
+inline SmcOutput smc_law(const SmcParams& p, const JointVector& q, const JointVector& qd, const JointVector& q_des,
+                         const JointMatrix& M, const JointVector& bias, const JointVector& effort_limit,
+                         const JointVector* qd_des = nullptr, const JointVector* qdd_des = nullptr) noexcept {
+  return smc_law_n<kJoints>(p, q, qd, q_des, M, bias, effort_limit, qd_des, qdd_des);
+}
+
 // Feedforward for a desired posture that arrives one sample per control tick (from the IK):
 // backward finite differences, exact for a quadratic in time, unfiltered (the IK output is smooth
 // to ~1e-12 rad, so there is no noise to filter and a filter would only add lag):
@@ -184,22 +203,29 @@ inline SmcOutput smc_law(const SmcParams& p, const JointVector& q, const JointVe
 // joint's velocity limit times dt), differentiating would command an impulse, so the joint's
 // history restarts at q_k with zero derivatives; the first sample after a restart gives the
 // one-sided difference (q_k - q_{k-1}) / dt and qdd_des = 0.
-struct ReferenceDerivatives {
-  JointVector qd = JointVector::Zero();   // [rad/s]
-  JointVector qdd = JointVector::Zero();  // [rad/s^2]
-  std::uint8_t restarted = 0;             // bit i set: joint i's history restarted (a step) this tick
+template <int N>
+struct ReferenceDerivativesN {
+  static_assert(N >= 1 && N <= 8, "1..8 joints (8-bit masks)");
+  using Vector = Eigen::Matrix<double, N, 1>;
+  Vector qd = Vector::Zero();   // [rad/s]
+  Vector qdd = Vector::Zero();  // [rad/s^2]
+  std::uint8_t restarted = 0;   // bit i set: joint i's history restarted (a step) this tick
 };
 
-class ReferenceDifferentiator {
+// For N joints; ReferenceDifferentiator: the 5-joint one.
+template <int N>
+class ReferenceDifferentiatorN {
  public:
+  using Vector = Eigen::Matrix<double, N, 1>;
+
   void reset() noexcept {
-    for (int i = 0; i < kJoints; ++i) samples_[i] = 0;
+    for (int i = 0; i < N; ++i) samples_[i] = 0;
   }
 
-  ReferenceDerivatives update(const JointVector& q_des, double dt, const JointVector& max_step) noexcept {
-    ReferenceDerivatives d;
+  ReferenceDerivativesN<N> update(const Vector& q_des, double dt, const Vector& max_step) noexcept {
+    ReferenceDerivativesN<N> d;
     const double inv_dt = 1.0 / dt;
-    for (int i = 0; i < kJoints; ++i) {
+    for (int i = 0; i < N; ++i) {
       const double x = q_des[i];
       if (samples_[i] > 0 && !(std::abs(x - h1_[i]) <= max_step[i])) {
         samples_[i] = 0;
@@ -219,8 +245,11 @@ class ReferenceDifferentiator {
   }
 
  private:
-  JointVector h1_ = JointVector::Zero(), h2_ = JointVector::Zero();  // q_des at k-1, k-2
-  int samples_[kJoints] = {0, 0, 0, 0, 0};                            // usable past samples (0..2)
+  Vector h1_ = Vector::Zero(), h2_ = Vector::Zero();  // q_des at k-1, k-2
+  int samples_[N] = {};                               // usable past samples (0..2)
 };
+
+using ReferenceDerivatives = ReferenceDerivativesN<kJoints>;
+using ReferenceDifferentiator = ReferenceDifferentiatorN<kJoints>;
 
 }  // namespace gazectl

@@ -13,8 +13,13 @@
 //  * joint references q_des for the 6-joint stereo head (neck pitch, roll, yaw, eye tilt, version,
 //    vergence), from the exact stereo IK (solve_stereo);
 //  * torques for a 5-joint one-eye plant (neck, tilt, that eye's pan: the simulator's plant), by
-//    the sliding-mode law smc_law, when the caller gives that plant's M(q) and bias C qd + G.
-//  There is no 6-joint dynamics model, so no torques for the stereo head.
+//    the sliding-mode law smc_law, when the caller gives that plant's M(q) and bias C qd + G;
+//  * torques for the 6-joint stereo head (update_stereo_torques: the references of update(), then
+//    smc_law_n<6> with the caller's 6x6 M and bias in the stereo coordinates, e.g. the
+//    simulator's src/sim/stereo_plant.hpp). The version and vergence torques are generalised
+//    forces (tau_version = tau_pan_r + tau_pan_l, tau_vergence = (tau_pan_l - tau_pan_r) / 2);
+//    they are bounded by the smaller of the two eye pans' effort limits (and their feedforward
+//    step threshold is the smaller pan velocity limit).
 //
 // Conventions (all in the model's base frame; metres, radians, seconds):
 //  * The gaze frame A used by the angle commands is fixed in the base frame: the head-centre frame
@@ -57,6 +62,7 @@
 #include "gazectl/control.hpp"
 #include "gazectl/stereo.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -101,6 +107,16 @@ struct TorqueTick {
   SmcOutput smc;                              // tau [N m], S, saturation; smc.valid false on non-finite input
 };
 
+using StereoMatrix = Eigen::Matrix<double, kStereoJoints, kStereoJoints>;
+
+// The result of one torque tick for the 6-joint stereo head.
+struct StereoTorqueTick {
+  StereoVector q_des = StereoVector::Zero();    // [rad] (update()'s references)
+  StereoVector qd_des = StereoVector::Zero();   // [rad/s] feedforward (zero without)
+  StereoVector qdd_des = StereoVector::Zero();  // [rad/s^2] feedforward (zero without)
+  SmcOutputN<kStereoJoints> smc;                // tau [N m], S, saturation; smc.valid false on non-finite input
+};
+
 class GazeController {
  public:
   // `head` must have passed finalize(); throws std::invalid_argument naming a bad field.
@@ -135,6 +151,12 @@ class GazeController {
     for (int i = 0; i < kStereoJoints; ++i) q_meas_[i] = detail::clamp(0.0, lower(i), upper(i));
     qd_meas_.setZero();
     q_des_ = q_meas_;
+    for (int i = 0; i < kStereoJoints; ++i) {
+      const int r = i < 4 ? i : kEyePan;
+      const Joint &a = head.right.joints[r], &b = head.left.joints[r];
+      stereo_effort_[i] = std::min(a.effort_limit, b.effort_limit);
+      stereo_max_speed_[i] = std::min(a.velocity_limit, b.velocity_limit);
+    }
   }
 
   // ---- commands (validate; throw std::invalid_argument naming the field) ------------------------
@@ -222,6 +244,7 @@ class GazeController {
   void stop() noexcept {
     has_target_ = false;
     diff_.reset();
+    diff6_.reset();
   }
 
   // Sets the measured state without a tick (for commands issued before the loop runs). Throws
@@ -289,6 +312,40 @@ class GazeController {
     }
     return torque_;
   }
+
+  // One torque tick for the 6-joint stereo head: update(q, qd) (so motion_done, fixation and the
+  // references are this tick's), then, with feedforward, qd_des and qdd_des by differencing q_des
+  // (ReferenceDifferentiatorN<6>), then smc_law_n<6> with M (6x6, both triangles) and
+  // bias = C(q, qd) qd + G(q) in the stereo coordinates [N m]. `effort_limit` nullptr: the head's
+  // (stereo_effort_limits()). A non-finite q or qd: smc.valid false, tau = 0.
+  const StereoTorqueTick& update_stereo_torques(const StereoVector& q, const StereoVector& qd, const StereoMatrix& M,
+                                                const StereoVector& bias,
+                                                const StereoVector* effort_limit = nullptr) noexcept {
+    stereo_torque_ = StereoTorqueTick{};
+    update(q, qd);
+    if (!tick_valid_) {
+      stereo_torque_.q_des = q_des_;
+      stereo_torque_.smc.valid = false;
+      return stereo_torque_;
+    }
+    stereo_torque_.q_des = q_des_;
+    const StereoVector& lim = effort_limit ? *effort_limit : stereo_effort_;
+    if (options_.feedforward) {
+      const StereoVector max_step = stereo_max_speed_ * dt_;
+      const ReferenceDerivativesN<kStereoJoints> d = diff6_.update(q_des_, dt_, max_step);
+      stereo_torque_.qd_des = d.qd;
+      stereo_torque_.qdd_des = d.qdd;
+      stereo_torque_.smc =
+          smc_law_n<kStereoJoints>(smc_, q, qd, q_des_, M, bias, lim, &stereo_torque_.qd_des, &stereo_torque_.qdd_des);
+    } else {
+      stereo_torque_.smc = smc_law_n<kStereoJoints>(smc_, q, qd, q_des_, M, bias, lim);
+    }
+    return stereo_torque_;
+  }
+
+  // The stereo joints' effort limits [N m]: the neck's and the tilt's; version and vergence the
+  // smaller of the two eye pans' (see the header comment).
+  const StereoVector& stereo_effort_limits() const noexcept { return stereo_effort_; }
 
   // ---- outputs ----------------------------------------------------------------------------------
 
@@ -497,6 +554,9 @@ class GazeController {
   StereoVector q_meas_ = StereoVector::Zero(), qd_meas_ = StereoVector::Zero(), q_des_ = StereoVector::Zero();
   ReferenceDifferentiator diff_;
   TorqueTick torque_;
+  ReferenceDifferentiatorN<kStereoJoints> diff6_;
+  StereoTorqueTick stereo_torque_;
+  StereoVector stereo_effort_ = StereoVector::Zero(), stereo_max_speed_ = StereoVector::Zero();
 };
 
 }  // namespace gazectl

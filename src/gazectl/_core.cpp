@@ -543,6 +543,31 @@ NB_MODULE(_core, m) {
               return out;
             },
             "eye"_a, "q"_a, "qd"_a, "M"_a, "bias"_a)
+        .def(
+            "update_stereo_torques",
+            [](GazeController& c, In<double, 6> q, In<double, 6> qd, In<double, 6, 6> M, In<double, 6> bias) {
+              gazectl::StereoVector qv, qdv, bv;
+              gazectl::StereoMatrix Mm;
+              for (int i = 0; i < 6; ++i) {
+                qv[i] = q(i);
+                qdv[i] = qd(i);
+                bv[i] = bias(i);
+                for (int j = 0; j < 6; ++j) Mm(i, j) = M(i, j);
+              }
+              const gazectl::StereoTorqueTick& t = c.update_stereo_torques(qv, qdv, Mm, bv);
+              if (!t.smc.valid)
+                throw std::invalid_argument("update_stereo_torques: q, qd, M and bias must be finite");
+              nb::dict out;
+              out["tau"] = vec_out(t.smc.tau.data(), 6);
+              out["S"] = vec_out(t.smc.S.data(), 6);
+              out["saturated"] = static_cast<int>(t.smc.saturated);
+              out["q_des"] = vec_out(t.q_des.data(), 6);
+              out["qd_des"] = vec_out(t.qd_des.data(), 6);
+              out["qdd_des"] = vec_out(t.qdd_des.data(), 6);
+              return out;
+            },
+            "q"_a, "qd"_a, "M"_a, "bias"_a)
+        .def("stereo_effort_limits", [](const GazeController& c) { return vec_out(c.stereo_effort_limits().data(), 6); })
         .def("motion_done", &GazeController::motion_done, "gaze_tol"_a, "speed_tol"_a)
         .def(
             "gaze_errors",

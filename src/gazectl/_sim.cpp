@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "sim/closed_loop.hpp"
+#include "sim/stereo_loop.hpp"
+#include "sim/stereo_plant.hpp"
 #include "sim/torso.hpp"
 
 namespace nb = nanobind;
@@ -160,6 +162,76 @@ nb::ndarray<nb::numpy, double> mat4_out(const gazectl::Transform& T) {
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) d[4 * r + c] = H(r, c);
   return a;
+}
+
+using InVec6 = nb::ndarray<const double, nb::shape<6>, nb::c_contig, nb::device::cpu>;
+
+gazectl::StereoVector vec6(const InVec6& a) {
+  gazectl::StereoVector v;
+  for (int i = 0; i < 6; ++i) v[i] = a(i);
+  return v;
+}
+
+template <int R, int C, typename M>
+nb::ndarray<nb::numpy, double> mat_out(const M& m) {
+  double* d;
+  auto a = C == 1 ? new_array<double>({static_cast<size_t>(R)}, &d)
+                  : new_array<double>({static_cast<size_t>(R), static_cast<size_t>(C)}, &d);
+  for (int r = 0; r < R; ++r)
+    for (int c = 0; c < C; ++c) d[C * r + c] = m(r, c);
+  return a;
+}
+
+nb::tuple run_stereo_impl(gazectl::GazeController& ctl, const InN3& targets, const InVec6& q0, const InVec6& qd0,
+                          int substeps, bool gravity, bool torque_limits) {
+  gazectl::sim::StereoLoopConfig c;
+  c.substeps = substeps;
+  c.gravity = gravity;
+  c.torque_limits = torque_limits;
+  c.q0 = vec6(q0);
+  c.qd0 = vec6(qd0);
+  gazectl::sim::validate(ctl.head(), c);
+  const size_t n = targets.shape(0);
+  if (n < 1) throw std::invalid_argument("targets must have at least one row");
+  gazectl::sim::StereoRecording r;
+  nb::dict rec;
+  rec["t"] = new_array<double>({n}, &r.t);
+  rec["target"] = new_array<double>({n, 3}, &r.target);
+  rec["q"] = new_array<double>({n, 6}, &r.q);
+  rec["qd"] = new_array<double>({n, 6}, &r.qd);
+  rec["q_des"] = new_array<double>({n, 6}, &r.q_des);
+  rec["tau"] = new_array<double>({n, 6}, &r.tau);
+  rec["S"] = new_array<double>({n, 6}, &r.S);
+  rec["gaze_error_right"] = new_array<double>({n}, &r.gaze_error_right);
+  rec["gaze_error_left"] = new_array<double>({n}, &r.gaze_error_left);
+  rec["fixation"] = new_array<double>({n, 3}, &r.fixation);
+  rec["fixation_error"] = new_array<double>({n}, &r.fixation_error);
+  rec["ik_status"] = new_array<std::uint8_t>({n}, &r.ik_status);
+  rec["motion_done"] = new_array<std::uint8_t>({n}, &r.motion_done);
+  rec["tau_saturated"] = new_array<std::uint8_t>({n}, &r.tau_saturated);
+  rec["at_limit"] = new_array<std::uint8_t>({n}, &r.at_limit);
+  std::vector<gazectl::sim::Event> events;
+  gazectl::sim::Timing timing;
+  {
+    nb::gil_scoped_release release;
+    gazectl::sim::run_stereo(ctl, c, targets.data(), static_cast<long>(n), r, &events, &timing);
+  }
+  nb::list ev;
+  for (const auto& e : events) {
+    nb::dict d;
+    d["tick"] = e.tick;
+    d["t"] = e.t;
+    d["kind"] = e.kind;
+    d["message"] = e.message;
+    ev.append(d);
+  }
+  nb::dict tm;
+  tm["controller"] = timing.ik;
+  tm["dynamics"] = timing.dynamics;
+  tm["integration"] = timing.integration;
+  tm["other"] = timing.other;
+  tm["total"] = timing.total;
+  return nb::make_tuple(rec, ev, tm);
 }
 
 }  // namespace
@@ -320,4 +392,57 @@ NB_MODULE(_sim, m) {
       },
       "model"_a, "q0"_a, "qd0"_a, "tau"_a, "rate"_a, "substeps"_a, "ticks"_a, "gravity"_a, "joint_limits"_a,
       "The plant alone under a constant torque: (q (N, 5), qd (N, 5)) at the ticks.");
+
+  // ---- the stereo head ----
+  m.def("run_stereo", &run_stereo_impl, "controller"_a, "targets"_a, "q0"_a, "qd0"_a, "substeps"_a, "gravity"_a,
+        "torque_limits"_a,
+        "The stereo closed loop with a _core.GazeController: (recording dict, events list, timing dict [s]).");
+  m.def(
+      "stereo_terms",
+      [](const gazectl::StereoHead& s, const InVec6& q, const InVec6& qd, bool gravity) {
+        gazectl::sim::StereoPlant plant(s, gravity, true);
+        gazectl::StereoMatrix M;
+        gazectl::StereoVector b;
+        plant.terms(vec6(q), vec6(qd), &M, &b);
+        return nb::make_tuple(mat_out<6, 6>(M), mat_out<6, 1>(b));
+      },
+      "stereo"_a, "q"_a, "qd"_a, "gravity"_a = true, "(M (6, 6), b (6,)) in the stereo coordinates.");
+  m.def(
+      "stereo_physical_terms",
+      [](const gazectl::StereoHead& s, const InVec6& qp, const InVec6& vp, bool gravity) {
+        gazectl::sim::StereoPlant plant(s, gravity, true);
+        gazectl::StereoMatrix M;
+        gazectl::StereoVector b;
+        plant.physical_terms(vec6(qp), vec6(vp), &M, &b);
+        return nb::make_tuple(mat_out<6, 6>(M), mat_out<6, 1>(b), mat_out<6, 6>(plant.T()));
+      },
+      "stereo"_a, "qp"_a, "vp"_a, "gravity"_a = true,
+      "(M_p (6, 6), b_p (6,), T (6, 6)) of the physical tree (pitch, roll, yaw, tilt, pan_r, pan_l).");
+  m.def(
+      "stereo_rollout",
+      [](const gazectl::StereoHead& s, const InVec6& q0, const InVec6& qd0, const InVec6& tau, double rate, int substeps,
+         long ticks, bool gravity, bool joint_limits) {
+        if (!(rate > 0.0) || substeps < 1 || ticks < 1)
+          throw std::invalid_argument("stereo_rollout needs rate > 0, substeps >= 1, ticks >= 1");
+        gazectl::sim::StereoPlant plant(s, gravity, joint_limits);
+        const size_t n = static_cast<size_t>(ticks);
+        double *qo, *qdo;
+        auto Q = new_array<double>({n, 6}, &qo);
+        auto QD = new_array<double>({n, 6}, &qdo);
+        gazectl::StereoVector q = vec6(q0), qd = vec6(qd0);
+        const gazectl::StereoVector t = vec6(tau);
+        {
+          nb::gil_scoped_release release;
+          for (size_t k = 0; k < n; ++k) {
+            for (int i = 0; i < 6; ++i) {
+              qo[6 * k + i] = q[i];
+              qdo[6 * k + i] = qd[i];
+            }
+            if (k + 1 < n) plant.step(&q, &qd, t, 1.0 / rate / substeps, substeps);
+          }
+        }
+        return nb::make_tuple(Q, QD);
+      },
+      "stereo"_a, "q0"_a, "qd0"_a, "tau"_a, "rate"_a, "substeps"_a, "ticks"_a, "gravity"_a, "joint_limits"_a,
+      "The stereo plant alone under a constant generalised force: (q (N, 6), qd (N, 6)).");
 }

@@ -8,9 +8,11 @@ A robot's loop calls one object every tick::
     q_des = c.update(q, qd)                     # each tick: measured 6 joints in, 6 references out
 
 Supported now: joint references for the 6-joint stereo head (neck pitch, roll, yaw, eye tilt,
-version, vergence [rad]) and, for a 5-joint one-eye plant (the simulator's), torques by the
-sliding-mode law (:meth:`GazeController.update_torques`). There is no 6-joint dynamics model, and
-:func:`gazectl.simulate.simulate` does not use this object (yet).
+version, vergence [rad]); torques by the sliding-mode law for the 6-joint stereo head
+(:meth:`GazeController.update_stereo_torques`, given the plant's 6x6 M and bias in the stereo
+coordinates) and for a 5-joint one-eye plant (:meth:`GazeController.update_torques`).
+:func:`gazectl.simulate.simulate_stereo` runs this object (the one you pass, blocks and binds
+included) against the stereo plant (Pinocchio); :func:`gazectl.simulate.simulate` (one eye) does not.
 
 Units: metres, radians, seconds, pixels; points in the model's base frame.
 
@@ -218,6 +220,26 @@ class GazeController:
         return self._c.update_torques(
             _eye(eye), _finite_vec(q, 5, "q"), _finite_vec(qd, 5, "qd"), Mm, _finite_vec(bias, 5, "bias")
         )
+
+    def update_stereo_torques(self, q: ArrayLike, qd: ArrayLike, M: ArrayLike, bias: ArrayLike) -> Dict[str, Any]:
+        """One tick for the 6-joint stereo head: :meth:`update` (q [rad], qd [rad/s], (6,)), then
+        the sliding-mode law with the plant's mass matrix M (6, 6) and bias C qd + G (6,) in the
+        stereo coordinates [N m] (e.g. ``gazectl._sim.stereo_terms``). Returns ``tau`` [N m] (6,)
+        (version: the sum of the two pan torques, vergence: half their difference; bounded by the
+        smaller pan effort limit), ``S``, ``saturated`` (bit mask), ``q_des``, ``qd_des``,
+        ``qdd_des`` (zero without feedforward)."""
+        Mm = np.ascontiguousarray(np.asarray(M, dtype=np.float64))
+        if Mm.shape != (6, 6):
+            raise ValueError(f"M must have shape (6, 6), got {Mm.shape}")
+        if not np.all(np.isfinite(Mm)):
+            raise ValueError("M must be finite")
+        return self._c.update_stereo_torques(_finite_vec(q, 6, "q"), _finite_vec(qd, 6, "qd"), Mm,
+                                             _finite_vec(bias, 6, "bias"))
+
+    @property
+    def stereo_effort_limits(self) -> np.ndarray:
+        """Effort limits of the 6 stereo joints [N m] (version, vergence: the smaller pan's)."""
+        return self._c.stereo_effort_limits()
 
     # ---- outputs --------------------------------------------------------------------------------
 

@@ -497,3 +497,112 @@ def evaluate(result: Any, phases: Optional[Sequence[Phase]] = None, model: Any =
         "events": kinds,
         "limits": None if model is None else near_limits(result, model.lower, model.upper, ph),
     }
+
+
+# ---- both eyes: the stereo runs ------------------------------------------------------------------
+
+#: Both gaze errors below this count as "fixated" (the paper's on-target threshold) [deg].
+STEREO_FIXATE_DEG: float = 0.5
+#: The steady-state window at the end of each phase [s].
+STEREO_STEADY_WINDOW: float = 0.2
+
+
+def _t_or_none(x: float) -> Optional[float]:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def evaluate_stereo(result: Any, phases: Sequence[Any], *, fixate_deg: float = STEREO_FIXATE_DEG,
+                    steady_window: float = STEREO_STEADY_WINDOW) -> Dict[str, Any]:
+    """Metrics of a :class:`gazectl.simulate.StereoSimResult` per phase (``label``, ``start``,
+    ``end`` [s]) and overall.
+
+    Per phase: ``first_fixate_latency`` (first time both gaze errors < ``fixate_deg``, from the
+    phase start [s]), ``fixate_latency`` (the same, for good: both stay below until the phase's
+    end), ``first_motion_done_latency``, the steady state over the last ``steady_window`` s (mean
+    gaze errors [deg], vergence error |vergence - its reference| [deg], vergence minus the
+    target's geometric vergence 2 atan(b/d) [deg], fixation error [mm]), ``max_vergence_deg``.
+    Overall: ``max_vergence_deg``, ``vergence_limit_deg``, ``vergence_within_limit``,
+    ``too_close_first_t`` (first tick with status target_too_close [s], None if never) and the
+    target's distance from the cyclopean point then [m], peak torques vs. the effort limits,
+    ``real_time_factor``.
+    """
+    t = np.asarray(result.t)
+    er = np.degrees(np.asarray(result.gaze_error_right))
+    el = np.degrees(np.asarray(result.gaze_error_left))
+    both = np.fmax(er, el)
+    ok = both < fixate_deg
+    verg = np.degrees(result.vergence)
+    verg_ref = np.degrees(result.q_des[:, 5])
+    verg_geo = np.degrees(result.target_vergence)
+    fix_mm = 1e3 * np.asarray(result.fixation_error)
+    rows = []
+    for ph in phases:
+        sel = (t >= ph.start - 1e-12) & (t < ph.end - 1e-12)
+        idx = np.flatnonzero(sel)
+        row: Dict[str, Any] = {"phase": ph.label, "start": float(ph.start), "end": float(ph.end)}
+        if idx.size == 0:
+            rows.append(row)
+            continue
+        okp = ok[idx]
+        first = float(t[idx[np.argmax(okp)]] - ph.start) if okp.any() else None
+        bad = np.flatnonzero(~okp)
+        if bad.size == 0:
+            good = 0.0
+        elif bad[-1] + 1 < idx.size:
+            good = float(t[idx[bad[-1] + 1]] - ph.start)
+        else:
+            good = None
+        md = np.asarray(result.motion_done)[idx].astype(bool)
+        win = idx[t[idx] >= t[idx[-1]] - steady_window]
+
+        def mean(a: np.ndarray) -> Optional[float]:
+            v = a[win]
+            v = v[np.isfinite(v)]
+            return float(np.mean(v)) if v.size else None
+
+        row.update({
+            "first_fixate_latency": first,
+            "fixate_latency": good,
+            "first_motion_done_latency": float(t[idx[np.argmax(md)]] - ph.start) if md.any() else None,
+            "steady": {
+                "gaze_error_right_deg": mean(er),
+                "gaze_error_left_deg": mean(el),
+                "vergence_error_deg": mean(np.abs(verg - verg_ref)),
+                "vergence_minus_geometric_deg": mean(verg - verg_geo),
+                "fixation_error_mm": mean(fix_mm),
+            },
+            "final": {
+                "gaze_error_right_deg": _t_or_none(er[idx[-1]]),
+                "gaze_error_left_deg": _t_or_none(el[idx[-1]]),
+                "fixation_error_mm": _t_or_none(fix_mm[idx[-1]]),
+                "vergence_deg": float(verg[idx[-1]]),
+                "target_vergence_deg": float(verg_geo[idx[-1]]),
+                "ik_status": Status(int(result.ik_status[idx[-1]])).label,
+            },
+            "max_vergence_deg": float(np.nanmax(verg[idx])),
+        })
+        rows.append(row)
+    limit = math.degrees(float(result.upper[5]))
+    tc = np.flatnonzero(np.asarray(result.ik_status) == int(Status.TARGET_TOO_CLOSE))
+    tau = np.asarray(result.tau)
+    peak = np.nanmax(np.abs(tau), axis=0)
+    from .stereo import STEREO_JOINT_NAMES
+
+    return {
+        "duration": float(t[-1] - t[0]),
+        "fixate_threshold_deg": fixate_deg,
+        "phases": rows,
+        "max_vergence_deg": float(np.nanmax(verg)),
+        "vergence_limit_deg": limit,
+        "vergence_within_limit": bool(np.nanmax(verg) <= limit + 1e-9),
+        "too_close_first_t": float(t[tc[0]]) if tc.size else None,
+        "too_close_first_distance_m": (float(np.linalg.norm(result.target[tc[0]] - result.gaze_origin))
+                                       if tc.size else None),
+        "too_close_ticks": int(tc.size),
+        "peak_torque": {n: {"torque": float(peak[i]), "limit": _t_or_none(float(result.effort_limit[i])),
+                            "fraction": _t_or_none(float(peak[i] / result.effort_limit[i]))}
+                        for i, n in enumerate(STEREO_JOINT_NAMES)},
+        "tau_saturated_ticks": int(np.count_nonzero(result.tau_saturated)),
+        "finite": bool(np.all(np.isfinite(result.q)) and np.all(np.isfinite(tau))),
+        "real_time_factor": float(result.real_time_factor),
+    }

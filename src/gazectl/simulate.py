@@ -75,6 +75,8 @@ __all__ = [
     "DEFAULT_EYE_EPS",
     "MAX_TICKS",
     "LEVELS",
+    "StereoSimResult",
+    "simulate_stereo",
 ]
 
 #: What "no side tilt" levels against on a moving base, by name -> code of the C++ loop.
@@ -647,4 +649,286 @@ def smc_law(
         sw,
         None if qd_des is None else _vec5("qd_des", qd_des),
         None if qdd_des is None else _vec5("qdd_des", qdd_des),
+    )
+
+
+# ---- both eyes: the 6-joint stereo head ---------------------------------------------------------
+
+_STEREO_ARRAY_FIELDS = (
+    "t",
+    "target",
+    "q",
+    "qd",
+    "q_des",
+    "tau",
+    "S",
+    "gaze_error_right",
+    "gaze_error_left",
+    "fixation",
+    "fixation_error",
+    "ik_status",
+    "motion_done",
+    "tau_saturated",
+    "at_limit",
+)
+
+
+@dataclass(eq=False)
+class StereoSimResult:
+    """A recorded stereo run (:func:`simulate_stereo`): one row per control tick (N rows).
+
+    Joints (6): ``gazectl.STEREO_JOINT_NAMES`` (neck pitch, roll, yaw, eye tilt, version,
+    vergence). ``tau`` are generalised forces in these coordinates [N m] (version: the sum of the
+    two pan torques, vergence: half their difference, see ``src/sim/stereo_plant.hpp``).
+
+    Attributes:
+        t [s] (N,); target [m] (N, 3) (NaN before the first finite target); q [rad], qd [rad/s],
+        q_des [rad] (the controller's references), tau [N m], S [rad/s] (N, 6);
+        gaze_error_right, gaze_error_left [rad] (N,) (NaN without a command);
+        fixation [m] (N, 3): the measured fixation point (NaN with parallel or diverging axes);
+        fixation_error [m] (N,): its distance to the target;
+        ik_status: the controller's IK status per tick (:class:`gazectl.Status` codes);
+        motion_done: the controller's motion_done() per tick (0/1); tau_saturated, at_limit: bit
+        masks over the 6 joints; events; timing [s] (``controller``: commands, IK and law;
+        ``dynamics``: M, b; ``integration``; ``other``; ``total``); wall_time [s];
+        half_baseline [m] and gaze_origin [m] (the controller's b and o_A); lower, upper (6,) the
+        stereo joint limits [rad]; effort_limit (6,) [N m].
+    """
+
+    t: np.ndarray
+    target: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_des: np.ndarray
+    tau: np.ndarray
+    S: np.ndarray
+    gaze_error_right: np.ndarray
+    gaze_error_left: np.ndarray
+    fixation: np.ndarray
+    fixation_error: np.ndarray
+    ik_status: np.ndarray
+    motion_done: np.ndarray
+    tau_saturated: np.ndarray
+    at_limit: np.ndarray
+    events: List[Dict[str, Any]]
+    model_name: str
+    controller: ControllerConfig
+    config: SimConfig
+    wall_time: float
+    timing: Dict[str, float]
+    half_baseline: float
+    gaze_origin: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    effort_limit: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def vergence(self) -> np.ndarray:
+        """The measured vergence joint [rad] (N,)."""
+        return self.q[:, 5]
+
+    @property
+    def target_vergence(self) -> np.ndarray:
+        """The target's geometric vergence 2 atan(b / d) [rad] (N,), d its distance from the
+        cyclopean point o_A (the controller's distance-equivalent vergence)."""
+        d = np.linalg.norm(self.target - self.gaze_origin, axis=1)
+        return 2.0 * np.arctan2(self.half_baseline, d)
+
+    @property
+    def real_time_factor(self) -> float:
+        sim = float(self.t[-1] - self.t[0]) if len(self) > 1 else 0.0
+        return sim / self.wall_time if self.wall_time > 0 else math.inf
+
+    def columns(self) -> List[str]:
+        from .stereo import STEREO_JOINT_NAMES
+
+        cols = ["t_s", "target_x_m", "target_y_m", "target_z_m"]
+        for base, unit in (("q", "rad"), ("qd", "rad_s"), ("q_des", "rad"), ("tau", "Nm"), ("S", "rad_s")):
+            cols += [f"{base}_{n}_{unit}" for n in STEREO_JOINT_NAMES]
+        cols += ["gaze_error_right_rad", "gaze_error_left_rad", "fixation_x_m", "fixation_y_m", "fixation_z_m",
+                 "fixation_error_m", "target_vergence_rad"]
+        cols += ["ik_status", "motion_done", "tau_saturated_mask", "at_limit_mask"]
+        return cols
+
+    def to_csv(self, path: Union[str, Path]) -> Path:
+        """One row per tick, named columns (:meth:`columns`); masks: bit i = stereo joint i."""
+        p = Path(path)
+        floats = np.column_stack(
+            [self.t, self.target, self.q, self.qd, self.q_des, self.tau, self.S, self.gaze_error_right,
+             self.gaze_error_left, self.fixation, self.fixation_error, self.target_vergence]
+        )
+        ints = np.column_stack([self.ik_status, self.motion_done, self.tau_saturated, self.at_limit]).astype(np.float64)
+        fmt = ["%.17g"] * floats.shape[1] + ["%d"] * ints.shape[1]
+        np.savetxt(p, np.column_stack([floats, ints]), fmt=fmt, delimiter=",", header=",".join(self.columns()),
+                   comments="")
+        return p
+
+    def summary(self) -> Dict[str, Any]:
+        def last(a: np.ndarray) -> Optional[float]:
+            v = float(a[-1])
+            return v if math.isfinite(v) else None
+
+        return {
+            "ticks": len(self),
+            "final_gaze_error_right_rad": last(self.gaze_error_right),
+            "final_gaze_error_left_rad": last(self.gaze_error_left),
+            "final_fixation_error_m": last(self.fixation_error),
+            "max_vergence_rad": float(np.nanmax(self.vergence)),
+            "max_abs_tau_Nm": [float(x) for x in np.nanmax(np.abs(self.tau), axis=0)],
+            "max_abs_qd_rad_s": [float(x) for x in np.nanmax(np.abs(self.qd), axis=0)],
+            "tau_saturated_ticks": int(np.count_nonzero(self.tau_saturated)),
+            "at_limit_ticks": int(np.count_nonzero(self.at_limit)),
+            "ik_status_counts": {s.label: int(np.count_nonzero(self.ik_status == s)) for s in Status},
+            "finite": bool(np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.tau))),
+        }
+
+    def to_dict(self, include_arrays: bool = False) -> Dict[str, Any]:
+        """A JSON-able dict (what ran, timing, events, :meth:`summary`; optionally the arrays, NaN
+        as None)."""
+        cfg = asdict(self.config)
+        cfg["q0"] = [float(x) for x in np.asarray(self.config.q0, dtype=float)]
+        cfg["qd0"] = [float(x) for x in np.asarray(self.config.qd0, dtype=float)]
+        cfg["torso"] = None
+        d: Dict[str, Any] = {
+            "model_name": self.model_name,
+            "controller": asdict(self.controller),
+            "config": cfg,
+            "wall_time_s": float(self.wall_time),
+            "real_time_factor": float(self.real_time_factor),
+            "timing_s": {k: float(v) for k, v in self.timing.items()},
+            "events": [dict(e) for e in self.events],
+            "summary": self.summary(),
+        }
+        if include_arrays:
+            def clean(a: np.ndarray) -> Any:
+                a = np.asarray(a)
+                if a.dtype.kind == "f":
+                    return np.where(np.isfinite(a), a, None).tolist()
+                return a.tolist()
+
+            d["arrays"] = {k: clean(getattr(self, k)) for k in _STEREO_ARRAY_FIELDS}
+        return d
+
+
+def _stereo_vec(name: str, x: Any) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 6 numbers, got {x!r}") from None
+    if a.shape == (5,) and not np.any(a):  # SimConfig's default zeros(5): zero for the stereo head too
+        a = np.zeros(6)
+    if a.shape != (6,):
+        raise ValueError(f"{name} must have shape (6,) for the stereo head (neck pitch, roll, yaw, eye tilt, "
+                         f"version, vergence), got shape {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def simulate_stereo(
+    stereo: Any,
+    target: TargetInput,
+    controller: Any = None,
+    config: Optional[SimConfig] = None,
+) -> StereoSimResult:
+    """Runs the closed loop of the 6-joint stereo head (both eyes; ``src/sim/stereo_loop.hpp``).
+
+    The controller is a :class:`gazectl.GazeController` (the object a robot's loop drives): the
+    one given, or one made from a :class:`ControllerConfig` (default: the paper's) at
+    ``config.rate``. Each tick the run commands ``look_at_point(target_k)`` when the target
+    changed, and takes the controller's torques (``update_stereo_torques``) from the measured state
+    and the plant's M, b (Pinocchio, the stereo tree in the stereo coordinates). A given controller
+    keeps its settings (blocked / bound neck joints, gains, feedforward) and is left in its end
+    state.
+
+    Args:
+        stereo: the head (:class:`gazectl.StereoHead`); None with a GazeController: its head.
+        target: (N, 3) targets [m, base frame] at the ticks, one (3,) point, or a function of the
+            tick times (N,) -> (N, 3). Non-finite rows keep the last command.
+        controller: a ControllerConfig, a GazeController, or None.
+        config: a :class:`SimConfig` (``q0``, ``qd0``: (6,) stereo joints; the default zeros(5) is
+            taken as zeros(6)). No moving torso (``torso`` must be None). With a GazeController,
+            ``config.rate`` must equal its rate.
+    Raises:
+        ValueError: any invalid argument, before anything runs.
+    """
+    t_wall = time.perf_counter()
+    from . import _sim
+    from .controller import GazeController
+    from .stereo import StereoHead
+
+    if isinstance(controller, GazeController):
+        ctl = controller
+        if stereo is None:
+            stereo = ctl.stereo
+        elif stereo is not ctl.stereo:
+            raise ValueError("stereo must be the GazeController's head (controller.stereo) or None")
+        law = ctl.law
+    else:
+        if controller is None:
+            controller = ControllerConfig()
+        if not isinstance(controller, ControllerConfig):
+            raise ValueError(f"controller must be a ControllerConfig or a gazectl.GazeController, "
+                             f"got {type(controller).__name__}")
+        ctl = None
+        law = controller
+    if not isinstance(stereo, StereoHead):
+        raise ValueError(f"stereo must be a gazectl.StereoHead, got {type(stereo).__name__}")
+    if config is None:
+        a = None if callable(target) else np.asarray(target)
+        if a is None or a.ndim != 2 or a.shape[0] < 2:
+            raise ValueError("config (a SimConfig with a duration) is required unless target is an (N, 3) array, N >= 2")
+        config = SimConfig(duration=(a.shape[0] - 1) / (ctl.rate if ctl else 1000.0),
+                           rate=ctl.rate if ctl else 1000.0)
+    if not isinstance(config, SimConfig):
+        raise ValueError(f"config must be a SimConfig, got {type(config).__name__}")
+    law.validate()
+    _finite_positive("duration", config.duration, "[s]")
+    rate = _finite_positive("rate", config.rate, "[Hz]")
+    if isinstance(config.substeps, bool) or not isinstance(config.substeps, (int, np.integer)) or config.substeps < 1:
+        raise ValueError(f"substeps must be an integer >= 1, got {_fmt(config.substeps)}")
+    n = config.n_ticks
+    if n > MAX_TICKS:
+        raise ValueError(f"duration * rate gives {n} ticks, more than MAX_TICKS = {MAX_TICKS}")
+    if n < 2:
+        raise ValueError(f"duration * rate must give at least one control period, got duration={config.duration!r} s")
+    _bool("gravity", config.gravity)
+    _bool("torque_limits", config.torque_limits)
+    if config.torso is not None:
+        raise ValueError("torso: the stereo simulation has a fixed base (torso must be None)")
+    q0 = _stereo_vec("q0", config.q0)
+    qd0 = _stereo_vec("qd0", config.qd0)
+    lo, hi = stereo.lower, stereo.upper
+    from .stereo import STEREO_JOINT_NAMES
+
+    for i, name in enumerate(STEREO_JOINT_NAMES):
+        if not math.isfinite(q0[i]):
+            raise ValueError(f"q0[{i}] ({name}) must be finite [rad], got {_fmt(q0[i])}")
+        if not math.isfinite(qd0[i]):
+            raise ValueError(f"qd0[{i}] ({name}) must be finite [rad/s], got {_fmt(qd0[i])}")
+        if not lo[i] <= q0[i] <= hi[i]:
+            raise ValueError(f"q0[{i}] ({name}) = {_fmt(q0[i])} rad lies outside the limits [{lo[i]:.6g}, {hi[i]:.6g}] rad")
+    if ctl is None:
+        _warn_sampling(law, rate)
+        ctl = GazeController(stereo=stereo, rate=rate, law=law)
+    elif abs(ctl.rate - rate) > 1e-9 * rate:
+        raise ValueError(f"config.rate ({rate:g} Hz) must equal the GazeController's rate ({ctl.rate:g} Hz)")
+    targets = _targets(target, config)
+    rec, events, timing = _sim.run_stereo(ctl._c, targets, q0, qd0, int(config.substeps), bool(config.gravity),
+                                          bool(config.torque_limits))
+    eff = ctl._c.stereo_effort_limits()
+    return StereoSimResult(
+        **{k: rec[k] for k in _STEREO_ARRAY_FIELDS},
+        events=list(events),
+        model_name=stereo.right.name,
+        controller=copy.deepcopy(law),
+        config=copy.deepcopy(config),
+        wall_time=time.perf_counter() - t_wall,
+        timing=dict(timing),
+        half_baseline=float(ctl.half_baseline),
+        gaze_origin=np.asarray(ctl.gaze_origin, dtype=np.float64).copy(),
+        lower=np.asarray(lo, dtype=np.float64),
+        upper=np.asarray(hi, dtype=np.float64),
+        effort_limit=np.asarray(eff, dtype=np.float64) if config.torque_limits else np.full(6, np.inf),
     )
