@@ -317,7 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="closed-loop run of a scenario: time series, metrics and figures")
     sim.add_argument("scenario",
                      help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, a moving-torso scenario "
-                          "(torso-sway-yaw, torso-sway-pitch, torso-sway-roll, torso-walk), or a .toml/.json file")
+                          "(torso-sway-yaw, torso-sway-pitch, torso-sway-roll, torso-walk), a stereo scenario "
+                          "(stereo-depths, stereo-approach), or a .toml/.json file")
     model_args(sim)
     sim.add_argument("--profile", default="paper", choices=["paper", "tuned"],
                      help="controller profile: the paper's law and gains, or feedforward with tuned gains")
