@@ -28,6 +28,7 @@
 
 #include "gazectl/control.hpp"
 #include "sim/pinocchio_model.hpp"
+#include "sim/rk4.hpp"
 
 namespace gazectl::sim {
 
@@ -61,12 +62,7 @@ class Plant {
   }
 
   // Bit mask of the joints on a position limit.
-  std::uint8_t at_limit(const JointVector& q) const noexcept {
-    std::uint8_t m = 0;
-    for (int i = 0; i < kJoints; ++i)
-      if (q[i] <= lower_[i] || q[i] >= upper_[i]) m |= static_cast<std::uint8_t>(1u << i);
-    return m;
-  }
+  std::uint8_t at_limit(const JointVector& q) const noexcept { return joints_at_limit<kJoints>(q, lower_, upper_); }
 
   // Advances (q, qd) by `substeps` RK4 steps of h each under the held torque `tau`. `M0`, `b0`:
   // M and b at the current (q, qd) if the caller has them (saves the first evaluation).
@@ -78,57 +74,17 @@ class Plant {
  private:
   // M^-1 rhs with the rows and columns of the locked joints replaced by the identity (their
   // acceleration is zero; the free joints see M_FF^-1 rhs_F).
-  static JointVector solve(JointMatrix M, JointVector rhs, std::uint8_t locked) noexcept {
-    for (int i = 0; i < kJoints; ++i) {
-      if (locked & (1u << i)) {
-        M.row(i).setZero();
-        M.col(i).setZero();
-        M(i, i) = 1.0;
-        rhs[i] = 0.0;
-      }
-    }
-    return Eigen::LLT<JointMatrix>(M).solve(rhs);
+  static JointVector solve(const JointMatrix& M, const JointVector& rhs, std::uint8_t locked) noexcept {
+    return solve_locked<kJoints>(M, rhs, locked);
   }
 
   void substep(JointVector* qp, JointVector* vp, const JointVector& tau, double h, const JointMatrix* M0,
                const JointVector* b0) noexcept {
-    JointVector& q = *qp;
-    JointVector& v = *vp;
-    JointVector a1 = (M0 && b0) ? solve(*M0, tau - *b0, 0) : forward(q, v, tau);
-    std::uint8_t locked = 0;
-    if (limits_) {
-      for (int i = 0; i < kJoints; ++i) {
-        const bool on_lower = q[i] <= lower_[i] && v[i] <= 0.0 && a1[i] < 0.0;
-        const bool on_upper = q[i] >= upper_[i] && v[i] >= 0.0 && a1[i] > 0.0;
-        if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
-      }
-      if (locked) {
-        for (int i = 0; i < kJoints; ++i)
-          if (locked & (1u << i)) v[i] = 0.0;
-        a1 = forward(q, v, tau, locked);
-      }
-    }
-    const double h2 = 0.5 * h;
-    const JointVector q2 = q + h2 * v, v2 = v + h2 * a1;
-    const JointVector a2 = forward(q2, v2, tau, locked);
-    const JointVector q3 = q + h2 * v2, v3 = v + h2 * a2;
-    const JointVector a3 = forward(q3, v3, tau, locked);
-    const JointVector q4 = q + h * v3, v4 = v + h * a3;
-    const JointVector a4 = forward(q4, v4, tau, locked);
-    const double h6 = h / 6.0;
-    q += h6 * (v + 2.0 * v2 + 2.0 * v3 + v4);
-    v += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-    if (limits_) {
-      for (int i = 0; i < kJoints; ++i) {
-        if (q[i] < lower_[i]) {
-          q[i] = lower_[i];
-          if (v[i] < 0.0) v[i] = 0.0;
-        } else if (q[i] > upper_[i]) {
-          q[i] = upper_[i];
-          if (v[i] > 0.0) v[i] = 0.0;
-        }
-      }
-    }
+    const JointVector a1 = (M0 && b0) ? solve(*M0, tau - *b0, 0) : forward(*qp, *vp, tau);
+    rk4_substep_with_stops<kJoints>(qp, vp, h, limits_, lower_, upper_, a1,
+                              [&](int, const JointVector& q, const JointVector& v, std::uint8_t locked) {
+                                return forward(q, v, tau, locked);
+                              });
   }
 
   Model model_;

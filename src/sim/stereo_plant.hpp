@@ -35,6 +35,7 @@
 #include "gazectl/controller.hpp"
 #include "gazectl/stereo.hpp"
 #include "sim/pinocchio_model.hpp"
+#include "sim/rk4.hpp"
 
 namespace gazectl::sim {
 
@@ -144,12 +145,7 @@ class StereoPlant {
     return solve(M, tau - b, locked);
   }
 
-  std::uint8_t at_limit(const StereoVector& q) const noexcept {
-    std::uint8_t m = 0;
-    for (int i = 0; i < kStereoJoints; ++i)
-      if (q[i] <= lower_[i] || q[i] >= upper_[i]) m |= static_cast<std::uint8_t>(1u << i);
-    return m;
-  }
+  std::uint8_t at_limit(const StereoVector& q) const noexcept { return joints_at_limit<kStereoJoints>(q, lower_, upper_); }
 
   void step(StereoVector* q, StereoVector* qd, const StereoVector& tau, double h, int substeps,
             const StereoMatrix* M0 = nullptr, const StereoVector* b0 = nullptr) noexcept {
@@ -157,57 +153,17 @@ class StereoPlant {
   }
 
  private:
-  static StereoVector solve(StereoMatrix M, StereoVector rhs, std::uint8_t locked) noexcept {
-    for (int i = 0; i < kStereoJoints; ++i) {
-      if (locked & (1u << i)) {
-        M.row(i).setZero();
-        M.col(i).setZero();
-        M(i, i) = 1.0;
-        rhs[i] = 0.0;
-      }
-    }
-    return Eigen::LLT<StereoMatrix>(M).solve(rhs);
+  static StereoVector solve(const StereoMatrix& M, const StereoVector& rhs, std::uint8_t locked) noexcept {
+    return solve_locked<kStereoJoints>(M, rhs, locked);
   }
 
   void substep(StereoVector* qp, StereoVector* vp, const StereoVector& tau, double h, const StereoMatrix* M0,
                const StereoVector* b0) noexcept {
-    StereoVector& q = *qp;
-    StereoVector& v = *vp;
-    StereoVector a1 = (M0 && b0) ? solve(*M0, tau - *b0, 0) : forward(q, v, tau);
-    std::uint8_t locked = 0;
-    if (limits_) {
-      for (int i = 0; i < kStereoJoints; ++i) {
-        const bool on_lower = q[i] <= lower_[i] && v[i] <= 0.0 && a1[i] < 0.0;
-        const bool on_upper = q[i] >= upper_[i] && v[i] >= 0.0 && a1[i] > 0.0;
-        if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
-      }
-      if (locked) {
-        for (int i = 0; i < kStereoJoints; ++i)
-          if (locked & (1u << i)) v[i] = 0.0;
-        a1 = forward(q, v, tau, locked);
-      }
-    }
-    const double h2 = 0.5 * h;
-    const StereoVector q2 = q + h2 * v, v2 = v + h2 * a1;
-    const StereoVector a2 = forward(q2, v2, tau, locked);
-    const StereoVector q3 = q + h2 * v2, v3 = v + h2 * a2;
-    const StereoVector a3 = forward(q3, v3, tau, locked);
-    const StereoVector q4 = q + h * v3, v4 = v + h * a3;
-    const StereoVector a4 = forward(q4, v4, tau, locked);
-    const double h6 = h / 6.0;
-    q += h6 * (v + 2.0 * v2 + 2.0 * v3 + v4);
-    v += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-    if (limits_) {
-      for (int i = 0; i < kStereoJoints; ++i) {
-        if (q[i] < lower_[i]) {
-          q[i] = lower_[i];
-          if (v[i] < 0.0) v[i] = 0.0;
-        } else if (q[i] > upper_[i]) {
-          q[i] = upper_[i];
-          if (v[i] > 0.0) v[i] = 0.0;
-        }
-      }
-    }
+    const StereoVector a1 = (M0 && b0) ? solve(*M0, tau - *b0, 0) : forward(*qp, *vp, tau);
+    rk4_substep_with_stops<kStereoJoints>(qp, vp, h, limits_, lower_, upper_, a1,
+                              [&](int, const StereoVector& q, const StereoVector& v, std::uint8_t locked) {
+                                return forward(q, v, tau, locked);
+                              });
   }
 
   Model model_;

@@ -28,6 +28,7 @@
 
 #include "gazectl/robots.hpp"
 #include "sim/pinocchio_model.hpp"
+#include "sim/rk4.hpp"
 
 namespace gazectl::sim {
 
@@ -144,68 +145,24 @@ class TorsoPlant {
     return solve(M, tau - b, locked);
   }
 
-  std::uint8_t at_limit(const JointVector& q) const noexcept {
-    std::uint8_t mk = 0;
-    for (int i = 0; i < kJoints; ++i)
-      if (q[i] <= lower_[i] || q[i] >= upper_[i]) mk |= static_cast<std::uint8_t>(1u << i);
-    return mk;
-  }
+  std::uint8_t at_limit(const JointVector& q) const noexcept { return joints_at_limit<kJoints>(q, lower_, upper_); }
 
   // One RK4 substep of length h; s0, s_mid, s1: the torso at its start, middle and end. M0, b0:
   // the terms at the start if the caller has them (the same state and torso).
   void substep(JointVector* qp, JointVector* vp, const JointVector& tau, double h, const TorsoState& s0,
                const TorsoState& s_mid, const TorsoState& s1, const JointMatrix* M0 = nullptr,
                const JointVector* b0 = nullptr) noexcept {
-    JointVector& q = *qp;
-    JointVector& v = *vp;
-    JointVector a1 = (M0 && b0) ? solve(*M0, tau - *b0, 0) : forward(q, v, s0, tau);
-    std::uint8_t locked = 0;
-    if (limits_) {
-      for (int i = 0; i < kJoints; ++i) {
-        const bool on_lower = q[i] <= lower_[i] && v[i] <= 0.0 && a1[i] < 0.0;
-        const bool on_upper = q[i] >= upper_[i] && v[i] >= 0.0 && a1[i] > 0.0;
-        if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
-      }
-      if (locked) {
-        for (int i = 0; i < kJoints; ++i)
-          if (locked & (1u << i)) v[i] = 0.0;
-        a1 = forward(q, v, s0, tau, locked);
-      }
-    }
-    const double h2 = 0.5 * h;
-    const JointVector q2 = q + h2 * v, v2 = v + h2 * a1;
-    const JointVector a2 = forward(q2, v2, s_mid, tau, locked);
-    const JointVector q3 = q + h2 * v2, v3 = v + h2 * a2;
-    const JointVector a3 = forward(q3, v3, s_mid, tau, locked);
-    const JointVector q4 = q + h * v3, v4 = v + h * a3;
-    const JointVector a4 = forward(q4, v4, s1, tau, locked);
-    const double h6 = h / 6.0;
-    q += h6 * (v + 2.0 * v2 + 2.0 * v3 + v4);
-    v += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-    if (limits_) {
-      for (int i = 0; i < kJoints; ++i) {
-        if (q[i] < lower_[i]) {
-          q[i] = lower_[i];
-          if (v[i] < 0.0) v[i] = 0.0;
-        } else if (q[i] > upper_[i]) {
-          q[i] = upper_[i];
-          if (v[i] > 0.0) v[i] = 0.0;
-        }
-      }
-    }
+    const JointVector a1 = (M0 && b0) ? solve(*M0, tau - *b0, 0) : forward(*qp, *vp, s0, tau);
+    const TorsoState* at[3] = {&s0, &s_mid, &s1};
+    rk4_substep_with_stops<kJoints>(qp, vp, h, limits_, lower_, upper_, a1,
+                                    [&](int stage, const JointVector& q, const JointVector& v, std::uint8_t locked) {
+                                      return forward(q, v, *at[stage], tau, locked);
+                                    });
   }
 
  private:
-  static JointVector solve(JointMatrix M, JointVector rhs, std::uint8_t locked) noexcept {
-    for (int i = 0; i < kJoints; ++i) {
-      if (locked & (1u << i)) {
-        M.row(i).setZero();
-        M.col(i).setZero();
-        M(i, i) = 1.0;
-        rhs[i] = 0.0;
-      }
-    }
-    return Eigen::LLT<JointMatrix>(M).solve(rhs);
+  static JointVector solve(const JointMatrix& M, const JointVector& rhs, std::uint8_t locked) noexcept {
+    return solve_locked<kJoints>(M, rhs, locked);
   }
 
   Model model_;

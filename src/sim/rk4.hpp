@@ -1,0 +1,88 @@
+// gazectl simulator: the integration step shared by every plant. One RK4 substep of a joint-space
+// system q'' = a(q, q', stage) under a held torque, with inelastic joint stops: a joint resting on
+// a limit and pushed outward is locked for the substep (velocity zeroed, acceleration zero, the
+// other joints move with it held); after the step positions are clamped and outward velocities
+// zeroed. noexcept, allocation-free.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include <cstdint>
+
+namespace gazectl::sim {
+
+template <int N>
+using SimVector = Eigen::Matrix<double, N, 1>;
+template <int N>
+using SimMatrix = Eigen::Matrix<double, N, N>;
+
+// M^-1 rhs with the rows and columns of the locked joints (bit mask) replaced by the identity:
+// their acceleration is zero and the free joints see M_FF^-1 rhs_F.
+template <int N>
+SimVector<N> solve_locked(SimMatrix<N> M, SimVector<N> rhs, std::uint8_t locked) noexcept {
+  for (int i = 0; i < N; ++i) {
+    if (locked & (1u << i)) {
+      M.row(i).setZero();
+      M.col(i).setZero();
+      M(i, i) = 1.0;
+      rhs[i] = 0.0;
+    }
+  }
+  return Eigen::LLT<SimMatrix<N>>(M).solve(rhs);
+}
+
+// Bit mask of the joints on a position limit.
+template <int N>
+std::uint8_t joints_at_limit(const SimVector<N>& q, const SimVector<N>& lower, const SimVector<N>& upper) noexcept {
+  std::uint8_t m = 0;
+  for (int i = 0; i < N; ++i)
+    if (q[i] <= lower[i] || q[i] >= upper[i]) m |= static_cast<std::uint8_t>(1u << i);
+  return m;
+}
+
+// One RK4 substep of length h. `a_start`: the unlocked acceleration at (q, v) (the caller may have
+// it already); `accel(stage, q, v, locked)` the acceleration at stage 0 (the substep's start),
+// 1 (its middle) or 2 (its end), which lets a plant with a prescribed, time-varying base sample it.
+template <int N, typename Accel>
+void rk4_substep_with_stops(SimVector<N>* qp, SimVector<N>* vp, double h, bool limits, const SimVector<N>& lower,
+                            const SimVector<N>& upper, SimVector<N> a1, Accel&& accel) noexcept {
+  SimVector<N>& q = *qp;
+  SimVector<N>& v = *vp;
+  std::uint8_t locked = 0;
+  if (limits) {
+    for (int i = 0; i < N; ++i) {
+      const bool on_lower = q[i] <= lower[i] && v[i] <= 0.0 && a1[i] < 0.0;
+      const bool on_upper = q[i] >= upper[i] && v[i] >= 0.0 && a1[i] > 0.0;
+      if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
+    }
+    if (locked) {
+      for (int i = 0; i < N; ++i)
+        if (locked & (1u << i)) v[i] = 0.0;
+      a1 = accel(0, q, v, locked);
+    }
+  }
+  const double h2 = 0.5 * h;
+  const SimVector<N> q2 = q + h2 * v, v2 = v + h2 * a1;
+  const SimVector<N> a2 = accel(1, q2, v2, locked);
+  const SimVector<N> q3 = q + h2 * v2, v3 = v + h2 * a2;
+  const SimVector<N> a3 = accel(1, q3, v3, locked);
+  const SimVector<N> q4 = q + h * v3, v4 = v + h * a3;
+  const SimVector<N> a4 = accel(2, q4, v4, locked);
+  const double h6 = h / 6.0;
+  q += h6 * (v + 2.0 * v2 + 2.0 * v3 + v4);
+  v += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+  if (limits) {
+    for (int i = 0; i < N; ++i) {
+      if (q[i] < lower[i]) {
+        q[i] = lower[i];
+        if (v[i] < 0.0) v[i] = 0.0;
+      } else if (q[i] > upper[i]) {
+        q[i] = upper[i];
+        if (v[i] > 0.0) v[i] = 0.0;
+      }
+    }
+  }
+}
+
+}  // namespace gazectl::sim
