@@ -523,22 +523,28 @@ def load_model(path: Union[str, Path]) -> HeadModel:
     [rad/s or deg/s] and ``effort_limit`` [N m] lists of five.
     """
     p = Path(path)
+    return model_from_dict(read_table_file(p, "model file"), source=str(p))
+
+
+def read_table_file(path: Union[str, Path], what: str) -> Any:
+    """The contents of a TOML (by its .toml suffix) or JSON file; ValueError naming `what` and the
+    file if it cannot be read or parsed."""
+    p = Path(path)
     try:
         text = p.read_text()
     except OSError as e:
-        raise ValueError(f"cannot read model file {str(p)!r}: {e}") from None
+        raise ValueError(f"cannot read {what} {str(p)!r}: {e}") from None
+    kind = "toml" if p.suffix.lower() == ".toml" else "json"
     try:
-        if p.suffix.lower() == ".toml":
+        if kind == "toml":
             try:
                 import tomllib  # type: ignore[import-not-found]
             except ModuleNotFoundError:  # Python < 3.11
                 import tomli as tomllib  # type: ignore[no-redef]
-            data = tomllib.loads(text)
-        else:
-            data = json.loads(text)
+            return tomllib.loads(text)
+        return json.loads(text)
     except Exception as e:  # noqa: BLE001 - any parse error becomes a ValueError naming the file
-        raise ValueError(f"model file {str(p)!r} is not valid {p.suffix.lstrip('.') or 'JSON'}: {e}") from None
-    return model_from_dict(data, source=str(p))
+        raise ValueError(f"{what} {str(p)!r} is not valid {kind}: {e}") from None
 
 
 def model_from_dict(data: Mapping[str, Any], source: str = "model") -> HeadModel:

@@ -375,13 +375,6 @@ def _metadata(fmt: str) -> Optional[Dict[str, Any]]:
 _STEREO_LABELS = ("neck pitch", "neck roll", "neck yaw", "eye tilt", "version", "vergence")
 
 
-def _phase_lines(ax: Any, scenario: Any) -> None:
-    if scenario is None:
-        return
-    for ph in scenario.phases[1:]:
-        ax.axvline(ph.start, color="0.75", lw=0.8, ls=":")
-
-
 def fig_stereo_joints(result: Any, scenario: Any = None) -> Any:
     """The 6 stereo joints vs time [deg]: measured, reference and the limits."""
     plt = _plt()

@@ -28,7 +28,6 @@ origin. On ``icub()`` (roll limits -70..60 deg) only the yaw is limited at targe
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +35,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .model import HeadModel, icub
+from .model import HeadModel, icub, read_table_file
 
 __all__ = [
     "PAPER_TO_BASE_R",
@@ -370,21 +369,7 @@ def load_scenario(path: Union[str, Path], model: Optional[HeadModel] = None) -> 
     kind = p.suffix.lower().lstrip(".")
     if kind not in ("toml", "json"):
         raise ValueError(f"scenario file {str(p)!r}: the suffix must be .toml or .json")
-    try:
-        text = p.read_text()
-    except OSError as e:
-        raise ValueError(f"cannot read scenario file {str(p)!r}: {e}") from None
-    try:
-        if kind == "toml":
-            try:
-                import tomllib  # type: ignore[import-not-found]
-            except ModuleNotFoundError:  # Python < 3.11
-                import tomli as tomllib  # type: ignore[no-redef]
-            data = tomllib.loads(text)
-        else:
-            data = json.loads(text)
-    except Exception as e:  # noqa: BLE001 - any parse error becomes a ValueError naming the file
-        raise ValueError(f"scenario file {str(p)!r} is not valid {kind}: {e}") from None
+    data = read_table_file(p, "scenario file")
     return scenario_from_dict(data, model=model, source=str(p), default_name=p.stem)
 
 
