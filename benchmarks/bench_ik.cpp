@@ -5,7 +5,8 @@
 // gazectl::solve reports Status::Ok. Timed with std::chrono::steady_clock:
 //   * "single": every call timed on its own (includes the clock's own overhead, reported too);
 //   * "block64": blocks of 64 consecutive calls timed together, divided by 64.
-// Functions: solve (the full gaze IK), fk (all frames), neck_ik, eye_ik (from the Neck_IK neck);
+// Functions: solve (the full gaze IK), solve_stereo (both eyes), fk (all frames), neck_ik, eye_ik
+// (from the Neck_IK neck);
 // for attributing the time: neck_ik_1pass (NeckOptions::passes = 1, the paper's one construction
 // pass: the difference to neck_ik is the extra passes) and libm_atan2_sincos (one std::atan2 and one
 // std::sin/std::cos pair of the same angle, the library calls a solve needs five of each of, by
@@ -231,6 +232,13 @@ int main(int argc, char** argv) {
     keep(s);
   });
 
+  // Both eyes (shared tilt, version, vergence) on the same targets, beside the one-eye solve.
+  const gazectl::StereoHead stereo = gazectl::icub_stereo();
+  const std::string stereo_json = measure(n, repeats, [&](int i) {
+    const gazectl::StereoResult r = gazectl::solve_stereo(stereo, targets[i]);
+    keep(r);
+  });
+
   gazectl::NeckOptions one_pass;
   one_pass.passes = 1;
   const std::string neck1_json = measure(n, repeats, [&](int i) {
@@ -275,6 +283,7 @@ int main(int argc, char** argv) {
   o.precision(6);
   o << "  \"timer_overhead\": " << json_stats(stats_of(overhead)) << ",\n";
   o << "  \"solve\": " << solve_json << ",\n";
+  o << "  \"solve_stereo\": " << stereo_json << ",\n";
   o << "  \"fk\": " << fk_json << ",\n";
   o << "  \"neck_ik\": " << neck_json << ",\n";
   o << "  \"eye_ik\": " << eye_json << ",\n";

@@ -299,6 +299,16 @@ def run_ik(
                 m.solve_batch(big, threads=th)
                 best = min(best, time.perf_counter() - t0)
             batch[f"threads{th}"] = {"best_s": best, "solves_per_s": batch_n / best, "ns_per_solve": best / batch_n * 1e9}
+        # Both eyes on the same targets (the stereo batch runs on one thread).
+        from .stereo import icub_stereo
+
+        stereo = icub_stereo()
+        best = float("inf")
+        for _ in range(max(1, int(batch_repeats))):
+            t0 = time.perf_counter()
+            stereo.solve_batch(big)
+            best = min(best, time.perf_counter() - t0)
+        batch["stereo_threads1"] = {"best_s": best, "solves_per_s": batch_n / best, "ns_per_solve": best / batch_n * 1e9}
         del big
     result["batch"] = batch
 
@@ -446,7 +456,9 @@ def format_table(result: Dict[str, Any]) -> str:
         L.append("")
         L.append("| function | each call p50 [ns] | p99 [ns] | max [ns] | blocks of 64 p50 [ns/call] | p99 | max |")
         L.append("|---|---|---|---|---|---|---|")
-        for fn in ("solve", "fk", "neck_ik", "eye_ik"):
+        for fn in ("solve", "solve_stereo", "fk", "neck_ik", "eye_ik"):
+            if fn not in cpp:
+                continue
             a, b = cpp[fn]["single"], cpp[fn]["block64"]
             L.append(f"| {fn} | {a['p50']:.0f} | {a['p99']:.0f} | {a['max']:,.0f} | {b['p50']:.0f} | {b['p99']:.0f} | "
                      f"{b['max']:,.0f} |")
@@ -457,6 +469,10 @@ def format_table(result: Dict[str, Any]) -> str:
                  f"{mi.get('nproc')} cores) {b['threads0']['solves_per_s'] / 1e6:.2f} M solves/s "
                  f"({b['threads0']['ns_per_solve']:.0f} ns/solve); threads=1 "
                  f"{b['threads1']['solves_per_s'] / 1e6:.2f} M solves/s ({b['threads1']['ns_per_solve']:.0f} ns/solve).")
+        if "stereo_threads1" in b:
+            L.append(f"Stereo `StereoHead.solve_batch` (both eyes, one thread) on the same targets: "
+                     f"{b['stereo_threads1']['solves_per_s'] / 1e6:.2f} M solves/s "
+                     f"({b['stereo_threads1']['ns_per_solve']:.0f} ns/solve).")
     return "\n".join(L)
 
 
