@@ -99,6 +99,49 @@ gazectl::NeckOptions neck_options(int rule, double roll, int passes,
 
 Vec3 vec3_in(const InVec3& a) { return Vec3(a(0), a(1), a(2)); }
 
+// The measured necks of a batch of n targets: none, one for all (3,), or one per target (n, 3).
+struct BatchNecks {
+  int mode = 0;  // 0 none, 1 one neck for all, 2 one per target
+  const double* data = nullptr;
+  BatchNecks(const std::optional<InAny>& neck, size_t n) {
+    if (!neck) return;
+    if (neck->ndim() == 1 && neck->shape(0) == 3)
+      mode = 1;
+    else if (neck->ndim() == 2 && neck->shape(0) == n && neck->shape(1) == 3)
+      mode = 2;
+    else
+      throw std::invalid_argument("neck must have shape (3,) or (N, 3) with N = len(targets)");
+    data = neck->data();
+  }
+  // The neck for target i, or nullptr; `nv` is the caller's storage.
+  const gazectl::NeckVector* at(size_t i, gazectl::NeckVector* nv) const noexcept {
+    if (mode == 0) return nullptr;
+    const double* p = data + (mode == 2 ? 3 * i : 0);
+    *nv << p[0], p[1], p[2];
+    return nv;
+  }
+};
+
+// work(begin, end) over [0, n), split into contiguous chunks on `threads` threads (0: every core;
+// batches below 4096 run on the calling thread), with the GIL released.
+template <typename Work>
+void parallel_for(size_t n, int threads, Work&& work) {
+  nb::gil_scoped_release release;
+  int nt = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (n < 4096) nt = 1;
+  if (nt <= 1) {
+    work(size_t{0}, n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const size_t chunk = (n + nt - 1) / nt;
+  for (int t = 0; t < nt; ++t) {
+    const size_t b = t * chunk, e = std::min(n, b + chunk);
+    if (b < e) pool.emplace_back(work, b, e);
+  }
+  for (auto& th : pool) th.join();
+}
+
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -243,15 +286,7 @@ NB_MODULE(_core, m) {
          int threads, std::optional<InVec3> up) {
         const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         const size_t n = targets.shape(0);
-        int neck_mode = 0;  // 0 none, 1 one neck for all, 2 one per target
-        if (neck) {
-          if (neck->ndim() == 1 && neck->shape(0) == 3)
-            neck_mode = 1;
-          else if (neck->ndim() == 2 && neck->shape(0) == n && neck->shape(1) == 3)
-            neck_mode = 2;
-          else
-            throw std::invalid_argument("neck must have shape (3,) or (N, 3) with N = len(targets)");
-        }
+        const BatchNecks necks(neck, n);
         double *q, *ge, *fe, *st;
         std::uint8_t *status, *limited;
         auto Q = new_array<double>({n, 5}, &q);
@@ -261,14 +296,11 @@ NB_MODULE(_core, m) {
         auto F = new_array<double>({n}, &fe);
         auto T = new_array<double>({n}, &st);
         const double* tp = targets.data();
-        const double* np = neck ? neck->data() : nullptr;
-        auto work = [&](size_t begin, size_t end) noexcept {
+        parallel_for(n, threads, [&](size_t begin, size_t end) noexcept {
           gazectl::NeckVector nv;
-          if (neck_mode == 1) nv << np[0], np[1], np[2];
           for (size_t i = begin; i < end; ++i) {
-            if (neck_mode == 2) nv << np[3 * i], np[3 * i + 1], np[3 * i + 2];
             const gazectl::GazeResult r =
-                gazectl::solve(h, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), neck_mode ? &nv : nullptr, o);
+                gazectl::solve(h, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), necks.at(i, &nv), o);
             for (int j = 0; j < 5; ++j) q[5 * i + j] = r.q[j];
             status[i] = static_cast<std::uint8_t>(r.status);
             limited[i] = r.limited;
@@ -276,23 +308,7 @@ NB_MODULE(_core, m) {
             fe[i] = r.face_error;
             st[i] = r.side_tilt;
           }
-        };
-        {
-          nb::gil_scoped_release release;
-          int nt = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-          if (n < 4096) nt = 1;
-          if (nt <= 1) {
-            work(0, n);
-          } else {
-            std::vector<std::thread> pool;
-            const size_t chunk = (n + nt - 1) / nt;
-            for (int t = 0; t < nt; ++t) {
-              const size_t b = t * chunk, e = std::min(n, b + chunk);
-              if (b < e) pool.emplace_back(work, b, e);
-            }
-            for (auto& th : pool) th.join();
-          }
-        }
+        });
         return nb::make_tuple(Q, S, L, G, F, T);
       },
       "model"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
@@ -387,18 +403,10 @@ NB_MODULE(_core, m) {
   m.def(
       "solve_stereo_batch",
       [](const gazectl::StereoHead& s, const InN3& targets, std::optional<InAny> neck, int rule, double roll, int passes,
-         std::optional<InVec3> up) {
+         std::optional<InVec3> up, int threads) {
         const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         const size_t n = targets.shape(0);
-        int neck_mode = 0;
-        if (neck) {
-          if (neck->ndim() == 1 && neck->shape(0) == 3)
-            neck_mode = 1;
-          else if (neck->ndim() == 2 && neck->shape(0) == n && neck->shape(1) == 3)
-            neck_mode = 2;
-          else
-            throw std::invalid_argument("neck must have shape (3,) or (N, 3) with N = len(targets)");
-        }
+        const BatchNecks necks(neck, n);
         double *q, *er, *el, *fe, *st, *fx, *fxe;
         std::uint8_t *status, *limited;
         auto Q = new_array<double>({n, 6}, &q);
@@ -411,15 +419,11 @@ NB_MODULE(_core, m) {
         auto FX = new_array<double>({n, 3}, &fx);
         auto FXE = new_array<double>({n}, &fxe);
         const double* tp = targets.data();
-        const double* np = neck ? neck->data() : nullptr;
-        {
-          nb::gil_scoped_release release;
+        parallel_for(n, threads, [&](size_t begin, size_t end) noexcept {
           gazectl::NeckVector nv;
-          if (neck_mode == 1) nv << np[0], np[1], np[2];
-          for (size_t i = 0; i < n; ++i) {
-            if (neck_mode == 2) nv << np[3 * i], np[3 * i + 1], np[3 * i + 2];
-            const gazectl::StereoResult r = gazectl::solve_stereo(s, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]),
-                                                                  neck_mode ? &nv : nullptr, o);
+          for (size_t i = begin; i < end; ++i) {
+            const gazectl::StereoResult r =
+                gazectl::solve_stereo(s, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), necks.at(i, &nv), o);
             for (int j = 0; j < 6; ++j) q[6 * i + j] = r.q[j];
             status[i] = static_cast<std::uint8_t>(r.status);
             limited[i] = r.limited;
@@ -430,7 +434,7 @@ NB_MODULE(_core, m) {
             for (int j = 0; j < 3; ++j) fx[3 * i + j] = r.fixation[j];
             fxe[i] = r.fixation_error;
           }
-        }
+        });
         nb::dict out;
         out["q"] = Q;
         out["status"] = S;
@@ -444,7 +448,7 @@ NB_MODULE(_core, m) {
         return out;
       },
       "stereo"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
-      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none());
+      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none(), "threads"_a = 0);
 
   // ---- the stateful gaze controller (include/gazectl/controller.hpp) -------------------------------
   {

@@ -299,16 +299,16 @@ def run_ik(
                 m.solve_batch(big, threads=th)
                 best = min(best, time.perf_counter() - t0)
             batch[f"threads{th}"] = {"best_s": best, "solves_per_s": batch_n / best, "ns_per_solve": best / batch_n * 1e9}
-        # Both eyes on the same targets (the stereo batch runs on one thread).
+        # Both eyes on the same targets, on every core.
         from .stereo import icub_stereo
 
         stereo = icub_stereo()
         best = float("inf")
         for _ in range(max(1, int(batch_repeats))):
             t0 = time.perf_counter()
-            stereo.solve_batch(big)
+            stereo.solve_batch(big, threads=0)
             best = min(best, time.perf_counter() - t0)
-        batch["stereo_threads1"] = {"best_s": best, "solves_per_s": batch_n / best, "ns_per_solve": best / batch_n * 1e9}
+        batch["stereo_threads0"] = {"best_s": best, "solves_per_s": batch_n / best, "ns_per_solve": best / batch_n * 1e9}
         del big
     result["batch"] = batch
 
@@ -469,10 +469,10 @@ def format_table(result: Dict[str, Any]) -> str:
                  f"{mi.get('nproc')} cores) {b['threads0']['solves_per_s'] / 1e6:.2f} M solves/s "
                  f"({b['threads0']['ns_per_solve']:.0f} ns/solve); threads=1 "
                  f"{b['threads1']['solves_per_s'] / 1e6:.2f} M solves/s ({b['threads1']['ns_per_solve']:.0f} ns/solve).")
-        if "stereo_threads1" in b:
-            L.append(f"Stereo `StereoHead.solve_batch` (both eyes, one thread) on the same targets: "
-                     f"{b['stereo_threads1']['solves_per_s'] / 1e6:.2f} M solves/s "
-                     f"({b['stereo_threads1']['ns_per_solve']:.0f} ns/solve).")
+        if "stereo_threads0" in b:
+            L.append(f"Stereo `StereoHead.solve_batch` (both eyes, all cores) on the same targets: "
+                     f"{b['stereo_threads0']['solves_per_s'] / 1e6:.2f} M solves/s "
+                     f"({b['stereo_threads0']['ns_per_solve']:.0f} ns/solve).")
     return "\n".join(L)
 
 

@@ -118,8 +118,10 @@ class StereoHead:
         roll: float = 0.0,
         passes: int = DEFAULT_NECK_PASSES,
         up: Optional[ArrayLike] = None,
+        threads: int = 0,
     ) -> StereoBatchResult:
-        """The stereo gaze IK for N targets (N, 3) [m, base frame]; neck: None, (3,) or (N, 3)."""
+        """The stereo gaze IK for N targets (N, 3) [m, base frame]; neck: None, (3,) or (N, 3);
+        threads: worker threads, 0 every core (batches below 4096 run on one)."""
         T = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
         if T.ndim == 1 and T.shape == (3,):
             T = T.reshape(1, 3)
@@ -130,9 +132,11 @@ class StereoHead:
             n = np.ascontiguousarray(np.asarray(neck, dtype=np.float64))
             if n.shape not in ((3,), (T.shape[0], 3)):
                 raise ValueError(f"neck must have shape (3,) or ({T.shape[0]}, 3), got {n.shape}")
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
+            raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
         right = self.right
         r, roll_f, p = right._rule(rule, roll, passes)
-        d = _core.solve_stereo_batch(self._core, T, n, r, roll_f, p, right._up(up))
+        d = _core.solve_stereo_batch(self._core, T, n, r, roll_f, p, right._up(up), int(threads))
         return StereoBatchResult(**d)
 
     def solve(self, target: ArrayLike, neck: Optional[ArrayLike] = None, **kwargs) -> StereoResult:

@@ -95,3 +95,17 @@ def test_level_against_another_vertical():
         assert abs(lateral @ up) <= TOL
     with pytest.raises(ValueError, match="up must be a finite, non-zero vector"):
         m.solve([-1, 0, 0.4], up=[0, 0, 0])
+
+
+def test_batch_threads_and_shapes(stereo):
+    T = random_targets(stereo.right, 20_000, seed=12, r=(0.2, 3.0))
+    T[::501] = math.nan
+    a, b = stereo.solve_batch(T), stereo.solve_batch(T, threads=1)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.status, b.status)
+    np.testing.assert_array_equal(a.fixation_error, b.fixation_error)
+    assert np.all(a.status[::501] == Status.INVALID_INPUT)
+    with pytest.raises(ValueError, match=r"neck must have shape \(3,\) or \(20000, 3\)"):
+        stereo.solve_batch(T, neck=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="threads must be an integer >= 0"):
+        stereo.solve_batch(T, threads=-2)
