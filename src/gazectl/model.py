@@ -71,6 +71,32 @@ class NeckRule(str, enum.Enum):
             raise ValueError(f"rule must be one of {allowed}, got {rule!r}") from None
 
 
+def _batch_inputs(targets: Any, neck: Any, threads: Any) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+    """Validated batch arguments: targets as a contiguous (N, 3) array [m] (a single (3,) point
+    becomes one row), neck None / (3,) / (N, 3) [rad], threads an integer >= 0."""
+    try:
+        T = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ValueError("targets must be an (N, 3) array of numbers [m]") from None
+    if T.ndim == 1 and T.shape == (3,):
+        T = T.reshape(1, 3)
+    if T.ndim != 2 or T.shape[1] != 3:
+        raise ValueError(f"targets must have shape (N, 3), got {T.shape}")
+    n = None
+    if neck is not None:
+        n = np.ascontiguousarray(np.asarray(neck, dtype=np.float64))
+        if n.shape not in ((3,), (T.shape[0], 3)):
+            raise ValueError(f"neck must have shape (3,) or ({T.shape[0]}, 3), got {n.shape}")
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
+        raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
+    return T, n
+
+
+def status_counts(status: np.ndarray) -> Dict[str, int]:
+    """Number of results per status label in an array of :class:`Status` codes."""
+    return {s.label: int(np.count_nonzero(status == s)) for s in Status}
+
+
 def _limited_names(mask: int) -> Tuple[str, ...]:
     return tuple(name for i, name in enumerate(JOINT_NAMES) if mask & (1 << i))
 
@@ -128,7 +154,7 @@ class BatchResult:
 
     def counts(self) -> Dict[str, int]:
         """Number of results per status label."""
-        return {s.label: int(np.count_nonzero(self.status == s)) for s in Status}
+        return status_counts(self.status)
 
 
 def _as_vec(x: Any, n: int, name: str) -> np.ndarray:
@@ -348,21 +374,7 @@ class HeadModel:
             neck: None, one measured neck (3,) for all, or one per target (N, 3) [rad].
             threads: worker threads; 0 uses every core (batches below 4096 run on one).
         """
-        try:
-            T = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
-        except (TypeError, ValueError):
-            raise ValueError("targets must be an (N, 3) array of numbers [m]") from None
-        if T.ndim == 1 and T.shape == (3,):
-            T = T.reshape(1, 3)
-        if T.ndim != 2 or T.shape[1] != 3:
-            raise ValueError(f"targets must have shape (N, 3), got {T.shape}")
-        n = None
-        if neck is not None:
-            n = np.ascontiguousarray(np.asarray(neck, dtype=np.float64))
-            if n.shape not in ((3,), (T.shape[0], 3)):
-                raise ValueError(f"neck must have shape (3,) or ({T.shape[0]}, 3), got {n.shape}")
-        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
-            raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
+        T, n = _batch_inputs(targets, neck, threads)
         r, roll_f, p = self._rule(rule, roll, passes)
         Q, S, L, G, F, ST = _core.solve_batch(self._core, T, n, r, roll_f, p, int(threads), self._up(up))
         return BatchResult(Q, S, L, G, F, ST)

@@ -13,7 +13,7 @@ from typing import Dict, Optional, Tuple, Union
 import numpy as np
 
 from . import _core
-from .model import DEFAULT_NECK_PASSES, ArrayLike, HeadModel, NeckRule, Status, _as_vec
+from .model import DEFAULT_NECK_PASSES, ArrayLike, HeadModel, NeckRule, Status, _as_vec, _batch_inputs, status_counts
 
 __all__ = ["STEREO_JOINT_NAMES", "StereoHead", "StereoResult", "StereoBatchResult", "icub_stereo"]
 
@@ -65,7 +65,7 @@ class StereoBatchResult:
         )
 
     def counts(self) -> Dict[str, int]:
-        return {s.label: int(np.count_nonzero(self.status == s)) for s in Status}
+        return status_counts(self.status)
 
 
 class StereoHead:
@@ -122,18 +122,7 @@ class StereoHead:
     ) -> StereoBatchResult:
         """The stereo gaze IK for N targets (N, 3) [m, base frame]; neck: None, (3,) or (N, 3);
         threads: worker threads, 0 every core (batches below 4096 run on one)."""
-        T = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
-        if T.ndim == 1 and T.shape == (3,):
-            T = T.reshape(1, 3)
-        if T.ndim != 2 or T.shape[1] != 3:
-            raise ValueError(f"targets must have shape (N, 3), got {T.shape}")
-        n = None
-        if neck is not None:
-            n = np.ascontiguousarray(np.asarray(neck, dtype=np.float64))
-            if n.shape not in ((3,), (T.shape[0], 3)):
-                raise ValueError(f"neck must have shape (3,) or ({T.shape[0]}, 3), got {n.shape}")
-        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
-            raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
+        T, n = _batch_inputs(targets, neck, threads)
         right = self.right
         r, roll_f, p = right._rule(rule, roll, passes)
         d = _core.solve_stereo_batch(self._core, T, n, r, roll_f, p, right._up(up), int(threads))
