@@ -23,6 +23,31 @@ using gazectl::JointVector;
 
 namespace {
 
+// The recorded events of a run as a list of dicts (tick, t, kind, message).
+nb::list events_out(const std::vector<gazectl::sim::Event>& events) {
+  nb::list ev;
+  for (const auto& e : events) {
+    nb::dict d;
+    d["tick"] = e.tick;
+    d["t"] = e.t;
+    d["kind"] = e.kind;
+    d["message"] = e.message;
+    ev.append(d);
+  }
+  return ev;
+}
+
+// Where a run's time went [s]; `ik_key` names the per-tick IK/controller share.
+nb::dict timing_out(const gazectl::sim::Timing& timing, const char* ik_key) {
+  nb::dict tm;
+  tm[ik_key] = timing.ik;
+  tm["dynamics"] = timing.dynamics;
+  tm["integration"] = timing.integration;
+  tm["other"] = timing.other;
+  tm["total"] = timing.total;
+  return tm;
+}
+
 using InVec5 = nb::ndarray<const double, nb::shape<5>, nb::c_contig, nb::device::cpu>;
 using InVec3 = nb::ndarray<const double, nb::shape<3>, nb::c_contig, nb::device::cpu>;
 using InN3 = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
@@ -127,22 +152,7 @@ nb::tuple run_impl(const HeadModel& model, const InN3& targets, const InVec5& q0
   rec["ik_status"] = ST;
   rec["tau_saturated"] = SAT;
   rec["at_limit"] = LIM;
-  nb::list ev;
-  for (const auto& e : events) {
-    nb::dict d;
-    d["tick"] = e.tick;
-    d["t"] = e.t;
-    d["kind"] = e.kind;
-    d["message"] = e.message;
-    ev.append(d);
-  }
-  nb::dict tm;
-  tm["ik"] = timing.ik;
-  tm["dynamics"] = timing.dynamics;
-  tm["integration"] = timing.integration;
-  tm["other"] = timing.other;
-  tm["total"] = timing.total;
-  return nb::make_tuple(rec, ev, tm);
+  return nb::make_tuple(rec, events_out(events), timing_out(timing, "ik"));
 }
 
 gazectl::sim::TorsoState torso_state(const InVec3& q, const InVec3& v, const InVec3& a) {
@@ -216,22 +226,7 @@ nb::tuple run_stereo_impl(gazectl::GazeController& ctl, const InN3& targets, con
     nb::gil_scoped_release release;
     gazectl::sim::run_stereo(ctl, c, targets.data(), static_cast<long>(n), r, &events, &timing);
   }
-  nb::list ev;
-  for (const auto& e : events) {
-    nb::dict d;
-    d["tick"] = e.tick;
-    d["t"] = e.t;
-    d["kind"] = e.kind;
-    d["message"] = e.message;
-    ev.append(d);
-  }
-  nb::dict tm;
-  tm["controller"] = timing.ik;
-  tm["dynamics"] = timing.dynamics;
-  tm["integration"] = timing.integration;
-  tm["other"] = timing.other;
-  tm["total"] = timing.total;
-  return nb::make_tuple(rec, ev, tm);
+  return nb::make_tuple(rec, events_out(events), timing_out(timing, "controller"));
 }
 
 }  // namespace
