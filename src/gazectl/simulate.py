@@ -354,6 +354,24 @@ _ARRAY_FIELDS = (
 )
 
 
+def _run_dict(run: Any, torso: Optional[Dict[str, Any]]) -> Dict[str, Any]:
+    """The JSON-able header of a one-eye or stereo run: what ran, its timing, events and summary."""
+    cfg = asdict(run.config)
+    cfg["q0"] = [float(x) for x in np.asarray(run.config.q0, dtype=float)]
+    cfg["qd0"] = [float(x) for x in np.asarray(run.config.qd0, dtype=float)]
+    cfg["torso"] = torso
+    return {
+        "model_name": run.model_name,
+        "controller": asdict(run.controller),
+        "config": cfg,
+        "wall_time_s": float(run.wall_time),
+        "real_time_factor": float(run.real_time_factor),
+        "timing_s": {k: float(v) for k, v in run.timing.items()},
+        "events": [dict(e) for e in run.events],
+        "summary": run.summary(),
+    }
+
+
 @dataclass(eq=False)
 class SimResult:
     """A recorded run: one row per control tick (N rows), the state at t_k and what the controller
@@ -461,20 +479,7 @@ class SimResult:
     def to_dict(self, include_arrays: bool = False) -> Dict[str, Any]:
         """A JSON-able dict: what ran, timing, events, :meth:`summary`; with ``include_arrays``
         also every recorded array as nested lists."""
-        cfg = asdict(self.config)
-        cfg["q0"] = [float(x) for x in np.asarray(self.config.q0, dtype=float)]
-        cfg["qd0"] = [float(x) for x in np.asarray(self.config.qd0, dtype=float)]
-        cfg["torso"] = None if self.config.torso is None else self.config.torso.to_dict()
-        d: Dict[str, Any] = {
-            "model_name": self.model_name,
-            "controller": asdict(self.controller),
-            "config": cfg,
-            "wall_time_s": float(self.wall_time),
-            "real_time_factor": float(self.real_time_factor),
-            "timing_s": {k: float(v) for k, v in self.timing.items()},
-            "events": [dict(e) for e in self.events],
-            "summary": self.summary(),
-        }
+        d = _run_dict(self, None if self.config.torso is None else self.config.torso.to_dict())
         if include_arrays:
             d["arrays"] = {k: getattr(self, k).tolist() for k in _ARRAY_FIELDS}
         return d
@@ -788,20 +793,7 @@ class StereoSimResult:
     def to_dict(self, include_arrays: bool = False) -> Dict[str, Any]:
         """A JSON-able dict (what ran, timing, events, :meth:`summary`; optionally the arrays, NaN
         as None)."""
-        cfg = asdict(self.config)
-        cfg["q0"] = [float(x) for x in np.asarray(self.config.q0, dtype=float)]
-        cfg["qd0"] = [float(x) for x in np.asarray(self.config.qd0, dtype=float)]
-        cfg["torso"] = None
-        d: Dict[str, Any] = {
-            "model_name": self.model_name,
-            "controller": asdict(self.controller),
-            "config": cfg,
-            "wall_time_s": float(self.wall_time),
-            "real_time_factor": float(self.real_time_factor),
-            "timing_s": {k: float(v) for k, v in self.timing.items()},
-            "events": [dict(e) for e in self.events],
-            "summary": self.summary(),
-        }
+        d = _run_dict(self, None)
         if include_arrays:
             def clean(a: np.ndarray) -> Any:
                 a = np.asarray(a)
