@@ -1,62 +1,73 @@
-// gazectl: a stateful gaze controller with the commands a robot user expects, named after iCub's
-// IGazeControl (lookAtFixationPoint, lookAtAbsAngles / lookAtRelAngles, lookAtMonoPixel,
-// blockNeckPitch / bindNeckPitch / clearNeckPitch, checkMotionDone, getFixationPoint, getAngles).
+// gazectl: the gaze controller. One object a robot's loop (and every simulation) calls each
+// tick: commands in (named after iCub's IGazeControl: lookAtFixationPoint, lookAtAbsAngles /
+// lookAtRelAngles, lookAtMonoPixel, blockNeckPitch / bindNeckPitch / clearNeckPitch,
+// checkMotionDone, getFixationPoint, getAngles), the measured motor joints in, joint references
+// and motor torques out.
 //
-// The robot's loop (and a simulation) calls one object every tick: commands in, joint references
-// (and, for a one-eye 5-joint plant, torques) out.
+//   MonoGazeController c(icub());                 // or GazeController c(icub_stereo()) for both eyes
+//   c.look_at_point(p);                           // any time; validates, may throw
+//   every tick:  const auto& u = c.update_torques({q, qd}, M, bias);   // noexcept, allocation-free
+//                (or c.update({q, qd}) for a head driven by position / velocity references)
 //
-//   GazeController c(icub_stereo());
-//   c.look_at_point(p);                          // any time; validates, may throw
-//   every tick: const StereoVector& q_des = c.update(q, qd);   // noexcept, allocation-free
+// One implementation for every head shape: BasicGazeController<Shape>, where the shape trait
+// (shape::Mono, shape::Stereo below) says what the controlled coordinates are, how they map to
+// the motors, and which IK solves them. Nothing else differs between one eye and two.
 //
-// What is supported now:
-//  * joint references q_des for the 6-joint stereo head (neck pitch, roll, yaw, eye tilt, version,
-//    vergence), from the exact stereo IK (solve_stereo);
-//  * torques for a 5-joint one-eye plant (neck, tilt, that eye's pan: the simulator's plant), by
-//    the sliding-mode law smc_law, when the caller gives that plant's M(q) and bias C qd + G;
-//  * torques for the 6-joint stereo head (update_stereo_torques: the references of update(), then
-//    smc_law_n<6> with the caller's 6x6 M and bias in the stereo coordinates, e.g. the
-//    simulator's src/sim/stereo_plant.hpp). The version and vergence torques are generalised
-//    forces (tau_version = tau_pan_r + tau_pan_l, tau_vergence = (tau_pan_l - tau_pan_r) / 2);
-//    they are bounded by the smaller of the two eye pans' effort limits (and their feedforward
-//    step threshold is the smaller pan velocity limit).
+// Coordinates. The controller works in its control coordinates q (Mono: neck pitch, roll, yaw,
+// eye tilt, eye pan; Stereo: neck pitch, roll, yaw, eye tilt, version, vergence). The robot has
+// motors (Mono: the same 5; Stereo: ..., eye tilt, right eye pan, left eye pan), related by a
+// constant map q_motor = T q (Stereo: pan_r = version - vergence / 2, pan_l = version + vergence / 2).
+// Measurements, M, the bias and the output torques are in MOTOR coordinates, as a robot or a
+// dynamics library (Pinocchio on the URDF) gives them; the law runs in control coordinates with
+// M_c = T^T M T, b_c = T^T b, and its torque goes back to the motors as tau_m = T^-T tau_c, where
+// each motor's effort limit is applied (a pan motor is never asked for more than its own limit).
 //
-// Conventions (all in the model's base frame; metres, radians, seconds):
-//  * The gaze frame A used by the angle commands is fixed in the base frame: the head-centre frame
-//    at the zero posture, re-based on the cyclopean point. Origin o_A: the mid-point of the two
-//    eye centres with all joints at zero; z_A: straight ahead (the face direction at zero);
-//    x_A: toward the right eye (the baseline, made orthogonal to z_A); y_A = z_A x x_A (down).
-//    On iCub this is the root frame turned so that z_A = -x_root, x_A = +y_root, y_A = -z_root.
-//  * Angles of a point p, v = R_A^T (p - o_A) (as iCub's Localizer::getAbsAngles, but with a
-//    true spherical elevation):
-//      azimuth   = atan2(v_x, v_z)                  (about the vertical; > 0 toward the right eye)
-//      elevation = atan2(-v_y, hypot(v_x, v_z))     (> 0 up)
-//      vergence  = 2 atan2(b, |v|)                  (b: half the eye baseline at zero)
-//    and back: p = o_A + d R_A (cos(el) sin(az), -sin(el), cos(el) cos(az)), d = b / tan(ver / 2).
-//    This vergence is iCub's distance-equivalent one: it equals the vergence joint angle only for
-//    points straight ahead of the cyclopean point; elsewhere the vergence joint differs slightly.
-//  * Relative angles (iCub's lookAtRelAngles): added to the current angles (those of the measured
-//    fixation point): absolute = current + relative.
-//  * Cameras: pinhole, per eye. Camera frame = the eye frame (optical axis +z); image u grows
-//    along the eye frame's +x, v along its +y. On iCub at the zero posture the eye frame's +x
-//    points right and +y down, so u runs right and v down, as in an ordinary image. A pixel (u, v)
-//    at depth z (the camera-frame z coordinate of the point, not the ray length) is the point
-//      p = eye.p + z eye.R ((u - cx) / fx, (v - cy) / fy, 1).
-//    Default intrinsics (settable per eye): iCub's 320 x 240 cameras, fx = fy = 257 px,
-//    cx = 160 px, cy = 120 px. These are a default, not a calibration of any robot.
-//  * Pixel and relative-angle commands are taken from the measured posture (the last update()
-//    or set_state(); zero, clamped to the limits, before either).
-//  * Block / bind a neck joint (0 pitch, 1 roll, 2 yaw): the controller keeps its own copy of the
-//    head whose limits for that joint are narrowed at command time (block: lower = upper = value;
-//    bind: [lower, upper], within the joint's own limits). The IK clamps the neck to them and
-//    the eyes take over the rest (both eyes are solved from the clamped neck). When the roll's range
-//    is narrowed and the no-side-tilt roll falls outside it, the neck is re-solved with the roll
-//    held at the clamped value (NeckRule::FixedRoll), which points the face best with that roll.
-//  * Per tick, the eyes are solved on the measured neck (the paper's loop: the eyes make up for a
-//    neck still on its way); the neck reference is the Neck_IK result. `goal()` is the posture the
-//    motion ends in (eyes solved on the neck reference).
+// The tick, in order:
+//   1. Plausibility of the measurement: q, qd finite, every |qd_i| <= implausible_speed * the motor's
+//      velocity limit, every q_i within its limits +- kImplausibleMargin. Otherwise the tick keeps
+//      the last valid output (references and torques, gravity compensation included), sets
+//      `measurement_ok = false`, and the next valid tick continues from the new measurement.
+//   2. The references: with a command, the IK (Shape::solve) from the target in the measured base
+//      frame, the eyes solved on the measured neck (the paper's loop); a status the controller
+//      cannot use (InvalidInput, a target inside the head) keeps the last valid references
+//      (`ik_held`). Without a command (idle, or after stop()) the head holds a latched posture:
+//      the first valid measurement's, or the last reference when stop() was called. It never
+//      takes the measured joints as the reference (that lets a head sag under any gravity-model error).
+//   3. With feedforward: qd_des, qdd_des by differencing q_des (one ReferenceDifferentiatorN for
+//      the one controlled chain).
+//   4. update_torques: the sliding-mode law (control.hpp) with the caller's M and bias.
 //
-// Thread safety: none; one object per control loop.
+// A moving base: the measurement carries T_world_base (from the torso encoders and an IMU);
+// commands are in the world frame (the base frame when the base does not move: identity). The IK
+// takes the target in the measured base frame and levels the eye baseline against gravity
+// (Level::Gravity: NeckOptions.up = R_world_base^T up_world) or the base's own vertical
+// (Level::Base).
+//
+// Conventions (metres, radians, seconds, pixels):
+//  * The gaze frame A used by the angle commands is fixed in the base frame: origin o_A the
+//    cyclopean point at the zero posture (Stereo: the mid-point of the two eye centres; Mono: the
+//    head-centre frame's origin), z_A straight ahead (the face direction at zero), x_A toward the
+//    right eye (the baseline, made orthogonal to z_A), y_A = z_A x x_A (down). On iCub:
+//    z_A = -x_root, x_A = +y_root, y_A = -z_root.
+//  * Angles of a point p, v = R_A^T (p - o_A): azimuth = atan2(v_x, v_z) (> 0 toward the right eye),
+//    elevation = atan2(-v_y, hypot(v_x, v_z)) (> 0 up), vergence = 2 atan2(b, |v|), b half the eye
+//    baseline (Mono: the distance from o_A to the eye centre). iCub's distance-equivalent vergence:
+//    it equals the vergence joint only straight ahead of o_A.
+//  * Relative angles (lookAtRelAngles): added to the current angles (the measured fixation's).
+//  * Cameras: pinhole, per eye; the camera frame is the eye frame (optical axis +z), u along its +x,
+//    v along its +y (right and down on iCub at zero). A pixel (u, v) at depth z (camera-frame z)
+//    is p = eye.p + z eye.R ((u - cx) / fx, (v - cy) / fy, 1). Default intrinsics: iCub's 320 x 240
+//    cameras, fx = fy = 257 px, cx = 160, cy = 120 (a default, not a calibration).
+//  * Pixel and relative commands use the measured posture (the last valid tick or set_state()).
+//  * Block / bind a neck joint (0 pitch, 1 roll, 2 yaw): the controller's copy of the head has that
+//    joint's limits narrowed; the IK clamps the neck and the eyes take over. A narrowed roll that
+//    clamps is re-solved with the roll held (NeckRule::FixedRoll).
+//  * look_at_direction(d): the gaze parallel to d (a target at infinity: a horizon, a star); solved
+//    as the point o + d * kDirectionDistance seen from the cyclopean point o at the measured
+//    posture, refreshed every tick, so the parallax left is at most the eye baseline /
+//    kDirectionDistance (< 1e-9 rad on iCub).
+//
+// Thread safety: none; one object per control loop. Copyable (a simulation runs on a copy).
 #pragma once
 
 #include "gazectl/control.hpp"
@@ -87,90 +98,302 @@ struct GazeAngles {
   double azimuth = 0.0, elevation = 0.0, vergence = 0.0;
 };
 
-// The measured fixation: the mid-point of the closest points of the two optical axes.
+// The fixation point of two optical axes (eye positions p, q, unit directions u, w): the mid-point of
+// their closest points, if both lie in front of the eyes; false for parallel or diverging axes.
+inline bool fixation_point(const Vec3& p, const Vec3& u, const Vec3& q, const Vec3& w, Vec3* out) noexcept {
+  const Vec3 r = p - q;
+  const double b = u.dot(w), d = u.dot(r), e = w.dot(r), den = 1.0 - b * b;
+  if (!(den > 1e-300)) return false;
+  const double s = (b * e - d) / den, t = (e - b * d) / den;
+  if (!(s > 0.0 && t > 0.0)) return false;
+  *out = 0.5 * ((p + s * u) + (q + t * w));
+  return true;
+}
+
+// The measured fixation: the mid-point of the closest points of the two optical axes (Mono: the
+// eye's axis at the commanded target's distance).
 struct Fixation {
-  Vec3 point = Vec3::Zero();  // [m, base frame]; meaningful only if `valid`
+  Vec3 point = Vec3::Zero();  // [m, world frame]; meaningful only if `valid`
   GazeAngles angles;          // of `point`; with parallel axes: vergence 0 and the mean axis's direction
   bool valid = false;         // false: parallel (or diverging) optical axes, or a non-finite state
 };
 
-struct ControllerOptions {
-  bool eyes_on_measured_neck = true;  // per tick, solve the eyes from the measured neck (else from the neck reference)
-  bool feedforward = false;           // torques: add qd_des, qdd_des by differencing q_des (ReferenceDifferentiator)
+// What "no side tilt" levels the eye baseline against on a moving base.
+enum class Level : std::uint8_t {
+  Base = 0,     // the base's (torso's) own vertical: the model's `up`
+  Gravity = 1,  // the world's vertical seen in the measured base frame (a level camera horizon)
 };
 
-// The result of one torque tick for the 5-joint one-eye plant.
-struct TorqueTick {
-  JointVector q_des = JointVector::Zero();    // [rad] neck pitch, roll, yaw, eye tilt, this eye's pan
-  JointVector qd_des = JointVector::Zero();   // [rad/s] feedforward (zero without)
-  JointVector qdd_des = JointVector::Zero();  // [rad/s^2] feedforward (zero without)
-  SmcOutput smc;                              // tau [N m], S, saturation; smc.valid false on non-finite input
+// The controller's configuration: the law, the feedforward, the neck rule and the measurement checks.
+struct ControllerConfig {
+  SmcParams law;                    // gains and switching function (control.hpp; default: the paper's)
+  bool feedforward = false;         // add qd_des, qdd_des by differencing q_des
+  NeckOptions neck;                 // Neck_IK rule (no side tilt / fixed roll), passes
+  Level level = Level::Gravity;     // on a moving base
+  bool eyes_on_measured_neck = true;  // per tick, the eyes from the measured neck (else from the neck reference)
+  bool torque_limits = true;        // clamp each motor's torque at its effort limit
+  double implausible_speed = 10.0;  // a measured |qd_i| above this many times the velocity limit is rejected
 };
 
-using StereoMatrix = Eigen::Matrix<double, kStereoJoints, kStereoJoints>;
-
-// The result of one torque tick for the 6-joint stereo head.
-struct StereoTorqueTick {
-  StereoVector q_des = StereoVector::Zero();    // [rad] (update()'s references)
-  StereoVector qd_des = StereoVector::Zero();   // [rad/s] feedforward (zero without)
-  StereoVector qdd_des = StereoVector::Zero();  // [rad/s^2] feedforward (zero without)
-  SmcOutputN<kStereoJoints> smc;                // tau [N m], S, saturation; smc.valid false on non-finite input
+// A measurement of the motor joints (and the base pose on a moving base).
+template <int NM>
+struct MeasurementN {
+  Eigen::Matrix<double, NM, 1> q = Eigen::Matrix<double, NM, 1>::Zero();   // [rad]
+  Eigen::Matrix<double, NM, 1> qd = Eigen::Matrix<double, NM, 1>::Zero();  // [rad/s]
+  Transform T_world_base;  // [m] the base in the world (identity: a fixed base, world = base)
 };
 
-class GazeController {
- public:
-  // `head` must have passed finalize(); throws std::invalid_argument naming a bad field.
-  explicit GazeController(const StereoHead& head, const SmcParams& smc = {}, double rate = 1000.0,
-                          const ControllerOptions& options = {})
-      : nominal_(head), active_(head), smc_(smc), options_(options) {
-    validate(smc_);
-    if (!(std::isfinite(rate) && rate > 0.0)) fail("rate", rate, "a finite number > 0 [Hz]");
-    dt_ = 1.0 / rate;
-    for (const HeadModel* m : {&head.right, &head.left}) {
-      validate_effort_limit(effort_limits(*m));
-      for (int i = 0; i < kJoints; ++i)
-        if (!(m->joints[i].velocity_limit > 0.0))
-          fail(std::string("head.") + m->eye_side + ".joints[" + std::to_string(i) + "].velocity_limit",
-               m->joints[i].velocity_limit, "> 0 [rad/s] (the feedforward's step threshold)");
+// One tick's output.
+template <int N, int NM>
+struct ControlTickN {
+  using Vector = Eigen::Matrix<double, N, 1>;
+  using MotorVector = Eigen::Matrix<double, NM, 1>;
+  Vector q_des = Vector::Zero();          // [rad] references, control coordinates
+  Vector qd_des = Vector::Zero();         // [rad/s] feedforward (zero without)
+  Vector qdd_des = Vector::Zero();        // [rad/s^2] feedforward (zero without)
+  MotorVector q_ref = MotorVector::Zero();   // [rad] the references per motor (T q_des)
+  MotorVector qd_ref = MotorVector::Zero();  // [rad/s] per motor (T qd_des)
+  MotorVector tau = MotorVector::Zero();     // [N m] motor torques (update_torques; zero from update)
+  Vector tau_control = Vector::Zero();    // [N m] the same as generalised forces T^T tau (control coordinates)
+  Vector S = Vector::Zero();              // [rad/s] the sliding variable
+  std::uint8_t saturated = 0;             // bit i: motor i's torque clamped at its effort limit
+  Status status = Status::InvalidInput;   // the IK's status this tick (InvalidInput without a command)
+  bool has_command = false;               // false: holding the latched posture
+  bool ik_held = false;                   // true: the IK was unusable; the last valid references are kept
+  bool measurement_ok = true;             // false: the measurement was rejected; this is the last valid output
+};
+
+// The largest excursion of a measured angle beyond its limit still taken as plausible [rad].
+constexpr double kImplausibleMargin = 0.5;
+// The distance at which look_at_direction places its point [m].
+constexpr double kDirectionDistance = 1e9;
+
+namespace shape {
+
+// One eye: the 5 joints of a HeadModel, control coordinates = motors.
+struct Mono {
+  static constexpr int kJoints = 5, kMotors = 5, kEyes = 1;
+  using Head = HeadModel;
+  using Result = GazeResult;
+  using Vector = JointVector;
+  using MotorVector = JointVector;
+  using MotorMatrix = Eigen::Matrix<double, 5, 5>;
+
+  static const char* joint_name(int i) noexcept { return gazectl::joint_name(i); }
+  static const char* motor_name(int i) noexcept { return gazectl::joint_name(i); }
+  static const HeadModel& eye_model(const Head& h, int) noexcept { return h; }
+  static JointVector eye_joints(const Head&, const Vector& q, int) noexcept { return q; }
+  static Eye eye(const Head& h, int) noexcept { return h.eye_side == "left" ? Eye::Left : Eye::Right; }
+  static int eye_index(const Head& h, Eye e) noexcept { return eye(h, 0) == e ? 0 : -1; }
+  static double lower(const Head& h, int i) noexcept { return h.joints[i].lower; }
+  static double upper(const Head& h, int i) noexcept { return h.joints[i].upper; }
+  static const Joint& motor(const Head& h, int i) noexcept { return h.joints[i]; }
+  static void set_neck_range(Head* h, int j, double lo, double hi) noexcept {
+    h->joints[j].lower = lo;
+    h->joints[j].upper = hi;
+  }
+  static const Joint& neck_joint(const Head& h, int j) noexcept { return h.joints[j]; }
+  static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o) noexcept {
+    return gazectl::solve(h, t, neck, o);
+  }
+  // The IK result can drive the joints.
+  static bool usable(const Result& r) noexcept {
+    return r.status == Status::Ok || r.status == Status::NeckLimited || r.status == Status::GazeUnreachable;
+  }
+  static double goal_gaze_error(const Result& r, int) noexcept { return r.gaze_error; }
+  static Vector to_control(const MotorVector& m) noexcept { return m; }
+  static MotorVector to_motors(const Vector& q) noexcept { return q; }
+  // Motor torques from generalised forces (T^-T) and back (T^T).
+  static MotorVector torque_to_motors(const Vector& tau) noexcept { return tau; }
+  static Vector torque_to_control(const MotorVector& tau) noexcept { return tau; }
+  static Eigen::Matrix<double, 5, 5> mass_to_control(const MotorMatrix& M) noexcept { return M; }
+  // The velocity limit of each control coordinate [rad/s] (the feedforward's step threshold).
+  static double speed_limit(const Head& h, int i) noexcept { return h.joints[i].velocity_limit; }
+};
+
+// Both eyes: the 6 joints of a StereoHead (shared tilt, version, vergence); 6 motors with the two pans.
+struct Stereo {
+  static constexpr int kJoints = 6, kMotors = 6, kEyes = 2;
+  using Head = StereoHead;
+  using Result = StereoResult;
+  using Vector = StereoVector;
+  using MotorVector = StereoVector;
+  using MotorMatrix = Eigen::Matrix<double, 6, 6>;
+
+  static const char* joint_name(int i) noexcept { return stereo_joint_name(i); }
+  static const char* motor_name(int i) noexcept {
+    static const char* names[6] = {"neck_pitch", "neck_roll", "neck_yaw", "eye_tilt", "eye_pan_right", "eye_pan_left"};
+    return (i >= 0 && i < 6) ? names[i] : "unknown";
+  }
+  static const HeadModel& eye_model(const Head& h, int e) noexcept { return e == 0 ? h.right : h.left; }
+  static JointVector eye_joints(const Head& h, const Vector& q, int e) noexcept { return h.eye_joints(q, e == 0); }
+  static Eye eye(const Head&, int e) noexcept { return e == 0 ? Eye::Right : Eye::Left; }
+  static int eye_index(const Head&, Eye e) noexcept { return e == Eye::Right ? 0 : (e == Eye::Left ? 1 : -1); }
+  static double lower(const Head& h, int i) noexcept {
+    return i < 4 ? h.right.joints[i].lower : (i == kVersion ? h.version_lower : h.vergence_lower);
+  }
+  static double upper(const Head& h, int i) noexcept {
+    return i < 4 ? h.right.joints[i].upper : (i == kVersion ? h.version_upper : h.vergence_upper);
+  }
+  static const Joint& motor(const Head& h, int i) noexcept {
+    return i < 4 ? h.right.joints[i] : (i == 4 ? h.right.joints[kEyePan] : h.left.joints[kEyePan]);
+  }
+  static void set_neck_range(Head* h, int j, double lo, double hi) noexcept {
+    for (HeadModel* m : {&h->right, &h->left}) {
+      m->joints[j].lower = lo;
+      m->joints[j].upper = hi;
     }
+  }
+  static const Joint& neck_joint(const Head& h, int j) noexcept { return h.right.joints[j]; }
+  static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o) noexcept {
+    return solve_stereo(h, t, neck, o);
+  }
+  // A target nearer than the largest vergence allows still gives useful references (the eyes
+  // converge as far as they can: limited bit 5); a target inside the head does not.
+  static bool usable(const Result& r) noexcept {
+    return r.status == Status::Ok || r.status == Status::NeckLimited || r.status == Status::GazeUnreachable ||
+           (r.status == Status::TargetTooClose && (r.limited & 32u));
+  }
+  static double goal_gaze_error(const Result& r, int e) noexcept { return e == 0 ? r.gaze_error_right : r.gaze_error_left; }
+  static Vector to_control(const MotorVector& m) noexcept {
+    Vector q = m;
+    q[kVersion] = 0.5 * (m[4] + m[5]);
+    q[kVergence] = m[5] - m[4];
+    return q;
+  }
+  static MotorVector to_motors(const Vector& q) noexcept {
+    MotorVector m = q;
+    m[4] = q[kVersion] - 0.5 * q[kVergence];
+    m[5] = q[kVersion] + 0.5 * q[kVergence];
+    return m;
+  }
+  static MotorVector torque_to_motors(const Vector& tau) noexcept {  // T^-T
+    MotorVector m = tau;
+    m[4] = 0.5 * tau[kVersion] - tau[kVergence];
+    m[5] = 0.5 * tau[kVersion] + tau[kVergence];
+    return m;
+  }
+  static Vector torque_to_control(const MotorVector& tau) noexcept {  // T^T
+    Vector c = tau;
+    c[kVersion] = tau[4] + tau[5];
+    c[kVergence] = 0.5 * (tau[5] - tau[4]);
+    return c;
+  }
+  static Eigen::Matrix<double, 6, 6> mass_to_control(const MotorMatrix& M) noexcept {  // T^T M T
+    Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
+    T(4, 4) = 1.0;
+    T(4, 5) = -0.5;
+    T(5, 4) = 1.0;
+    T(5, 5) = 0.5;
+    return T.transpose() * M * T;
+  }
+  static double speed_limit(const Head& h, int i) noexcept {
+    return i < 4 ? h.right.joints[i].velocity_limit
+                 : std::min(h.right.joints[kEyePan].velocity_limit, h.left.joints[kEyePan].velocity_limit);
+  }
+};
+
+}  // namespace shape
+
+template <class Shape>
+class BasicGazeController {
+ public:
+  using ShapeType = Shape;
+  static constexpr int N = Shape::kJoints;
+  static constexpr int NM = Shape::kMotors;
+  static constexpr int kEyes = Shape::kEyes;
+  using Head = typename Shape::Head;
+  using Result = typename Shape::Result;
+  using Vector = Eigen::Matrix<double, N, 1>;
+  using MotorVector = Eigen::Matrix<double, NM, 1>;
+  using MotorMatrix = Eigen::Matrix<double, NM, NM>;
+  using Measurement = MeasurementN<NM>;
+  using Tick = ControlTickN<N, NM>;
+
+  // `head` must have passed finalize(); throws std::invalid_argument naming a bad field.
+  explicit BasicGazeController(const Head& head, const ControllerConfig& config = {}, double rate = 1000.0)
+      : nominal_(head), active_(head), config_(config) {
+    validate(config_.law);
+    if (!(std::isfinite(rate) && rate > 0.0)) fail("rate", rate, "a finite number > 0 [Hz]");
+    if (!(std::isfinite(config_.implausible_speed) && config_.implausible_speed > 0.0))
+      fail("implausible_speed", config_.implausible_speed, "a finite number > 0 (times the velocity limit)");
+    if (!std::isfinite(config_.neck.roll)) fail("neck.roll", config_.neck.roll, "a finite number [rad]");
+    if (config_.neck.rule == NeckRule::FixedRoll &&
+        !(config_.neck.roll >= lower(kNeckRoll) && config_.neck.roll <= upper(kNeckRoll)))
+      fail("neck.roll", config_.neck.roll, "within the neck roll limits [" + std::to_string(lower(kNeckRoll)) + ", " +
+                                                std::to_string(upper(kNeckRoll)) + "] rad");
+    if (config_.neck.passes < 1 || config_.neck.passes > kMaxNeckPasses)
+      fail("neck.passes", config_.neck.passes, "an integer in [1, " + std::to_string(kMaxNeckPasses) + "]");
+    dt_ = 1.0 / rate;
+    for (int i = 0; i < NM; ++i) {
+      const Joint& j = Shape::motor(head, i);
+      const std::string f = std::string("motor[") + std::to_string(i) + "] (" + Shape::motor_name(i) + ")";
+      if (!(j.effort_limit > 0.0)) fail(f + ".effort_limit", j.effort_limit, "a number > 0 [N m] or +inf (no limit)");
+      if (!(j.velocity_limit > 0.0)) fail(f + ".velocity_limit", j.velocity_limit, "> 0 [rad/s]");
+      effort_[i] = config_.torque_limits ? j.effort_limit : std::numeric_limits<double>::infinity();
+      motor_speed_[i] = j.velocity_limit;
+      motor_lower_[i] = j.lower;
+      motor_upper_[i] = j.upper;
+    }
+    for (int i = 0; i < N; ++i) max_step_[i] = Shape::speed_limit(head, i) * dt_;
     // The gaze frame A from the zero posture.
-    const StereoVector z = StereoVector::Zero();
-    const Frames fr = fk(head.right, head.eye_joints(z, true)), fl = fk(head.left, head.eye_joints(z, false));
-    const Vec3 cr = fr.link[kEyeTilt].apply(head.right.ik.eye_center);
-    const Vec3 cl = fl.link[kEyeTilt].apply(head.left.ik.eye_center);
-    origin_ = 0.5 * (cr + cl);
-    half_baseline_ = 0.5 * (cr - cl).norm();
-    if (!(half_baseline_ > 1e-6)) fail("head", half_baseline_, "eye centres at least 2e-6 m apart (a baseline)");
-    const Vec3 zf = fr.head_center.R.col(2).normalized();
-    Vec3 xr = (cr - cl) - (cr - cl).dot(zf) * zf;
+    const Vector z = Vector::Zero();
+    Vec3 centre[2];
+    for (int e = 0; e < kEyes; ++e) {
+      const HeadModel& m = Shape::eye_model(head, e);
+      centre[e] = fk(m, Shape::eye_joints(head, z, e)).link[kEyeTilt].apply(m.ik.eye_center);
+    }
+    const HeadModel& m0 = Shape::eye_model(head, 0);
+    const Frames f0 = fk(m0, Shape::eye_joints(head, z, 0));
+    const Vec3 zf = f0.head_center.R.col(2).normalized();
+    Vec3 xr;
+    if (kEyes == 2) {
+      origin_ = 0.5 * (centre[0] + centre[1]);
+      xr = centre[0] - centre[1];
+    } else {
+      origin_ = f0.head_center.p;
+      // x toward the right eye: the head-centre frame's x points to the modelled eye.
+      xr = Shape::eye(head, 0) == Eye::Right ? Vec3(f0.head_center.R.col(0)) : Vec3(-f0.head_center.R.col(0));
+    }
+    half_baseline_ = kEyes == 2 ? 0.5 * (centre[0] - centre[1]).norm() : (centre[0] - origin_).norm();
+    if (!(half_baseline_ > 1e-6)) fail("head", half_baseline_, "eye centres at least 1e-6 m from the cyclopean point");
+    xr -= xr.dot(zf) * zf;
     if (!(xr.norm() > 1e-9)) fail("head", 0.0, "a baseline not parallel to the face direction");
     xr.normalize();
     R_A_.col(0) = xr;
     R_A_.col(1) = zf.cross(xr);
     R_A_.col(2) = zf;
-    for (int i = 0; i < kStereoJoints; ++i) q_meas_[i] = detail::clamp(0.0, lower(i), upper(i));
+    world_up_ = m0.up;
+    for (int i = 0; i < N; ++i) q_meas_[i] = detail::clamp(0.0, lower(i), upper(i));
     qd_meas_.setZero();
-    q_des_ = q_meas_;
-    for (int i = 0; i < kStereoJoints; ++i) {
-      const int r = i < 4 ? i : kEyePan;
-      const Joint &a = head.right.joints[r], &b = head.left.joints[r];
-      stereo_effort_[i] = std::min(a.effort_limit, b.effort_limit);
-      stereo_max_speed_[i] = std::min(a.velocity_limit, b.velocity_limit);
-    }
+    hold_ = q_meas_;
+    tick_.q_des = hold_;
+    tick_.q_ref = Shape::to_motors(hold_);
   }
 
   // ---- commands (validate; throw std::invalid_argument naming the field) ------------------------
 
-  // Look at a 3D point p [m, base frame] (iCub: lookAtFixationPoint).
+  // Look at a point p [m, world frame] (iCub: lookAtFixationPoint).
   void look_at_point(const Vec3& p) {
     for (int i = 0; i < 3; ++i)
       if (!std::isfinite(p[i])) fail(std::string("point[") + std::to_string(i) + "]", p[i], "a finite number [m]");
+    direction_ = false;
     set_target(p);
   }
 
-  // Look at gaze angles [rad] (iCub: lookAtAbsAngles / lookAtRelAngles). Absolute: in the gaze
-  // frame A; relative: added to the current angles (the measured fixation's). The resulting
-  // elevation must lie within [-pi/2, pi/2] and the vergence within (0, pi); the azimuth wraps.
+  // Look along a direction d [world frame, any non-zero length]: the gaze parallel to d (a target at
+  // infinity). See the header comment.
+  void look_at_direction(const Vec3& d) {
+    for (int i = 0; i < 3; ++i)
+      if (!std::isfinite(d[i])) fail(std::string("direction[") + std::to_string(i) + "]", d[i], "a finite number");
+    const double n = d.norm();
+    if (!(n > 0.0) || !std::isfinite(n)) fail("direction", n, "a non-zero vector of finite length");
+    direction_ = true;
+    dir_w_ = d / n;
+    set_target(direction_point(base_pose_));
+  }
+
+  // Look at gaze angles [rad] (iCub: lookAtAbsAngles / lookAtRelAngles); see the header comment.
   void look_at_angles(double azimuth, double elevation, double vergence, bool relative = false) {
     check_finite("azimuth", azimuth, "[rad]");
     check_finite("elevation", elevation, "[rad]");
@@ -189,7 +412,8 @@ class GazeController {
       fail("elevation", a.elevation, relative ? "current + relative within [-pi/2, pi/2] [rad]" : "within [-pi/2, pi/2] [rad]");
     if (!(a.vergence > 0.0 && a.vergence < kPi))
       fail("vergence", a.vergence, relative ? "current + relative within (0, pi) [rad]" : "within (0, pi) [rad] (0: infinitely far)");
-    set_target(point_of(a));
+    direction_ = false;
+    set_target(base_pose_.apply(point_of(a)));
   }
 
   // Look at pixel (u, v) [px] of `eye`'s camera at depth z [m] (the camera-frame z of the point),
@@ -199,27 +423,25 @@ class GazeController {
     check_finite("u", u, "[px]");
     check_finite("v", v, "[px]");
     if (!(std::isfinite(depth) && depth > 0.0)) fail("depth", depth, "a finite number > 0 [m]");
-    set_target(pixel_point(eye, u, v, depth, q_meas_));
+    direction_ = false;
+    set_target(base_pose_.apply(pixel_point(eye, u, v, depth, q_meas_)));
   }
 
-  // Hold neck joint `joint` (0 pitch, 1 roll, 2 yaw) at `value` [rad], within its limits
-  // (iCub: blockNeckPitch / blockNeckRoll / blockNeckYaw).
+  // Hold neck joint `joint` (0 pitch, 1 roll, 2 yaw) at `value` [rad], within its limits.
   void block_neck(int joint, double value) { bind_neck_impl(joint, value, value, true); }
-
-  // Keep neck joint `joint` within [lower, upper] [rad], a sub-range of its limits
-  // (iCub: bindNeckPitch / bindNeckRoll / bindNeckYaw).
+  // Keep neck joint `joint` within [lower, upper] [rad], a sub-range of its limits.
   void bind_neck(int joint, double lower, double upper) { bind_neck_impl(joint, lower, upper, false); }
-
-  // Give neck joint `joint` its full range back (iCub: clearNeckPitch / ...).
+  // Give neck joint `joint` its full range back.
   void clear_neck(int joint) {
     check_joint(joint);
-    set_joint_range(joint, nominal_.right.joints[joint].lower, nominal_.right.joints[joint].upper);
+    const Joint& j = Shape::neck_joint(nominal_, joint);
+    set_joint_range(joint, j.lower, j.upper);
   }
-
   // The current range of neck joint `joint` [rad] (its limits, or the block / bind).
   std::pair<double, double> neck_range(int joint) const {
     check_joint(joint);
-    return {active_.right.joints[joint].lower, active_.right.joints[joint].upper};
+    const Joint& j = Shape::neck_joint(active_, joint);
+    return {j.lower, j.upper};
   }
   bool neck_blocked(int joint) const {
     const auto r = neck_range(joint);
@@ -233,169 +455,140 @@ class GazeController {
     if (!(std::isfinite(k.fy) && k.fy > 0.0)) fail(e + "fy", k.fy, "a finite number > 0 [px]");
     check_finite(e + "cx", k.cx, "[px]");
     check_finite(e + "cy", k.cy, "[px]");
-    camera_[static_cast<int>(eye)] = k;
+    camera_[Shape::eye_index(nominal_, eye)] = k;
   }
   const Intrinsics& intrinsics(Eye eye) const {
     check_eye(eye);
-    return camera_[static_cast<int>(eye)];
+    return camera_[Shape::eye_index(nominal_, eye)];
   }
 
-  // Forget the command: update() then holds the measured posture.
+  // Forget the command: the head holds the last reference (latched).
   void stop() noexcept {
+    if (has_target_) hold_ = tick_.q_des;
+    latched_ = true;
     has_target_ = false;
+    direction_ = false;
     diff_.reset();
-    diff6_.reset();
   }
 
-  // Sets the measured state without a tick (for commands issued before the loop runs). Throws
-  // std::invalid_argument if q or qd is not finite.
-  void set_state(const StereoVector& q, const StereoVector& qd = StereoVector::Zero()) {
-    for (int i = 0; i < kStereoJoints; ++i) {
-      if (!std::isfinite(q[i])) fail(std::string("q[") + std::to_string(i) + "] (" + stereo_joint_name(i) + ")", q[i], "finite [rad]");
-      if (!std::isfinite(qd[i])) fail(std::string("qd[") + std::to_string(i) + "] (" + stereo_joint_name(i) + ")", qd[i], "finite [rad/s]");
+  // Sets the measured state without a tick (for commands issued before the loop runs): motor
+  // joints q [rad], qd [rad/s], and the base pose. Throws std::invalid_argument if not finite.
+  void set_state(const Measurement& m) {
+    for (int i = 0; i < NM; ++i) {
+      const std::string j = std::string("[") + std::to_string(i) + "] (" + Shape::motor_name(i) + ")";
+      if (!std::isfinite(m.q[i])) fail("q" + j, m.q[i], "finite [rad]");
+      if (!std::isfinite(m.qd[i])) fail("qd" + j, m.qd[i], "finite [rad/s]");
     }
-    q_meas_ = q;
-    qd_meas_ = qd;
+    if (!(m.T_world_base.R.allFinite() && m.T_world_base.p.allFinite()))
+      fail("T_world_base", 0.0, "a finite rigid transform");
+    accept(m);
   }
 
   // ---- the tick (noexcept, allocation-free) ---------------------------------------------------
 
-  // The 6 joint references [rad] from the measured joints q [rad] and speeds qd [rad/s]. Without a
-  // command it holds q. A non-finite q or qd leaves the state and the references unchanged (and
-  // last_tick_valid() false).
-  const StereoVector& update(const StereoVector& q, const StereoVector& qd) noexcept {
-    tick_valid_ = q.allFinite() && qd.allFinite();
-    if (!tick_valid_) return q_des_;
-    q_meas_ = q;
-    qd_meas_ = qd;
-    if (!has_target_) {
-      q_des_ = q;
-      return q_des_;
-    }
-    const NeckVector neck = q.head<3>();
-    last_ = solve(options_.eyes_on_measured_neck ? &neck : nullptr);
-    q_des_ = last_.q;
-    return q_des_;
+  // The references (q_des, qd_des, qdd_des; per motor q_ref, qd_ref) from a measurement, for a head
+  // driven by position / velocity servos. tau stays zero.
+  const Tick& update(const Measurement& m) noexcept {
+    if (!plausible(m)) return reject();
+    accept(m);
+    references();
+    tick_.tau.setZero();
+    tick_.tau_control.setZero();
+    tick_.S.setZero();
+    tick_.saturated = 0;
+    return tick_;
   }
 
-  // One tick for a 5-joint one-eye plant (neck pitch, roll, yaw, eye tilt, `eye`'s pan): q [rad],
-  // qd [rad/s], the plant's joint-space mass matrix M and bias C(q, qd) qd + G(q) [N m]. The
-  // references are the stereo ones mapped to that eye (pan = version -/+ vergence / 2), the eyes
-  // solved on the measured neck; the torques come from smc_law with this controller's gains and
-  // the eye model's effort limits. It does not touch the stereo state (update / motion_done).
-  const TorqueTick& update_torques(Eye eye, const JointVector& q, const JointVector& qd, const JointMatrix& M,
-                                   const JointVector& bias) noexcept {
-    const bool right = eye != Eye::Left;
-    const HeadModel& m = right ? active_.right : active_.left;
-    torque_ = TorqueTick{};
-    if (!(q.allFinite() && qd.allFinite())) {
-      torque_.smc.valid = false;
-      return torque_;
+  // The references and the law's motor torques, with the mass matrix M (both triangles) and the
+  // bias C(q, qd) qd + G(q) of the motor joints at the measured state [N m].
+  const Tick& update_torques(const Measurement& m, const MotorMatrix& M, const MotorVector& bias) noexcept {
+    if (!plausible(m) || !M.allFinite() || !bias.allFinite()) return reject();
+    accept(m);
+    references();
+    const Vector b = Shape::torque_to_control(bias);
+    const auto Mc = Shape::mass_to_control(M);
+    const Vector inf = Vector::Constant(std::numeric_limits<double>::infinity());
+    const SmcOutputN<N> u = config_.feedforward
+                                ? smc_law_n<N>(config_.law, q_meas_, qd_meas_, tick_.q_des, Mc, b, inf, &tick_.qd_des,
+                                               &tick_.qdd_des)
+                                : smc_law_n<N>(config_.law, q_meas_, qd_meas_, tick_.q_des, Mc, b, inf);
+    tick_.S = u.S;
+    tick_.tau = Shape::torque_to_motors(u.tau);
+    tick_.saturated = 0;
+    for (int i = 0; i < NM; ++i) {
+      if (tick_.tau[i] > effort_[i]) {
+        tick_.tau[i] = effort_[i];
+        tick_.saturated |= static_cast<std::uint8_t>(1u << i);
+      } else if (tick_.tau[i] < -effort_[i]) {
+        tick_.tau[i] = -effort_[i];
+        tick_.saturated |= static_cast<std::uint8_t>(1u << i);
+      }
     }
-    if (!has_target_) {
-      torque_.q_des = q;
-    } else {
-      const NeckVector neck = q.head<3>();
-      const StereoResult r = solve(options_.eyes_on_measured_neck ? &neck : nullptr);
-      torque_.q_des = active_.eye_joints(r.q, right);
-      torque_.q_des[kEyePan] = detail::clamp(torque_.q_des[kEyePan], m.joints[kEyePan].lower, m.joints[kEyePan].upper);
-    }
-    if (options_.feedforward) {
-      JointVector max_step;
-      for (int i = 0; i < kJoints; ++i) max_step[i] = m.joints[i].velocity_limit * dt_;
-      const ReferenceDerivatives d = diff_.update(torque_.q_des, dt_, max_step);
-      torque_.qd_des = d.qd;
-      torque_.qdd_des = d.qdd;
-      torque_.smc = smc_law(smc_, q, qd, torque_.q_des, M, bias, effort_limits(m), &torque_.qd_des, &torque_.qdd_des);
-    } else {
-      torque_.smc = smc_law(smc_, q, qd, torque_.q_des, M, bias, effort_limits(m));
-    }
-    return torque_;
+    tick_.tau_control = Shape::torque_to_control(tick_.tau);
+    return tick_;
   }
-
-  // One torque tick for the 6-joint stereo head: update(q, qd) (so motion_done, fixation and the
-  // references are this tick's), then, with feedforward, qd_des and qdd_des by differencing q_des
-  // (ReferenceDifferentiatorN<6>), then smc_law_n<6> with M (6x6, both triangles) and
-  // bias = C(q, qd) qd + G(q) in the stereo coordinates [N m]. `effort_limit` nullptr: the head's
-  // (stereo_effort_limits()). A non-finite q or qd: smc.valid false, tau = 0.
-  const StereoTorqueTick& update_stereo_torques(const StereoVector& q, const StereoVector& qd, const StereoMatrix& M,
-                                                const StereoVector& bias,
-                                                const StereoVector* effort_limit = nullptr) noexcept {
-    stereo_torque_ = StereoTorqueTick{};
-    update(q, qd);
-    if (!tick_valid_) {
-      stereo_torque_.q_des = q_des_;
-      stereo_torque_.smc.valid = false;
-      return stereo_torque_;
-    }
-    stereo_torque_.q_des = q_des_;
-    const StereoVector& lim = effort_limit ? *effort_limit : stereo_effort_;
-    if (options_.feedforward) {
-      const StereoVector max_step = stereo_max_speed_ * dt_;
-      const ReferenceDerivativesN<kStereoJoints> d = diff6_.update(q_des_, dt_, max_step);
-      stereo_torque_.qd_des = d.qd;
-      stereo_torque_.qdd_des = d.qdd;
-      stereo_torque_.smc =
-          smc_law_n<kStereoJoints>(smc_, q, qd, q_des_, M, bias, lim, &stereo_torque_.qd_des, &stereo_torque_.qdd_des);
-    } else {
-      stereo_torque_.smc = smc_law_n<kStereoJoints>(smc_, q, qd, q_des_, M, bias, lim);
-    }
-    return stereo_torque_;
-  }
-
-  // The stereo joints' effort limits [N m]: the neck's and the tilt's; version and vergence the
-  // smaller of the two eye pans' (see the header comment).
-  const StereoVector& stereo_effort_limits() const noexcept { return stereo_effort_; }
 
   // ---- outputs ----------------------------------------------------------------------------------
 
-  // True when a command is active, both eyes' gaze errors at the measured posture are within
-  // gaze_tol [rad] of what the goal posture achieves (0 when the target is reachable; the closest
-  // gaze within limits otherwise) and every measured joint speed is below speed_tol [rad/s]
+  // True when a command is active, every eye's gaze error at the measured posture is within
+  // gaze_tol [rad] of what the goal posture achieves (0 when reachable; the closest gaze within
+  // limits otherwise) and every measured joint speed is below speed_tol [rad/s]
   // (iCub: checkMotionDone). Without a command: true when the joints are still.
   bool motion_done(double gaze_tol = 1e-3, double speed_tol = 1e-2) const {
     if (!(std::isfinite(gaze_tol) && gaze_tol >= 0.0)) fail("gaze_tol", gaze_tol, "a finite number >= 0 [rad]");
     if (!(std::isfinite(speed_tol) && speed_tol >= 0.0)) fail("speed_tol", speed_tol, "a finite number >= 0 [rad/s]");
+    double err[2];
+    gaze_errors(q_meas_, err);
+    return motion_done_given(err, gaze_tol, speed_tol);
+  }
+
+  // motion_done() from the gaze errors at the measured posture, already computed (noexcept).
+  bool motion_done_given(const double* gaze_error, double gaze_tol = 1e-3, double speed_tol = 1e-2) const noexcept {
     if (!(qd_meas_.cwiseAbs().maxCoeff() <= speed_tol)) return false;
     if (!has_target_) return true;
-    double er, el;
-    gaze_errors(q_meas_, &er, &el);
-    return er <= goal_.gaze_error_right + gaze_tol && el <= goal_.gaze_error_left + gaze_tol;
+    for (int e = 0; e < kEyes; ++e)
+      if (!(gaze_error[e] <= Shape::goal_gaze_error(goal_, e) + gaze_tol)) return false;
+    return true;
   }
 
-  // Gaze errors [rad] of each eye at posture q with respect to the commanded target
+  // Each eye's gaze error [rad] at posture q (control coordinates) toward the commanded target
   // (kUndefinedError when the target sits at an eye's centre or there is no command).
-  void gaze_errors(const StereoVector& q, double* right, double* left) const noexcept {
-    *right = *left = kUndefinedError;
-    if (!has_target_) return;
-    const Frames fr = fk(active_.right, active_.eye_joints(q, true)), fl = fk(active_.left, active_.eye_joints(q, false));
-    const Vec3 dr = target_ - fr.eye.p, dl = target_ - fl.eye.p;
-    if (dr.norm() > 1e-12) *right = angle_between(fr.eye.R.col(2), dr);
-    if (dl.norm() > 1e-12) *left = angle_between(fl.eye.R.col(2), dl);
+  void gaze_errors(const Vector& q, double* out) const noexcept {
+    for (int e = 0; e < kEyes; ++e) {
+      out[e] = kUndefinedError;
+      if (!has_target_) continue;
+      const Frames f = fk(Shape::eye_model(active_, e), Shape::eye_joints(active_, q, e));
+      const Vec3 d = target_b_ - f.eye.p;
+      if (d.norm() > 1e-12) out[e] = direction_ ? angle_between(f.eye.R.col(2), dir_b_) : angle_between(f.eye.R.col(2), d);
+    }
   }
 
-  // The fixation point and its angles at posture q (default: the measured one)
-  // (iCub: getFixationPoint, getAngles).
-  Fixation fixation(const StereoVector* q = nullptr) const noexcept {
-    const StereoVector& qq = q ? *q : q_meas_;
+  // The fixation point and its angles at posture q (default: the measured one), in the world frame
+  // (iCub: getFixationPoint, getAngles). Mono: the point on the optical axis at the distance of
+  // the commanded target (1 m without one).
+  Fixation fixation(const Vector* q = nullptr) const noexcept {
+    const Vector& qq = q ? *q : q_meas_;
     Fixation f;
     if (!qq.allFinite()) {
       f.angles = GazeAngles{kNaN, kNaN, kNaN};
       return f;
     }
-    const Frames fr = fk(nominal_.right, nominal_.eye_joints(qq, true)), fl = fk(nominal_.left, nominal_.eye_joints(qq, false));
-    const Vec3 u = fr.eye.R.col(2), w = fl.eye.R.col(2);
-    // Closest points p + s u, q + t w; both must lie in front of the eyes.
-    const Vec3 r = fr.eye.p - fl.eye.p;
-    const double b = u.dot(w), d = u.dot(r), e = w.dot(r), den = 1.0 - b * b;
-    if (den > 1e-300) {
-      const double s = (b * e - d) / den, t = (e - b * d) / den;
-      if (s > 0.0 && t > 0.0) {
-        f.point = 0.5 * ((fr.eye.p + s * u) + (fl.eye.p + t * w));
-        f.angles = angles_of(f.point);
-        f.valid = true;
-        return f;
-      }
+    Frames fr[2];
+    for (int e = 0; e < kEyes; ++e) fr[e] = fk(Shape::eye_model(nominal_, e), Shape::eye_joints(nominal_, qq, e));
+    if (kEyes == 1) {
+      const double d = has_target_ && !direction_ ? (target_b_ - fr[0].eye.p).norm() : 1.0;
+      f.point = base_pose_.apply(fr[0].eye.p + d * fr[0].eye.R.col(2));
+      f.angles = angles_of(fr[0].eye.p + d * fr[0].eye.R.col(2));
+      f.valid = true;
+      return f;
+    }
+    const Vec3 u = fr[0].eye.R.col(2), w = fr[kEyes - 1].eye.R.col(2);
+    Vec3 p;
+    if (fixation_point(fr[0].eye.p, u, fr[kEyes - 1].eye.p, w, &p)) {
+      f.point = base_pose_.apply(p);
+      f.angles = angles_of(p);
+      f.valid = true;
+      return f;
     }
     // Parallel (or diverging) axes: the fixation point is at infinity along the mean axis.
     const Vec3 m = R_A_.transpose() * (u + w);
@@ -406,9 +599,8 @@ class GazeController {
     return f;
   }
 
-  // ---- conversions (pure) -----------------------------------------------------------------------
+  // ---- conversions (pure; base frame) ---------------------------------------------------------
 
-  // Angles of a point p [m, base frame] in the gaze frame A.
   GazeAngles angles_of(const Vec3& p) const noexcept {
     const Vec3 v = R_A_.transpose() * (p - origin_);
     GazeAngles a;
@@ -418,7 +610,6 @@ class GazeController {
     return a;
   }
 
-  // The point [m, base frame] with angles a (vergence in (0, pi)).
   Vec3 point_of(const GazeAngles& a) const noexcept {
     const double d = half_baseline_ / std::tan(0.5 * a.vergence);
     const double ce = std::cos(a.elevation);
@@ -426,21 +617,23 @@ class GazeController {
     return origin_ + d * (R_A_ * dir);
   }
 
-  // The point [m, base frame] at pixel (u, v) and depth [m] of `eye`'s camera at stereo posture q.
-  Vec3 pixel_point(Eye eye, double u, double v, double depth, const StereoVector& q) const noexcept {
-    const bool right = eye != Eye::Left;
-    const Intrinsics& k = camera_[right ? 0 : 1];
-    const Frames f = fk(right ? nominal_.right : nominal_.left, nominal_.eye_joints(q, right));
+  // The point [m, base frame] at pixel (u, v) and depth [m] of `eye`'s camera at posture q.
+  Vec3 pixel_point(Eye eye, double u, double v, double depth, const Vector& q) const {
+    check_eye(eye);
+    const int e = Shape::eye_index(nominal_, eye);
+    const Intrinsics& k = camera_[e];
+    const Frames f = fk(Shape::eye_model(nominal_, e), Shape::eye_joints(nominal_, q, e));
     const Vec3 c((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
     return f.eye.p + depth * (f.eye.R * c);
   }
 
   // The pixel (u, v) [px] of point p [m, base frame] in `eye`'s camera at posture q, and its depth
   // [m] (<= 0: behind the camera; then u, v are meaningless).
-  void project(Eye eye, const Vec3& p, const StereoVector& q, double* u, double* v, double* depth) const noexcept {
-    const bool right = eye != Eye::Left;
-    const Intrinsics& k = camera_[right ? 0 : 1];
-    const Frames f = fk(right ? nominal_.right : nominal_.left, nominal_.eye_joints(q, right));
+  void project(Eye eye, const Vec3& p, const Vector& q, double* u, double* v, double* depth) const {
+    check_eye(eye);
+    const int e = Shape::eye_index(nominal_, eye);
+    const Intrinsics& k = camera_[e];
+    const Frames f = fk(Shape::eye_model(nominal_, e), Shape::eye_joints(nominal_, q, e));
     const Vec3 c = f.eye.R.transpose() * (p - f.eye.p);
     *depth = c.z();
     *u = k.fx * c.x() / c.z() + k.cx;
@@ -449,21 +642,32 @@ class GazeController {
 
   // ---- accessors --------------------------------------------------------------------------------
   bool has_target() const noexcept { return has_target_; }
-  const Vec3& target() const noexcept { return target_; }           // [m, base frame]
-  const StereoResult& goal() const noexcept { return goal_; }         // the posture the motion ends in
-  const StereoResult& last() const noexcept { return last_; }         // the last tick's solve
-  const StereoVector& reference() const noexcept { return q_des_; }   // the last tick's q_des [rad]
-  const StereoVector& measured_q() const noexcept { return q_meas_; }
-  const StereoVector& measured_qd() const noexcept { return qd_meas_; }
-  bool last_tick_valid() const noexcept { return tick_valid_; }
-  const StereoHead& head() const noexcept { return nominal_; }        // the full-range head
-  const StereoHead& active_head() const noexcept { return active_; }  // with the blocks / binds
-  const SmcParams& smc() const noexcept { return smc_; }
-  const ControllerOptions& options() const noexcept { return options_; }
+  bool looks_along_direction() const noexcept { return has_target_ && direction_; }
+  const Vec3& target() const noexcept { return target_w_; }            // [m, world frame]
+  const Vec3& direction() const noexcept { return dir_w_; }            // [unit, world] (look_at_direction)
+  const Vec3& target_in_base() const noexcept { return target_b_; }    // [m, measured base frame]
+  const Result& goal() const noexcept { return goal_; }                // the posture the motion ends in
+  const Result& last() const noexcept { return last_; }                // the last tick's solve
+  const Tick& last_tick() const noexcept { return tick_; }
+  const Vector& reference() const noexcept { return tick_.q_des; }     // [rad]
+  const Vector& hold_posture() const noexcept { return hold_; }        // [rad] what an idle head holds
+  const Vector& measured_q() const noexcept { return q_meas_; }        // [rad] control coordinates
+  const Vector& measured_qd() const noexcept { return qd_meas_; }
+  const Transform& base_pose() const noexcept { return base_pose_; }
+  const Head& head() const noexcept { return nominal_; }               // the full-range head
+  const Head& active_head() const noexcept { return active_; }         // with the blocks / binds
+  const ControllerConfig& config() const noexcept { return config_; }
+  const SmcParams& smc() const noexcept { return config_.law; }
   double rate() const noexcept { return 1.0 / dt_; }
-  const Vec3& gaze_origin() const noexcept { return origin_; }        // o_A [m]
-  const Mat3& gaze_frame() const noexcept { return R_A_; }            // R_A (columns x_A, y_A, z_A)
-  double half_baseline() const noexcept { return half_baseline_; }   // b [m]
+  const Vec3& gaze_origin() const noexcept { return origin_; }         // o_A [m, base frame]
+  const Mat3& gaze_frame() const noexcept { return R_A_; }             // R_A (columns x_A, y_A, z_A)
+  double half_baseline() const noexcept { return half_baseline_; }    // b [m]
+  const MotorVector& effort_limits() const noexcept { return effort_; }  // [N m] per motor (+inf: none)
+  long rejected_measurements() const noexcept { return rejected_; }   // ticks whose measurement was rejected
+  double lower(int i) const noexcept { return Shape::lower(active_, i); }
+  double upper(int i) const noexcept { return Shape::upper(active_, i); }
+  Vector to_control(const MotorVector& m) const noexcept { return Shape::to_control(m); }
+  MotorVector to_motors(const Vector& q) const noexcept { return Shape::to_motors(q); }
 
  private:
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -477,23 +681,96 @@ class GazeController {
   static void check_finite(const std::string& field, double v, const char* unit) {
     if (!std::isfinite(v)) fail(field, v, std::string("a finite number ") + unit);
   }
-  static void check_eye(Eye eye) {
-    if (eye != Eye::Right && eye != Eye::Left) fail("eye", static_cast<double>(eye), "right (0) or left (1)");
+  void check_eye(Eye eye) const {
+    if (Shape::eye_index(nominal_, eye) < 0)
+      fail("eye", static_cast<double>(eye),
+           kEyes == 2 ? std::string("right (0) or left (1)")
+                      : std::string("the modelled eye (") + eye_name(Shape::eye(nominal_, 0)) + ")");
   }
   static void check_joint(int joint) {
     if (joint < 0 || joint >= kNeckJoints) fail("joint", joint, "0 (neck_pitch), 1 (neck_roll) or 2 (neck_yaw)");
   }
 
-  double lower(int i) const noexcept {
-    return i < 4 ? active_.right.joints[i].lower : (i == kVersion ? active_.version_lower : active_.vergence_lower);
+  bool plausible(const Measurement& m) const noexcept {
+    if (!(m.q.allFinite() && m.qd.allFinite() && m.T_world_base.R.allFinite() && m.T_world_base.p.allFinite()))
+      return false;
+    for (int i = 0; i < NM; ++i) {
+      if (!(std::abs(m.qd[i]) <= config_.implausible_speed * motor_speed_[i])) return false;
+      if (!(m.q[i] >= motor_lower_[i] - kImplausibleMargin && m.q[i] <= motor_upper_[i] + kImplausibleMargin)) return false;
+    }
+    return true;
   }
-  double upper(int i) const noexcept {
-    return i < 4 ? active_.right.joints[i].upper : (i == kVersion ? active_.version_upper : active_.vergence_upper);
+
+  const Tick& reject() noexcept {
+    ++rejected_;
+    tick_.measurement_ok = false;
+    return tick_;
+  }
+
+  void accept(const Measurement& m) noexcept {
+    q_meas_ = Shape::to_control(m.q);
+    qd_meas_ = Shape::to_control(m.qd);
+    base_pose_ = m.T_world_base;
+    if (!latched_) {
+      for (int i = 0; i < N; ++i) hold_[i] = detail::clamp(q_meas_[i], lower(i), upper(i));
+      latched_ = true;
+    }
+  }
+
+  // The point a direction command stands for, seen from the cyclopean point at the measured posture.
+  Vec3 direction_point(const Transform& T_wb) const noexcept {
+    const Frames f = fk(Shape::eye_model(nominal_, 0), Shape::eye_joints(nominal_, q_meas_, 0));
+    const Vec3 o = f.head_center.p;
+    return T_wb.apply(o) + kDirectionDistance * dir_w_;
+  }
+
+  NeckOptions neck_options() const noexcept {
+    NeckOptions o = config_.neck;
+    if (config_.level == Level::Gravity && !is_identity(base_pose_)) o.up = base_pose_.R.transpose() * world_up_;
+    return o;
+  }
+
+  static bool is_identity(const Transform& T) noexcept {
+    return T.p.isZero(0.0) && T.R == Mat3::Identity();
+  }
+
+  // Step 2 and 3 of the tick (the measurement already accepted).
+  void references() noexcept {
+    tick_.measurement_ok = true;
+    tick_.has_command = has_target_;
+    if (has_target_) {
+      if (direction_) target_w_ = direction_point(base_pose_);
+      target_b_ = is_identity(base_pose_) ? target_w_ : base_pose_.inverse().apply(target_w_);
+      if (direction_) dir_b_ = base_pose_.R.transpose() * dir_w_;
+      const NeckVector neck = q_meas_.template head<3>();
+      last_ = solve(config_.eyes_on_measured_neck ? &neck : nullptr);
+      tick_.status = last_.status;
+      if (Shape::usable(last_)) {
+        tick_.q_des = last_.q;
+        tick_.ik_held = false;
+      } else {
+        tick_.ik_held = true;  // keep the last valid references
+      }
+    } else {
+      tick_.status = Status::InvalidInput;
+      tick_.ik_held = false;
+      tick_.q_des = hold_;
+    }
+    if (config_.feedforward) {
+      const ReferenceDerivativesN<N> d = diff_.update(tick_.q_des, dt_, max_step_);
+      tick_.qd_des = d.qd;
+      tick_.qdd_des = d.qdd;
+    } else {
+      tick_.qd_des.setZero();
+      tick_.qdd_des.setZero();
+    }
+    tick_.q_ref = Shape::to_motors(tick_.q_des);
+    tick_.qd_ref = Shape::to_motors(tick_.qd_des);
   }
 
   void bind_neck_impl(int joint, double lo, double hi, bool block) {
     check_joint(joint);
-    const Joint& j = nominal_.right.joints[joint];
+    const Joint& j = Shape::neck_joint(nominal_, joint);
     const std::string range = "within the joint's limits [" + std::to_string(j.lower) + ", " + std::to_string(j.upper) + "] [rad]";
     if (block) {
       if (!(std::isfinite(lo) && lo >= j.lower && lo <= j.upper)) fail("value", lo, range);
@@ -506,31 +783,31 @@ class GazeController {
   }
 
   void set_joint_range(int joint, double lo, double hi) noexcept {
-    for (HeadModel* m : {&active_.right, &active_.left}) {
-      m->joints[joint].lower = lo;
-      m->joints[joint].upper = hi;
-    }
-    roll_narrowed_ = active_.right.joints[kNeckRoll].lower != nominal_.right.joints[kNeckRoll].lower ||
-                     active_.right.joints[kNeckRoll].upper != nominal_.right.joints[kNeckRoll].upper;
+    Shape::set_neck_range(&active_, joint, lo, hi);
+    const Joint &a = Shape::neck_joint(active_, kNeckRoll), &n = Shape::neck_joint(nominal_, kNeckRoll);
+    roll_narrowed_ = a.lower != n.lower || a.upper != n.upper;
     if (has_target_) goal_ = solve(nullptr);
   }
 
-  void set_target(const Vec3& p) {
-    target_ = p;
+  void set_target(const Vec3& p_world) {
+    target_w_ = p_world;
+    target_b_ = is_identity(base_pose_) ? p_world : base_pose_.inverse().apply(p_world);
+    if (direction_) dir_b_ = base_pose_.R.transpose() * dir_w_;
     has_target_ = true;
     goal_ = solve(nullptr);
   }
 
-  // The stereo IK on the narrowed head; a narrowed roll that clamps is re-solved with it held.
-  StereoResult solve(const NeckVector* neck) const noexcept {
-    StereoResult r = solve_stereo(active_, target_, neck);
+  // The IK on the narrowed head; a narrowed roll that clamps is re-solved with it held.
+  Result solve(const NeckVector* neck) const noexcept {
+    const NeckOptions o = neck_options();
+    Result r = Shape::solve(active_, target_b_, neck, o);
     if (roll_narrowed_ && (r.limited & 2u) && r.status != Status::InvalidInput && r.status != Status::TargetTooClose) {
-      NeckOptions o;
-      o.rule = NeckRule::FixedRoll;
-      o.roll = r.q[kNeckRoll];
-      const StereoResult h = solve_stereo(active_, target_, neck, o);
-      if (h.status != Status::InvalidInput && h.status != Status::TargetTooClose) {
-        r = h;
+      NeckOptions h = o;
+      h.rule = NeckRule::FixedRoll;
+      h.roll = r.q[kNeckRoll];
+      const Result held = Shape::solve(active_, target_b_, neck, h);
+      if (held.status != Status::InvalidInput && held.status != Status::TargetTooClose) {
+        r = held;
         r.limited |= 2u;
         if (r.status == Status::Ok) r.status = Status::NeckLimited;
       }
@@ -538,25 +815,29 @@ class GazeController {
     return r;
   }
 
-  StereoHead nominal_, active_;
-  SmcParams smc_;
-  ControllerOptions options_;
+  Head nominal_, active_;
+  ControllerConfig config_;
   double dt_ = 1e-3;
   Intrinsics camera_[2];
   Vec3 origin_ = Vec3::Zero();
   Mat3 R_A_ = Mat3::Identity();
   double half_baseline_ = 0.0;
+  Vec3 world_up_ = Vec3::UnitZ();
   bool roll_narrowed_ = false;
-  bool has_target_ = false;
-  bool tick_valid_ = true;
-  Vec3 target_ = Vec3::Zero();
-  StereoResult goal_, last_;
-  StereoVector q_meas_ = StereoVector::Zero(), qd_meas_ = StereoVector::Zero(), q_des_ = StereoVector::Zero();
-  ReferenceDifferentiator diff_;
-  TorqueTick torque_;
-  ReferenceDifferentiatorN<kStereoJoints> diff6_;
-  StereoTorqueTick stereo_torque_;
-  StereoVector stereo_effort_ = StereoVector::Zero(), stereo_max_speed_ = StereoVector::Zero();
+  bool has_target_ = false, direction_ = false, latched_ = false;
+  Vec3 target_w_ = Vec3::Zero(), target_b_ = Vec3::Zero(), dir_w_ = Vec3::UnitX(), dir_b_ = Vec3::UnitX();
+  Transform base_pose_;
+  Result goal_, last_;
+  Vector q_meas_ = Vector::Zero(), qd_meas_ = Vector::Zero(), hold_ = Vector::Zero(), max_step_ = Vector::Zero();
+  MotorVector effort_ = MotorVector::Zero(), motor_speed_ = MotorVector::Zero();
+  MotorVector motor_lower_ = MotorVector::Zero(), motor_upper_ = MotorVector::Zero();
+  ReferenceDifferentiatorN<N> diff_;
+  Tick tick_;
+  long rejected_ = 0;
 };
+
+using MonoGazeController = BasicGazeController<shape::Mono>;
+using StereoGazeController = BasicGazeController<shape::Stereo>;
+using GazeController = StereoGazeController;  // iCub's: both eyes
 
 }  // namespace gazectl

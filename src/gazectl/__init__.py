@@ -24,7 +24,7 @@ from .model import (
 )
 
 from .stereo import STEREO_JOINT_NAMES, StereoHead, icub_stereo
-from .controller import GazeController, Intrinsics
+from .control import ControllerConfig, ControlTick, GazeController, Intrinsics
 
 __version__ = "0.1.0"
 
@@ -48,6 +48,8 @@ __all__ = [
     "STEREO_JOINT_NAMES",
     "StereoHead",
     "icub_stereo",
+    "ControllerConfig",
+    "ControlTick",
     "GazeController",
     "Intrinsics",
     "__version__",

@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "gazectl/control.hpp"
-#include "gazectl/controller.hpp"
 #include "gazectl/gazectl.hpp"
 
 namespace nb = nanobind;
@@ -143,6 +142,8 @@ void parallel_for(size_t n, int threads, Work&& work) {
 }
 
 }  // namespace
+
+void bind_controller(nb::module_& m);  // _control.cpp
 
 NB_MODULE(_core, m) {
   m.doc() = "gazectl C++ core (bindings only)";
@@ -450,188 +451,6 @@ NB_MODULE(_core, m) {
       "stereo"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
       "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none(), "threads"_a = 0);
 
-  // ---- the stateful gaze controller (include/gazectl/controller.hpp) -------------------------------
-  {
-    using gazectl::GazeController;
-    using gazectl::StereoVector;
-    auto v6 = [](const In<double, 6>& a) {
-      StereoVector v;
-      for (int i = 0; i < 6; ++i) v[i] = a(i);
-      return v;
-    };
-    auto eye_of = [](const std::string& e) {
-      if (e == "right") return gazectl::Eye::Right;
-      if (e == "left") return gazectl::Eye::Left;
-      throw std::invalid_argument("GazeController: invalid eye = '" + e + "'; allowed: 'right' or 'left'");
-    };
-    auto angles_tuple = [](const gazectl::GazeAngles& a) { return nb::make_tuple(a.azimuth, a.elevation, a.vergence); };
-    nb::class_<GazeController>(m, "GazeController")
-        .def(
-            "__init__",
-            [](GazeController* self, const gazectl::StereoHead& s, In<double, 3> neck, In<double, 3> eye, int switching,
-               double rate, bool eyes_on_measured_neck, bool feedforward) {
-              if (switching < 0 || switching > 2)
-                throw std::invalid_argument("switch must be 0 (sign), 1 (sat) or 2 (paper), got " + std::to_string(switching));
-              gazectl::SmcParams p;
-              p.neck = gazectl::SmcGains{neck(0), neck(1), neck(2)};
-              p.eye = gazectl::SmcGains{eye(0), eye(1), eye(2)};
-              p.switching = static_cast<gazectl::SwitchFunction>(switching);
-              gazectl::ControllerOptions o;
-              o.eyes_on_measured_neck = eyes_on_measured_neck;
-              o.feedforward = feedforward;
-              new (self) GazeController(s, p, rate, o);
-            },
-            "stereo"_a, "neck"_a, "eye"_a, "switch"_a, "rate"_a, "eyes_on_measured_neck"_a, "feedforward"_a)
-        .def("look_at_point", [](GazeController& c, const InVec3& p) { c.look_at_point(vec3_in(p)); }, "point"_a)
-        .def("look_at_angles", &GazeController::look_at_angles, "azimuth"_a, "elevation"_a, "vergence"_a,
-             "relative"_a = false)
-        .def(
-            "look_at_pixel",
-            [eye_of](GazeController& c, const std::string& eye, double u, double v, double depth) {
-              c.look_at_pixel(eye_of(eye), u, v, depth);
-            },
-            "eye"_a, "u"_a, "v"_a, "depth"_a)
-        .def("block_neck", &GazeController::block_neck, "joint"_a, "value"_a)
-        .def("bind_neck", &GazeController::bind_neck, "joint"_a, "lower"_a, "upper"_a)
-        .def("clear_neck", &GazeController::clear_neck, "joint"_a)
-        .def("neck_range", [](const GazeController& c, int j) {
-          const auto r = c.neck_range(j);
-          return nb::make_tuple(r.first, r.second);
-        }, "joint"_a)
-        .def(
-            "set_intrinsics",
-            [eye_of](GazeController& c, const std::string& eye, double fx, double fy, double cx, double cy) {
-              c.set_intrinsics(eye_of(eye), gazectl::Intrinsics{fx, fy, cx, cy});
-            },
-            "eye"_a, "fx"_a, "fy"_a, "cx"_a, "cy"_a)
-        .def(
-            "intrinsics",
-            [eye_of](const GazeController& c, const std::string& eye) {
-              const gazectl::Intrinsics& k = c.intrinsics(eye_of(eye));
-              return nb::make_tuple(k.fx, k.fy, k.cx, k.cy);
-            },
-            "eye"_a)
-        .def("stop", &GazeController::stop)
-        .def(
-            "set_state", [v6](GazeController& c, In<double, 6> q, In<double, 6> qd) { c.set_state(v6(q), v6(qd)); },
-            "q"_a, "qd"_a)
-        .def(
-            "update",
-            [v6](GazeController& c, In<double, 6> q, In<double, 6> qd) {
-              const StereoVector r = c.update(v6(q), v6(qd));
-              return nb::make_tuple(vec_out(r.data(), 6), c.last_tick_valid());
-            },
-            "q"_a, "qd"_a)
-        .def(
-            "update_torques",
-            [eye_of](GazeController& c, const std::string& eye, In<double, 5> q, In<double, 5> qd, In<double, 5, 5> M,
-                     In<double, 5> bias) {
-              gazectl::JointVector qv, qdv, bv;
-              gazectl::JointMatrix Mm;
-              for (int i = 0; i < 5; ++i) {
-                qv[i] = q(i);
-                qdv[i] = qd(i);
-                bv[i] = bias(i);
-                for (int j = 0; j < 5; ++j) Mm(i, j) = M(i, j);
-              }
-              const gazectl::TorqueTick& t = c.update_torques(eye_of(eye), qv, qdv, Mm, bv);
-              if (!t.smc.valid)
-                throw std::invalid_argument("update_torques: q, qd, M and bias must be finite");
-              nb::dict out;
-              out["tau"] = vec_out(t.smc.tau.data(), 5);
-              out["S"] = vec_out(t.smc.S.data(), 5);
-              out["saturated"] = static_cast<int>(t.smc.saturated);
-              out["q_des"] = vec_out(t.q_des.data(), 5);
-              out["qd_des"] = vec_out(t.qd_des.data(), 5);
-              out["qdd_des"] = vec_out(t.qdd_des.data(), 5);
-              return out;
-            },
-            "eye"_a, "q"_a, "qd"_a, "M"_a, "bias"_a)
-        .def(
-            "update_stereo_torques",
-            [](GazeController& c, In<double, 6> q, In<double, 6> qd, In<double, 6, 6> M, In<double, 6> bias) {
-              gazectl::StereoVector qv, qdv, bv;
-              gazectl::StereoMatrix Mm;
-              for (int i = 0; i < 6; ++i) {
-                qv[i] = q(i);
-                qdv[i] = qd(i);
-                bv[i] = bias(i);
-                for (int j = 0; j < 6; ++j) Mm(i, j) = M(i, j);
-              }
-              const gazectl::StereoTorqueTick& t = c.update_stereo_torques(qv, qdv, Mm, bv);
-              if (!t.smc.valid)
-                throw std::invalid_argument("update_stereo_torques: q, qd, M and bias must be finite");
-              nb::dict out;
-              out["tau"] = vec_out(t.smc.tau.data(), 6);
-              out["S"] = vec_out(t.smc.S.data(), 6);
-              out["saturated"] = static_cast<int>(t.smc.saturated);
-              out["q_des"] = vec_out(t.q_des.data(), 6);
-              out["qd_des"] = vec_out(t.qd_des.data(), 6);
-              out["qdd_des"] = vec_out(t.qdd_des.data(), 6);
-              return out;
-            },
-            "q"_a, "qd"_a, "M"_a, "bias"_a)
-        .def("stereo_effort_limits", [](const GazeController& c) { return vec_out(c.stereo_effort_limits().data(), 6); })
-        .def("motion_done", &GazeController::motion_done, "gaze_tol"_a, "speed_tol"_a)
-        .def(
-            "gaze_errors",
-            [v6](const GazeController& c, In<double, 6> q) {
-              double r, l;
-              c.gaze_errors(v6(q), &r, &l);
-              return nb::make_tuple(r, l);
-            },
-            "q"_a)
-        .def(
-            "fixation",
-            [v6, angles_tuple](const GazeController& c, std::optional<In<double, 6>> q) {
-              StereoVector qv;
-              if (q) qv = v6(*q);
-              const gazectl::Fixation f = c.fixation(q ? &qv : nullptr);
-              return nb::make_tuple(vec_out(f.point.data(), 3), angles_tuple(f.angles), f.valid);
-            },
-            "q"_a = nb::none())
-        .def("angles_of", [angles_tuple](const GazeController& c, const InVec3& p) { return angles_tuple(c.angles_of(vec3_in(p))); },
-             "point"_a)
-        .def(
-            "point_of",
-            [](const GazeController& c, double az, double el, double ver) {
-              const Vec3 p = c.point_of(gazectl::GazeAngles{az, el, ver});
-              return vec_out(p.data(), 3);
-            },
-            "azimuth"_a, "elevation"_a, "vergence"_a)
-        .def(
-            "pixel_point",
-            [v6, eye_of](const GazeController& c, const std::string& eye, double u, double v, double depth, In<double, 6> q) {
-              const Vec3 p = c.pixel_point(eye_of(eye), u, v, depth, v6(q));
-              return vec_out(p.data(), 3);
-            },
-            "eye"_a, "u"_a, "v"_a, "depth"_a, "q"_a)
-        .def(
-            "project",
-            [v6, eye_of](const GazeController& c, const std::string& eye, const InVec3& p, In<double, 6> q) {
-              double u, v, d;
-              c.project(eye_of(eye), vec3_in(p), v6(q), &u, &v, &d);
-              return nb::make_tuple(u, v, d);
-            },
-            "eye"_a, "point"_a, "q"_a)
-        .def_prop_ro("has_target", &GazeController::has_target)
-        .def("target", [](const GazeController& c) { return vec_out(c.target().data(), 3); })
-        .def_prop_ro("goal", [](const GazeController& c) {
-          const gazectl::StereoResult& r = c.goal();
-          nb::dict out;
-          out["q"] = vec_out(r.q.data(), 6);
-          out["status"] = static_cast<int>(r.status);
-          out["limited"] = static_cast<int>(r.limited);
-          out["gaze_error_right"] = r.gaze_error_right;
-          out["gaze_error_left"] = r.gaze_error_left;
-          return out;
-        })
-        .def("reference", [](const GazeController& c) { return vec_out(c.reference().data(), 6); })
-        .def("measured_q", [](const GazeController& c) { return vec_out(c.measured_q().data(), 6); })
-        .def("measured_qd", [](const GazeController& c) { return vec_out(c.measured_qd().data(), 6); })
-        .def_prop_ro("rate", &GazeController::rate)
-        .def("gaze_origin", [](const GazeController& c) { return vec_out(c.gaze_origin().data(), 3); })
-        .def("gaze_frame", [](const GazeController& c) { return mat3_out(c.gaze_frame()); })
-        .def_prop_ro("half_baseline", &GazeController::half_baseline);
-  }
+  // The gaze controller (include/gazectl/controller.hpp): bound in _control.cpp.
+  bind_controller(m);
 }

@@ -1,6 +1,6 @@
 """Metrics of a closed-loop run, as plain JSON-able floats and dicts.
 
-Every function takes a :class:`gazectl.simulate.SimResult` (or any object with the same fields:
+Every function takes a :class:`gazectl.sim.SimResult` (or any object with the same fields:
 ``t``, ``target``, ``q``, ``qd``, ``tau``, ``gaze_point``, ``gaze_error``, ``face_error``,
 ``tau_saturated``, ``at_limit``) and, where the metric is per target, the phases of the scenario
 (:attr:`gazectl.scenarios.Scenario.phases`; without them they are inferred from jumps of the target,
@@ -513,7 +513,7 @@ def _t_or_none(x: float) -> Optional[float]:
 
 def evaluate_stereo(result: Any, phases: Sequence[Any], *, fixate_deg: float = STEREO_FIXATE_DEG,
                     steady_window: float = STEREO_STEADY_WINDOW) -> Dict[str, Any]:
-    """Metrics of a :class:`gazectl.simulate.StereoSimResult` per phase (``label``, ``start``,
+    """Metrics of a :class:`gazectl.sim.SimResult` of a stereo run per phase (``label``, ``start``,
     ``end`` [s]) and overall.
 
     Per phase: ``first_fixate_latency`` (first time both gaze errors < ``fixate_deg``, from the
@@ -584,9 +584,8 @@ def evaluate_stereo(result: Any, phases: Sequence[Any], *, fixate_deg: float = S
         rows.append(row)
     limit = math.degrees(float(result.upper[5]))
     tc = np.flatnonzero(np.asarray(result.ik_status) == int(Status.TARGET_TOO_CLOSE))
-    tau = np.asarray(result.tau)
+    tau = np.asarray(result.tau_motor)  # per motor: each pan against its own effort limit
     peak = np.nanmax(np.abs(tau), axis=0)
-    from .stereo import STEREO_JOINT_NAMES
 
     return {
         "duration": float(t[-1] - t[0]),
@@ -601,7 +600,7 @@ def evaluate_stereo(result: Any, phases: Sequence[Any], *, fixate_deg: float = S
         "too_close_ticks": int(tc.size),
         "peak_torque": {n: {"torque": float(peak[i]), "limit": _t_or_none(float(result.effort_limit[i])),
                             "fraction": _t_or_none(float(peak[i] / result.effort_limit[i]))}
-                        for i, n in enumerate(STEREO_JOINT_NAMES)},
+                        for i, n in enumerate(result.motor_names)},
         "tau_saturated_ticks": int(np.count_nonzero(result.tau_saturated)),
         "finite": bool(np.all(np.isfinite(result.q)) and np.all(np.isfinite(tau))),
         "real_time_factor": float(result.real_time_factor),

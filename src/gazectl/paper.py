@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import importlib
 import json
 import math
 import sys
@@ -44,13 +43,16 @@ PAPER_RUNS: Tuple[Tuple[str, str, str], ...] = (
 
 
 def simulator() -> Any:
-    """The ``gazectl.simulate`` module, with a clear error when it is not there."""
+    """The controller configuration and the simulator (``gazectl.control``, ``gazectl.sim``), with a
+    clear error when the simulator module is not there."""
+    import types
+
     try:
-        return importlib.import_module("gazectl.simulate")
-    except ModuleNotFoundError as e:
-        if e.name == "gazectl.simulate":
-            raise RuntimeError("the closed-loop simulator (gazectl.simulate) is not installed in this build") from None
-        raise
+        from . import control, sim
+    except ModuleNotFoundError as e:  # pragma: no cover - depends on the build
+        raise RuntimeError(f"the closed-loop simulator (gazectl.sim) is not installed in this build: {e}") from None
+    return types.SimpleNamespace(ControllerConfig=control.ControllerConfig, SimConfig=sim.SimConfig,
+                                 simulate=sim.simulate)
 
 
 def controller_for(profile: str, gains: Optional[Mapping[str, Any]] = None) -> Any:
@@ -488,14 +490,14 @@ def run_stereo_scenario(scenario: Any, stereo: Any, controller: Any, *, profile:
                         rate: float = 1000.0, duration: Optional[float] = None, out_dir: Optional[Path] = None,
                         figures: bool = True) -> RunOutput:
     """Simulate a :class:`gazectl.scenarios.StereoScenario` on the 6-joint stereo head
-    (:func:`gazectl.simulate.simulate_stereo`) and, with ``out_dir``, write ``timeseries.csv``,
+    (:func:`gazectl.sim.simulate`) and, with ``out_dir``, write ``timeseries.csv``,
     ``metrics.json`` (:func:`gazectl.metrics.evaluate_stereo`) and ``figures/stereo_*.png|svg``."""
     sim = simulator()
     from .metrics import evaluate_stereo
 
     d = scenario.duration if duration is None else float(duration)
     config = sim.SimConfig(rate=float(rate), duration=d, q0=scenario.q0.copy(), qd0=scenario.qd0.copy())
-    result = sim.simulate_stereo(stereo, scenario.target, controller=controller, config=config)
+    result = sim.simulate(stereo, scenario.target, controller=controller, config=config)
     met = evaluate_stereo(result, scenario.phases)
     doc = {
         "scenario": scenario.to_dict(),

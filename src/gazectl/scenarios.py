@@ -593,7 +593,7 @@ __all__ += ["TorsoScenario", "TORSO_SCENARIOS", "torso_scenario", "torso_scenari
 
 @dataclass(frozen=True)
 class StereoScenario:
-    """A target scenario for the 6-joint stereo head (:func:`gazectl.simulate.simulate_stereo`):
+    """A target scenario for the 6-joint stereo head (:func:`gazectl.sim.simulate`):
     the target law (a :class:`Scenario`, base frame [m]; its q0 is the one-eye one and unused) and
     the stereo initial state q0, qd0 (6,) [rad, rad/s]. Targets are placed in the controller's
     gaze frame A (origin: the cyclopean point at the zero posture; z ahead, x toward the right eye,
@@ -633,11 +633,11 @@ class StereoScenario:
 
 def _gaze_frame(stereo: Any) -> Tuple[np.ndarray, np.ndarray, float, float]:
     """(o_A, R_A, b, max vergence) of a stereo head (the GazeController's gaze frame)."""
-    from .controller import GazeController
+    from .control import GazeController
     from .stereo import icub_stereo
 
     s = icub_stereo() if stereo is None else stereo
-    c = GazeController(stereo=s)
+    c = GazeController(s)
     return np.asarray(c.gaze_origin), np.asarray(c.gaze_frame), float(c.half_baseline), float(s.upper[5])
 
 

@@ -1,0 +1,207 @@
+// Python bindings of the gaze controller (include/gazectl/controller.hpp), part of gazectl._core.
+// Bindings only. One template binds every head shape: MonoGazeController (one eye, 5 joints) and
+// StereoGazeController (both eyes, 6). The public Python API is gazectl.control.GazeController.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <optional>
+#include <string>
+
+#include "gazectl/controller.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+using gazectl::Eye;
+using gazectl::Transform;
+using gazectl::Vec3;
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+
+Eye eye_of(const std::string& e) {
+  if (e == "right") return Eye::Right;
+  if (e == "left") return Eye::Left;
+  throw std::invalid_argument("GazeController: invalid eye = '" + e + "'; allowed: 'right' or 'left'");
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> fixed(const Vec& v, const char* name) {
+  if (v.size() != N)
+    throw std::invalid_argument(std::string(name) + " must have shape (" + std::to_string(N) + ",), got (" +
+                                std::to_string(v.size()) + ",)");
+  return v;
+}
+
+template <int N>
+Eigen::Matrix<double, N, N> fixed_mat(const Mat& m, const char* name) {
+  if (m.rows() != N || m.cols() != N)
+    throw std::invalid_argument(std::string(name) + " must have shape (" + std::to_string(N) + ", " +
+                                std::to_string(N) + "), got (" + std::to_string(m.rows()) + ", " +
+                                std::to_string(m.cols()) + ")");
+  return m;
+}
+
+Transform transform_of(const std::optional<Eigen::Matrix4d>& H) {
+  if (!H) return Transform::identity();
+  return Transform::from_matrix(*H);
+}
+
+gazectl::ControllerConfig config_of(const Vec3& neck, const Vec3& eye, int switching, bool feedforward, int rule,
+                                    double roll, int passes, int level, bool eyes_on_measured_neck, bool torque_limits,
+                                    double implausible_speed) {
+  if (switching < 0 || switching > 2)
+    throw std::invalid_argument("switch must be 0 (sign), 1 (sat) or 2 (paper), got " + std::to_string(switching));
+  if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
+  if (level != 0 && level != 1) throw std::invalid_argument("level must be 0 (base) or 1 (gravity)");
+  gazectl::ControllerConfig c;
+  c.law.neck = gazectl::SmcGains{neck[0], neck[1], neck[2]};
+  c.law.eye = gazectl::SmcGains{eye[0], eye[1], eye[2]};
+  c.law.switching = static_cast<gazectl::SwitchFunction>(switching);
+  c.feedforward = feedforward;
+  c.neck.rule = static_cast<gazectl::NeckRule>(rule);
+  c.neck.roll = roll;
+  c.neck.passes = passes;
+  c.level = static_cast<gazectl::Level>(level);
+  c.eyes_on_measured_neck = eyes_on_measured_neck;
+  c.torque_limits = torque_limits;
+  c.implausible_speed = implausible_speed;
+  return c;
+}
+
+template <class C>
+void bind_one(nb::module_& m, const char* name, const char* tick_name) {
+  constexpr int N = C::N, NM = C::NM;
+  using Tick = typename C::Tick;
+  using Head = typename C::Head;
+  nb::class_<Tick>(m, tick_name)
+      .def_prop_ro("q_des", [](const Tick& t) { return Vec(t.q_des); })
+      .def_prop_ro("qd_des", [](const Tick& t) { return Vec(t.qd_des); })
+      .def_prop_ro("qdd_des", [](const Tick& t) { return Vec(t.qdd_des); })
+      .def_prop_ro("q_ref", [](const Tick& t) { return Vec(t.q_ref); })
+      .def_prop_ro("qd_ref", [](const Tick& t) { return Vec(t.qd_ref); })
+      .def_prop_ro("tau", [](const Tick& t) { return Vec(t.tau); })
+      .def_prop_ro("tau_control", [](const Tick& t) { return Vec(t.tau_control); })
+      .def_prop_ro("S", [](const Tick& t) { return Vec(t.S); })
+      .def_prop_ro("saturated", [](const Tick& t) { return static_cast<int>(t.saturated); })
+      .def_prop_ro("status", [](const Tick& t) { return static_cast<int>(t.status); })
+      .def_prop_ro("has_command", [](const Tick& t) { return t.has_command; })
+      .def_prop_ro("ik_held", [](const Tick& t) { return t.ik_held; })
+      .def_prop_ro("measurement_ok", [](const Tick& t) { return t.measurement_ok; });
+
+  auto meas = [](const Vec& q, const Vec& qd, const std::optional<Eigen::Matrix4d>& H) {
+    typename C::Measurement ms;
+    ms.q = fixed<NM>(q, "q");
+    ms.qd = fixed<NM>(qd, "qd");
+    ms.T_world_base = transform_of(H);
+    return ms;
+  };
+  auto fixation_tuple = [](const gazectl::Fixation& f) {
+    return nb::make_tuple(Vec3(f.point), nb::make_tuple(f.angles.azimuth, f.angles.elevation, f.angles.vergence), f.valid);
+  };
+
+  nb::class_<C>(m, name)
+      .def(nb::init<const Head&, const gazectl::ControllerConfig&, double>(), "head"_a, "config"_a, "rate"_a)
+      .def("__copy__", [](const C& c) { return C(c); })
+      .def("look_at_point", [](C& c, const Vec& p) { c.look_at_point(fixed<3>(p, "point")); }, "point"_a)
+      .def("look_at_direction", [](C& c, const Vec& d) { c.look_at_direction(fixed<3>(d, "direction")); }, "direction"_a)
+      .def("look_at_angles", &C::look_at_angles, "azimuth"_a, "elevation"_a, "vergence"_a, "relative"_a = false)
+      .def("look_at_pixel", [](C& c, const std::string& eye, double u, double v, double depth) {
+        c.look_at_pixel(eye_of(eye), u, v, depth);
+      }, "eye"_a, "u"_a, "v"_a, "depth"_a)
+      .def("block_neck", &C::block_neck, "joint"_a, "value"_a)
+      .def("bind_neck", &C::bind_neck, "joint"_a, "lower"_a, "upper"_a)
+      .def("clear_neck", &C::clear_neck, "joint"_a)
+      .def("neck_range", &C::neck_range, "joint"_a)
+      .def("set_intrinsics", [](C& c, const std::string& eye, double fx, double fy, double cx, double cy) {
+        c.set_intrinsics(eye_of(eye), gazectl::Intrinsics{fx, fy, cx, cy});
+      }, "eye"_a, "fx"_a, "fy"_a, "cx"_a, "cy"_a)
+      .def("intrinsics", [](const C& c, const std::string& eye) {
+        const gazectl::Intrinsics& k = c.intrinsics(eye_of(eye));
+        return nb::make_tuple(k.fx, k.fy, k.cx, k.cy);
+      }, "eye"_a)
+      .def("stop", &C::stop)
+      .def("set_state", [meas](C& c, const Vec& q, const Vec& qd, std::optional<Eigen::Matrix4d> H) {
+        c.set_state(meas(q, qd, H));
+      }, "q"_a, "qd"_a, "T_world_base"_a = nb::none())
+      .def("update", [meas](C& c, const Vec& q, const Vec& qd, std::optional<Eigen::Matrix4d> H) {
+        return c.update(meas(q, qd, H));
+      }, "q"_a, "qd"_a, "T_world_base"_a = nb::none())
+      .def("update_torques", [meas](C& c, const Vec& q, const Vec& qd, const Mat& M, const Vec& bias,
+                                    std::optional<Eigen::Matrix4d> H) {
+        return c.update_torques(meas(q, qd, H), fixed_mat<NM>(M, "M"), fixed<NM>(bias, "bias"));
+      }, "q"_a, "qd"_a, "M"_a, "bias"_a, "T_world_base"_a = nb::none())
+      .def("motion_done", &C::motion_done, "gaze_tol"_a, "speed_tol"_a)
+      .def("gaze_errors", [](const C& c, const Vec& q) {
+        double e[2] = {0.0, 0.0};
+        c.gaze_errors(fixed<N>(q, "q"), e);
+        return C::kEyes == 2 ? nb::make_tuple(e[0], e[1]) : nb::make_tuple(e[0]);
+      }, "q"_a)
+      .def("fixation", [fixation_tuple](const C& c, std::optional<Vec> q) {
+        if (!q) return fixation_tuple(c.fixation());
+        const typename C::Vector qv = fixed<N>(*q, "q");
+        return fixation_tuple(c.fixation(&qv));
+      }, "q"_a = nb::none())
+      .def("angles_of", [](const C& c, const Vec& p) {
+        const gazectl::GazeAngles a = c.angles_of(fixed<3>(p, "point"));
+        return nb::make_tuple(a.azimuth, a.elevation, a.vergence);
+      }, "point"_a)
+      .def("point_of", [](const C& c, double az, double el, double ver) {
+        return Vec3(c.point_of(gazectl::GazeAngles{az, el, ver}));
+      }, "azimuth"_a, "elevation"_a, "vergence"_a)
+      .def("pixel_point", [](const C& c, const std::string& eye, double u, double v, double depth, const Vec& q) {
+        return Vec3(c.pixel_point(eye_of(eye), u, v, depth, fixed<N>(q, "q")));
+      }, "eye"_a, "u"_a, "v"_a, "depth"_a, "q"_a)
+      .def("project", [](const C& c, const std::string& eye, const Vec& p, const Vec& q) {
+        double u, v, d;
+        c.project(eye_of(eye), fixed<3>(p, "point"), fixed<N>(q, "q"), &u, &v, &d);
+        return nb::make_tuple(u, v, d);
+      }, "eye"_a, "point"_a, "q"_a)
+      .def("to_motors", [](const C& c, const Vec& q) { return Vec(c.to_motors(fixed<N>(q, "q"))); }, "q"_a)
+      .def("to_control", [](const C& c, const Vec& q) { return Vec(c.to_control(fixed<NM>(q, "q"))); }, "q"_a)
+      .def_prop_ro("has_target", &C::has_target)
+      .def_prop_ro("looks_along_direction", &C::looks_along_direction)
+      .def("target", [](const C& c) { return Vec3(c.target()); })
+      .def("direction", [](const C& c) { return Vec3(c.direction()); })
+      .def("goal", [](const C& c) {
+        const auto& r = c.goal();
+        return nb::make_tuple(Vec(r.q), static_cast<int>(r.status), static_cast<int>(r.limited));
+      })
+      .def("last_tick", [](const C& c) { return c.last_tick(); })
+      .def("reference", [](const C& c) { return Vec(c.reference()); })
+      .def("hold_posture", [](const C& c) { return Vec(c.hold_posture()); })
+      .def("measured_q", [](const C& c) { return Vec(c.measured_q()); })
+      .def("measured_qd", [](const C& c) { return Vec(c.measured_qd()); })
+      .def("effort_limits", [](const C& c) { return Vec(c.effort_limits()); })
+      .def("lower", [](const C& c) {
+        Vec v(C::N);
+        for (int i = 0; i < C::N; ++i) v[i] = c.lower(i);
+        return v;
+      })
+      .def("upper", [](const C& c) {
+        Vec v(C::N);
+        for (int i = 0; i < C::N; ++i) v[i] = c.upper(i);
+        return v;
+      })
+      .def_prop_ro("rejected_measurements", &C::rejected_measurements)
+      .def_prop_ro("rate", &C::rate)
+      .def("head", [](const C& c) { return c.head(); })
+      .def("gaze_origin", [](const C& c) { return Vec3(c.gaze_origin()); })
+      .def("gaze_frame", [](const C& c) { return gazectl::Mat3(c.gaze_frame()); })
+      .def_prop_ro("half_baseline", &C::half_baseline);
+}
+
+}  // namespace
+
+void bind_controller(nb::module_& m) {
+  nb::class_<gazectl::ControllerConfig>(m, "ControllerConfig");
+  m.def("controller_config", &config_of, "neck"_a, "eye"_a, "switch"_a, "feedforward"_a, "rule"_a, "roll"_a,
+        "passes"_a, "level"_a, "eyes_on_measured_neck"_a, "torque_limits"_a, "implausible_speed"_a);
+  bind_one<gazectl::MonoGazeController>(m, "MonoGazeController", "MonoControlTick");
+  bind_one<gazectl::StereoGazeController>(m, "StereoGazeController", "StereoControlTick");
+}

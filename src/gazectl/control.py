@@ -1,0 +1,586 @@
+"""The gaze controller: the object a robot's control loop calls every tick, and its configuration.
+
+This is the Python twin of the C++ ``gazectl::BasicGazeController`` (include/gazectl/controller.hpp):
+one implementation for every head shape. ``GazeController(gazectl.icub())`` controls one eye (5
+joints), ``GazeController(gazectl.icub_stereo())`` both eyes (6 joints: the shared tilt, version
+and vergence). A robot loop (ros2_control's read -> update -> write)::
+
+    c = gazectl.GazeController(gazectl.icub_stereo(), ControllerConfig.tuned(), rate=1000.0)
+    c.look_at_point([-1.0, 0.2, 0.4])              # any time; ValueError naming the field if bad
+    every tick:
+        q, qd = robot.read()                        # the MOTOR joints [rad], [rad/s]
+        M, b = dynamics(q, qd)                      # e.g. Pinocchio on the robot's URDF
+        u = c.update_torques(q, qd, M, b)           # a ControlTick: u.tau [N m] per motor
+        robot.write(u.tau)                          # (or c.update(q, qd) and u.q_ref for servos)
+
+Coordinates: measurements, M, the bias and ``tau`` are per MOTOR (one eye: neck pitch, roll, yaw,
+eye tilt, eye pan; two eyes: ..., eye tilt, right eye pan, left eye pan); references ``q_des`` are
+in the controller's coordinates (two eyes: version and vergence for the pans; ``q_ref`` gives them
+per motor). Units: metres, radians, seconds, pixels; points in the world frame (the base frame on
+a fixed base). Nothing here imports the simulator.
+
+Conventions of the commands (gaze frame A, angles, cameras, block/bind) are those of the C++
+header; see its comment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Dict, Optional, Tuple, Union
+
+import numpy as np
+
+from . import _core
+from .model import ArrayLike, GazeResult, HeadModel, NeckRule, Status, _limited_names
+from .stereo import STEREO_JOINT_NAMES, StereoHead, StereoResult
+
+__all__ = [
+    "ControllerConfig",
+    "ControlTick",
+    "GazeController",
+    "Intrinsics",
+    "NECK_JOINTS",
+    "SWITCH_FUNCTIONS",
+    "LEVELS",
+    "DEFAULT_NECK_EPS",
+    "DEFAULT_EYE_EPS",
+    "smc_law",
+]
+
+NECK_JOINTS: Tuple[str, ...] = ("neck_pitch", "neck_roll", "neck_yaw")
+#: Switching functions of the reaching term, by name -> code of the C++ core.
+SWITCH_FUNCTIONS: Dict[str, int] = {"sign": 0, "sat": 1, "paper": 2}
+#: What "no side tilt" levels against on a moving base, by name -> code of the C++ core.
+LEVELS: Dict[str, int] = {"torso": 0, "gravity": 1}
+#: Boundary-layer half-widths of the default/paper profile [rad/s] (justified in control.hpp).
+DEFAULT_NECK_EPS: float = _core.DEFAULT_NECK_EPS
+DEFAULT_EYE_EPS: float = _core.DEFAULT_EYE_EPS
+MOTOR_NAMES_STEREO: Tuple[str, ...] = ("neck_pitch", "neck_roll", "neck_yaw", "eye_tilt", "eye_pan_right", "eye_pan_left")
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
+def _number(name: str, x: Any, unit: str = "") -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number {unit}, got {type(x).__name__} {_fmt(x)}".replace("  ", " "))
+    return float(x)
+
+
+def _finite_positive(name: str, value: Any, unit: str) -> float:
+    v = _number(name, value, unit)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a finite number > 0 {unit}, got {_fmt(value)}")
+    return v
+
+
+def _bool(name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {_fmt(value)}")
+    return bool(value)
+
+
+def _vector(x: Any, n: int, name: str, finite: bool = True) -> np.ndarray:
+    if isinstance(x, (str, bytes)) or x is None:
+        raise TypeError(f"{name} must be {n} numbers, got {type(x).__name__}")
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be {n} numbers, got {type(x).__name__}") from None
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got shape {a.shape}")
+    if finite:
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise ValueError(f"{name}[{int(bad[0])}] must be finite, got {a[bad[0]]}")
+    return np.ascontiguousarray(a)
+
+
+def _matrix(x: Any, n: int, name: str) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a ({n}, {n}) array of numbers, got {type(x).__name__}") from None
+    if a.shape != (n, n):
+        raise ValueError(f"{name} must have shape ({n}, {n}), got shape {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def _pose(T: Any) -> Optional[np.ndarray]:
+    if T is None:
+        return None
+    a = _matrix(T, 4, "T_world_base")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("T_world_base must be finite")
+    return a
+
+
+@dataclass
+class ControllerConfig:
+    """The sliding-mode controller (eqs. 28-34), its feedforward and the neck rule of the IK.
+
+    Attributes:
+        neck_lambda: sliding-surface slope of the neck joints 0-2 [1/s].
+        neck_k: reaching gain of the neck [rad/s^2].
+        neck_eps: boundary-layer half-width of the neck [rad/s] (``sat``, ``paper``).
+        eye_lambda, eye_k, eye_eps: the same for the eye joints.
+        switch: ``"sat"`` (sat(S/eps), continuous, default), ``"sign"`` or ``"paper"`` (eq. 33 as
+            printed: S inside |S| <= eps, discontinuous at |S| = eps unless eps = 1).
+        feedforward: add qd_des and qdd_des, by backward differences of q_des over the ticks
+            (steps of q_des faster than a joint's velocity limit restart the differences).
+        rule: how Neck_IK resolves the neck's redundancy: ``"no_side_tilt"`` (the paper) or
+            ``"fixed_roll"``.
+        roll: the held neck roll for ``"fixed_roll"`` [rad].
+    """
+
+    neck_lambda: float = 3.5
+    neck_k: float = 15.0
+    neck_eps: float = DEFAULT_NECK_EPS
+    eye_lambda: float = 7.0
+    eye_k: float = 30.0
+    eye_eps: float = DEFAULT_EYE_EPS
+    switch: str = "sat"
+    feedforward: bool = False
+    rule: str = "no_side_tilt"
+    roll: float = 0.0
+
+    @classmethod
+    def paper(cls) -> "ControllerConfig":
+        """The paper's law and gains (Sec. III: neck lambda 3.5, k 15; eyes 7, 30), no feedforward.
+
+        The switching function is the boundary layer sat(S/eps) with gazectl's eps: the paper gives
+        no eps, and eq. 33 as printed (S inside the layer, not S/eps) is the boundary layer only
+        for eps = 1; we read it as the standard sat(S/eps) (Slotine & Li) it describes. Eq. 33
+        literally is available as ``switch="paper"``.
+        """
+        return cls()
+
+    @classmethod
+    def tuned(cls) -> "ControllerConfig":
+        """A faster profile within the iCub model's effort limits, feedforward on.
+
+        Eyes: lambda = 150 1/s, k = 1350 rad/s^2. While S is outside the layer, sw = +-1 and
+        qdd = k - lambda qd, so the eye speed tends to k / lambda = 9 rad/s (516 deg/s): a
+        velocity-bounded saccade below the model's 600 deg/s (human 20-30 deg saccades peak at
+        400-500 deg/s), ending in a 1/lambda = 7 ms exponential approach. eps = 4.5 rad/s keeps
+        the layer's pole k/eps at 300 1/s like the paper profile's (k T / eps = 0.3 at 1 kHz).
+        Neck: lambda = 5, k = 15, eps = 0.1 (k / lambda = 3 rad/s, below its 3.5 rad/s limit).
+        Feedforward: the eyes' q_des moves with the measured neck, and qd_des, qdd_des let them
+        counter-rotate without the lag qd_des / lambda of the paper's constant-desired law (a VOR).
+        Measured on iCub (tests/python/test_simulate.py): 20-30 deg gaze shifts on target
+        (< 0.5 deg) after 52-72 ms and within 0.1 deg from then on while the neck still turns.
+        """
+        return cls(neck_lambda=5.0, neck_k=15.0, neck_eps=0.1, eye_lambda=150.0, eye_k=1350.0, eye_eps=4.5,
+                   switch="sat", feedforward=True)
+
+    def validate(self, model: Optional[Union[HeadModel, StereoHead]] = None) -> None:
+        """Raises TypeError (a wrong type) or ValueError (a wrong value) naming the field, the value
+        and what is allowed. With a model, also checks a ``fixed_roll`` roll against its limits."""
+        for name, unit in (("neck_lambda", "[1/s]"), ("neck_k", "[rad/s^2]"), ("neck_eps", "[rad/s]"),
+                           ("eye_lambda", "[1/s]"), ("eye_k", "[rad/s^2]"), ("eye_eps", "[rad/s]")):
+            _finite_positive(name, getattr(self, name), unit)
+        if not isinstance(self.switch, str):
+            raise TypeError(f"switch must be a str, got {type(self.switch).__name__}")
+        if self.switch not in SWITCH_FUNCTIONS:
+            allowed = ", ".join(repr(s) for s in SWITCH_FUNCTIONS)
+            raise ValueError(f"switch must be one of {allowed}, got {self.switch!r}")
+        _bool("feedforward", self.feedforward)
+        rule = NeckRule.parse(self.rule)
+        roll = _number("roll", self.roll, "[rad]")
+        if not math.isfinite(roll):
+            raise ValueError(f"roll must be a finite number [rad], got {_fmt(self.roll)}")
+        if model is not None and rule is NeckRule.FIXED_ROLL:
+            lo, hi = float(model.lower[1]), float(model.upper[1])
+            if not lo <= roll <= hi:
+                raise ValueError(f"roll must lie within the neck roll limits [{lo:.6g}, {hi:.6g}] rad, got {_fmt(self.roll)}")
+
+    def _law_args(self) -> Tuple[np.ndarray, np.ndarray, int]:
+        neck = np.array([self.neck_lambda, self.neck_k, self.neck_eps], dtype=np.float64)
+        eye = np.array([self.eye_lambda, self.eye_k, self.eye_eps], dtype=np.float64)
+        return neck, eye, SWITCH_FUNCTIONS[self.switch]
+
+    def _rule_code(self) -> int:
+        return 0 if NeckRule.parse(self.rule) is NeckRule.NO_SIDE_TILT else 1
+
+    def to_dict(self) -> Dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of one camera [px]. The default is iCub's 320 x 240 cameras
+    (fx = fy = 257 px, principal point at the image centre): a default, not a calibration."""
+
+    fx: float = 257.0
+    fy: float = 257.0
+    cx: float = 160.0
+    cy: float = 120.0
+
+
+@dataclass(frozen=True)
+class ControlTick:
+    """One tick's output.
+
+    Attributes:
+        q_des, qd_des, qdd_des: references [rad], [rad/s], [rad/s^2] in the controller's coordinates
+            (``GazeController.joint_names``); qd_des, qdd_des are zero without feedforward.
+        q_ref, qd_ref: the same per motor (``GazeController.motor_names``) [rad], [rad/s]: what a
+            position / velocity servo follows.
+        tau: motor torques [N m] (zero from :meth:`GazeController.update`), within each motor's limit.
+        tau_control: the same as generalised forces in the controller's coordinates [N m].
+        S: the sliding variable [rad/s].
+        saturated: names of the motors whose torque was clamped at the effort limit.
+        status: the IK's status this tick (``invalid_input`` without a command).
+        has_command: False while the head holds its latched posture.
+        ik_held: the IK was unusable (a target inside the head); the last valid references are kept.
+        measurement_ok: False when the measurement was not finite or not plausible (a speed beyond
+            ``implausible_speed`` times the velocity limit, an angle far outside the limits): the
+            output is then the last valid one, torques (gravity compensation) included.
+    """
+
+    q_des: np.ndarray
+    qd_des: np.ndarray
+    qdd_des: np.ndarray
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    tau: np.ndarray
+    tau_control: np.ndarray
+    S: np.ndarray
+    saturated: Tuple[str, ...]
+    status: Status
+    has_command: bool
+    ik_held: bool
+    measurement_ok: bool
+
+
+def _eye(eye: Any) -> str:
+    if not isinstance(eye, str):
+        raise TypeError(f"eye must be 'right' or 'left', got {type(eye).__name__}")
+    if eye not in ("right", "left"):
+        raise ValueError(f"eye must be 'right' or 'left', got {eye!r}")
+    return eye
+
+
+def _joint(joint: Union[int, str]) -> int:
+    if isinstance(joint, str):
+        if joint not in NECK_JOINTS:
+            raise ValueError(f"joint must be one of {NECK_JOINTS} or 0, 1, 2, got {joint!r}")
+        return NECK_JOINTS.index(joint)
+    if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)):
+        raise TypeError(f"joint must be one of {NECK_JOINTS} or 0, 1, 2, got {type(joint).__name__}")
+    if not 0 <= int(joint) <= 2:
+        raise ValueError(f"joint must be one of {NECK_JOINTS} or 0, 1, 2, got {joint!r}")
+    return int(joint)
+
+
+class GazeController:
+    """Gaze control of one head (one eye or both), stateful, one object per control loop.
+
+    Args:
+        head: a :class:`gazectl.HeadModel` (one eye, 5 joints) or a :class:`gazectl.StereoHead`
+            (both eyes, 6); default :func:`gazectl.icub_stereo`.
+        config: the law, feedforward and neck rule (:class:`ControllerConfig`; default the paper's).
+        rate: control rate [Hz] (the feedforward's time step is 1 / rate).
+        level: on a moving base, what "no side tilt" levels the eye baseline against: ``"gravity"``
+            (the world's horizontal) or ``"torso"`` (the base's).
+        eyes_on_measured_neck: per tick, solve the eyes from the measured neck (the paper's loop:
+            the eyes make up for a neck still on its way) rather than from the neck reference.
+        torque_limits: clamp each motor's torque at its effort limit.
+        implausible_speed: a measured joint speed above this many times the joint's velocity limit
+            is rejected as a measurement fault.
+    """
+
+    def __init__(
+        self,
+        head: Union[HeadModel, StereoHead, None] = None,
+        config: Optional[ControllerConfig] = None,
+        rate: float = 1000.0,
+        *,
+        level: str = "gravity",
+        eyes_on_measured_neck: bool = True,
+        torque_limits: bool = True,
+        implausible_speed: float = 10.0,
+    ) -> None:
+        if head is None:
+            from .stereo import icub_stereo
+
+            head = icub_stereo()
+        if not isinstance(head, (HeadModel, StereoHead)):
+            raise TypeError(f"head must be a gazectl.HeadModel or gazectl.StereoHead, got {type(head).__name__}")
+        self.head = head
+        self.config = ControllerConfig.paper() if config is None else config
+        if not isinstance(self.config, ControllerConfig):
+            raise TypeError(f"config must be a gazectl.ControllerConfig, got {type(config).__name__}")
+        self.config.validate(head)
+        rate = _finite_positive("rate", rate, "[Hz]")
+        if not isinstance(level, str):
+            raise TypeError(f"level must be a str, got {type(level).__name__}")
+        if level not in LEVELS:
+            raise ValueError(f"level must be one of {', '.join(map(repr, LEVELS))}, got {level!r}")
+        self.level = level
+        neck, eye, switch = self.config._law_args()
+        cfg = _core.controller_config(neck, eye, switch, bool(self.config.feedforward), self.config._rule_code(),
+                                      float(self.config.roll), _core.DEFAULT_NECK_PASSES, LEVELS[level],
+                                      _bool("eyes_on_measured_neck", eyes_on_measured_neck),
+                                      _bool("torque_limits", torque_limits),
+                                      _finite_positive("implausible_speed", implausible_speed, "(times the velocity limit)"))
+        self.stereo = isinstance(head, StereoHead)
+        cls = _core.StereoGazeController if self.stereo else _core.MonoGazeController
+        self._c = cls(head._core, cfg, rate)
+        self.joint_names: Tuple[str, ...] = STEREO_JOINT_NAMES if self.stereo else head.joint_names
+        self.motor_names: Tuple[str, ...] = MOTOR_NAMES_STEREO if self.stereo else head.joint_names
+        self.eyes: Tuple[str, ...] = ("right", "left") if self.stereo else (head.eye_side,)
+        self.n_joints = len(self.joint_names)
+
+    # ---- commands -------------------------------------------------------------------------------
+
+    def look_at_point(self, point: ArrayLike) -> None:
+        """Look at a 3D point [m, world frame] (iCub: lookAtFixationPoint)."""
+        self._c.look_at_point(_vector(point, 3, "point"))
+
+    def look_at_direction(self, direction: ArrayLike) -> None:
+        """Look along a direction [world frame, any non-zero length]: the gaze parallel to it (a
+        target at infinity: a horizon, a star, a far landmark)."""
+        self._c.look_at_direction(_vector(direction, 3, "direction"))
+
+    def look_at_angles(self, azimuth: float, elevation: float, vergence: float, relative: bool = False) -> None:
+        """Look at gaze angles [rad] (iCub: lookAtAbsAngles / lookAtRelAngles): azimuth (> 0 toward
+        the right eye), elevation (> 0 up), vergence in (0, pi) (2 atan(b / distance))."""
+        self._c.look_at_angles(_number("azimuth", azimuth), _number("elevation", elevation),
+                               _number("vergence", vergence), _bool("relative", relative))
+
+    def look_at_pixel(self, eye: str, u: float, v: float, depth: float) -> None:
+        """Look at pixel (u, v) [px] of ``eye``'s camera at depth [m] (the camera-frame z), seen from
+        the measured posture (iCub: lookAtMonoPixel)."""
+        self._c.look_at_pixel(_eye(eye), _number("u", u), _number("v", v), _number("depth", depth))
+
+    def block_neck(self, joint: Union[int, str], value: float) -> None:
+        """Hold a neck joint at ``value`` [rad] (iCub: blockNeckPitch / Roll / Yaw)."""
+        self._c.block_neck(_joint(joint), _number("value", value))
+
+    def bind_neck(self, joint: Union[int, str], lower: float, upper: float) -> None:
+        """Keep a neck joint within [lower, upper] [rad] (iCub: bindNeckPitch / Roll / Yaw)."""
+        self._c.bind_neck(_joint(joint), _number("lower", lower), _number("upper", upper))
+
+    def clear_neck(self, joint: Union[int, str]) -> None:
+        """Give a neck joint its full range back (iCub: clearNeckPitch / Roll / Yaw)."""
+        self._c.clear_neck(_joint(joint))
+
+    def neck_range(self, joint: Union[int, str]) -> Tuple[float, float]:
+        """The current range of a neck joint [rad]."""
+        return tuple(self._c.neck_range(_joint(joint)))
+
+    def set_intrinsics(self, eye: str, intrinsics: Intrinsics) -> None:
+        """Set one camera's pinhole intrinsics."""
+        if not isinstance(intrinsics, Intrinsics):
+            raise TypeError(f"intrinsics must be a gazectl.Intrinsics, got {type(intrinsics).__name__}")
+        k = intrinsics
+        self._c.set_intrinsics(_eye(eye), _number("fx", k.fx), _number("fy", k.fy), _number("cx", k.cx),
+                               _number("cy", k.cy))
+
+    def intrinsics(self, eye: str) -> Intrinsics:
+        return Intrinsics(*self._c.intrinsics(_eye(eye)))
+
+    def stop(self) -> None:
+        """Forget the command: the head holds the last reference (latched)."""
+        self._c.stop()
+
+    def set_state(self, q: ArrayLike, qd: Optional[ArrayLike] = None, T_world_base: Optional[ArrayLike] = None) -> None:
+        """Set the measured motor joints q [rad] and speeds qd [rad/s] without a tick (for pixel and
+        relative commands before the loop runs)."""
+        n = self.n_joints
+        self._c.set_state(_vector(q, n, "q"), np.zeros(n) if qd is None else _vector(qd, n, "qd"), _pose(T_world_base))
+
+    # ---- the tick -------------------------------------------------------------------------------
+
+    def _tick(self, t: Any) -> ControlTick:
+        return ControlTick(
+            q_des=t.q_des, qd_des=t.qd_des, qdd_des=t.qdd_des, q_ref=t.q_ref, qd_ref=t.qd_ref, tau=t.tau,
+            tau_control=t.tau_control, S=t.S,
+            saturated=tuple(n for i, n in enumerate(self.motor_names) if t.saturated & (1 << i)),
+            status=Status(t.status), has_command=bool(t.has_command), ik_held=bool(t.ik_held),
+            measurement_ok=bool(t.measurement_ok))
+
+    def update(self, q: ArrayLike, qd: ArrayLike, T_world_base: Optional[ArrayLike] = None) -> ControlTick:
+        """One tick for a head driven by references: the measured motor joints q [rad] and speeds
+        qd [rad/s] (and the base pose on a moving base) in, the references out. A non-finite or
+        implausible measurement is not an error: the tick keeps the last valid output and says so
+        (``measurement_ok`` False), as the C++ tick does."""
+        n = self.n_joints
+        return self._tick(self._c.update(_vector(q, n, "q", finite=False), _vector(qd, n, "qd", finite=False),
+                                         _pose(T_world_base)))
+
+    def update_torques(self, q: ArrayLike, qd: ArrayLike, M: ArrayLike, bias: ArrayLike,
+                       T_world_base: Optional[ArrayLike] = None) -> ControlTick:
+        """One torque tick: the measured motor joints q [rad], qd [rad/s], the motors' mass matrix M
+        (n, n) [kg m^2] and bias C(q, qd) qd + G(q) [N m] at that state; the references and the
+        sliding-mode law's motor torques out (each within its motor's effort limit)."""
+        n = self.n_joints
+        return self._tick(self._c.update_torques(_vector(q, n, "q", finite=False), _vector(qd, n, "qd", finite=False),
+                                                 _matrix(M, n, "M"), _vector(bias, n, "bias", finite=False),
+                                                 _pose(T_world_base)))
+
+    # ---- outputs --------------------------------------------------------------------------------
+
+    def motion_done(self, gaze_tol: float = 1e-3, speed_tol: float = 1e-2) -> bool:
+        """True when every eye's gaze error at the measured posture is within ``gaze_tol`` [rad] of
+        what the goal achieves and every measured speed is below ``speed_tol`` [rad/s]."""
+        return bool(self._c.motion_done(_number("gaze_tol", gaze_tol), _number("speed_tol", speed_tol)))
+
+    def gaze_errors(self, q: Optional[ArrayLike] = None) -> Tuple[float, ...]:
+        """Each eye's gaze error [rad] at posture q (controller coordinates; default: measured)."""
+        qa = self._c.measured_q() if q is None else _vector(q, self.n_joints, "q")
+        return tuple(self._c.gaze_errors(qa))
+
+    def fixation_point(self, q: Optional[ArrayLike] = None) -> Optional[np.ndarray]:
+        """The fixation point [m, world] at posture q (default: measured): two eyes, the mid-point of
+        the closest points of the optical axes (None if parallel or diverging); one eye, the point on
+        its axis at the target's distance (iCub: getFixationPoint)."""
+        p, _, valid = self._c.fixation(None if q is None else _vector(q, self.n_joints, "q"))
+        return p if valid else None
+
+    def angles(self, q: Optional[ArrayLike] = None) -> Tuple[float, float, float]:
+        """(azimuth, elevation, vergence) [rad] of the fixation at posture q (iCub: getAngles)."""
+        _, a, _ = self._c.fixation(None if q is None else _vector(q, self.n_joints, "q"))
+        return tuple(a)
+
+    def angles_of(self, point: ArrayLike) -> Tuple[float, float, float]:
+        """(azimuth, elevation, vergence) [rad] of a point [m, base frame]."""
+        return tuple(self._c.angles_of(_vector(point, 3, "point")))
+
+    def point_of(self, azimuth: float, elevation: float, vergence: float) -> np.ndarray:
+        """The point [m, base frame] with the given angles [rad] (vergence in (0, pi))."""
+        v = _number("vergence", vergence)
+        if not 0 < v < math.pi:
+            raise ValueError(f"vergence must lie within (0, pi) [rad], got {v}")
+        return self._c.point_of(_number("azimuth", azimuth), _number("elevation", elevation), v)
+
+    def pixel_point(self, eye: str, u: float, v: float, depth: float, q: ArrayLike) -> np.ndarray:
+        """The point [m, base frame] at pixel (u, v) [px] and depth [m] of a camera at posture q."""
+        return self._c.pixel_point(_eye(eye), _number("u", u), _number("v", v), _number("depth", depth),
+                                   _vector(q, self.n_joints, "q"))
+
+    def project(self, eye: str, point: ArrayLike, q: ArrayLike) -> Tuple[float, float, float]:
+        """(u [px], v [px], depth [m]) of a point in a camera at posture q (depth <= 0: behind)."""
+        return tuple(self._c.project(_eye(eye), _vector(point, 3, "point"), _vector(q, self.n_joints, "q")))
+
+    def to_motors(self, q: ArrayLike) -> np.ndarray:
+        """Controller coordinates -> motor joints (two eyes: pan = version -/+ vergence / 2)."""
+        return self._c.to_motors(_vector(q, self.n_joints, "q"))
+
+    def to_control(self, q: ArrayLike) -> np.ndarray:
+        """Motor joints -> controller coordinates."""
+        return self._c.to_control(_vector(q, self.n_joints, "q"))
+
+    # ---- state ----------------------------------------------------------------------------------
+
+    @property
+    def has_target(self) -> bool:
+        return bool(self._c.has_target)
+
+    @property
+    def target(self) -> np.ndarray:
+        """The commanded point [m, world] (for a direction command: the far point it stands for)."""
+        return self._c.target()
+
+    @property
+    def goal(self) -> Union[GazeResult, StereoResult]:
+        """The posture the motion ends in (the IK from the neck reference), a typed result."""
+        q, status, limited = self._c.goal()
+        names = self.joint_names
+        lim = tuple(n for j, n in enumerate(names) if limited & (1 << j))
+        errs = self._c.gaze_errors(q)
+        if self.stereo:
+            return StereoResult(q=q, status=Status(status), limited=lim, gaze_error_right=float(errs[0]),
+                                gaze_error_left=float(errs[1]), face_error=math.nan, side_tilt=math.nan,
+                                fixation=self._c.fixation(q)[0], fixation_error=math.nan)
+        return GazeResult(q=q, status=Status(status), limited=lim, gaze_error=float(errs[0]), face_error=math.nan,
+                          side_tilt=math.nan)
+
+    @property
+    def reference(self) -> np.ndarray:
+        """The last tick's references q_des [rad]."""
+        return self._c.reference()
+
+    @property
+    def hold_posture(self) -> np.ndarray:
+        """The posture an idle head holds [rad] (latched: the first measurement, or the reference at stop())."""
+        return self._c.hold_posture()
+
+    @property
+    def measured_q(self) -> np.ndarray:
+        """The last valid measurement in controller coordinates [rad]."""
+        return self._c.measured_q()
+
+    @property
+    def measured_qd(self) -> np.ndarray:
+        return self._c.measured_qd()
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Each motor's effort limit [N m] (+inf without torque limits)."""
+        return self._c.effort_limits()
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower limits of the controller's coordinates [rad] (with blocks / binds)."""
+        return self._c.lower()
+
+    @property
+    def upper(self) -> np.ndarray:
+        return self._c.upper()
+
+    @property
+    def rejected_measurements(self) -> int:
+        """How many ticks had their measurement rejected."""
+        return int(self._c.rejected_measurements)
+
+    @property
+    def rate(self) -> float:
+        """Control rate [Hz]."""
+        return float(self._c.rate)
+
+    @property
+    def gaze_origin(self) -> np.ndarray:
+        """o_A, the cyclopean point at the zero posture [m, base frame]."""
+        return self._c.gaze_origin()
+
+    @property
+    def gaze_frame(self) -> np.ndarray:
+        """R_A (3, 3): columns x_A (right), y_A (down), z_A (ahead) in the base frame."""
+        return self._c.gaze_frame()
+
+    @property
+    def half_baseline(self) -> float:
+        """b [m]: half the distance between the eye centres (one eye: o_A to the eye centre)."""
+        return float(self._c.half_baseline)
+
+
+def smc_law(
+    controller: ControllerConfig,
+    q: ArrayLike,
+    qd: ArrayLike,
+    q_des: ArrayLike,
+    M: np.ndarray,
+    bias: ArrayLike,
+    effort_limit: Optional[ArrayLike] = None,
+    qd_des: Optional[ArrayLike] = None,
+    qdd_des: Optional[ArrayLike] = None,
+) -> Tuple[np.ndarray, np.ndarray, int]:
+    """The sliding-mode law of the C++ core at one instant (eq. 32 with ``controller``'s gains and
+    switching function), for the 5 joints of one eye.
+
+    Returns:
+        (tau [N m] (5,), S [rad/s] (5,), saturated bit mask).
+    """
+    controller.validate()
+    neck, eye, sw = controller._law_args()
+    lim = np.full(5, np.inf) if effort_limit is None else _vector(effort_limit, 5, "effort_limit", finite=False)
+    return _core.smc_law(_vector(q, 5, "q"), _vector(qd, 5, "qd"), _vector(q_des, 5, "q_des"), _matrix(M, 5, "M"),
+                         _vector(bias, 5, "bias"), lim, neck, eye, sw,
+                         None if qd_des is None else _vector(qd_des, 5, "qd_des"),
+                         None if qdd_des is None else _vector(qdd_des, 5, "qdd_des"))

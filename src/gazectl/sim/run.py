@@ -1,0 +1,192 @@
+"""The one loop from Python: :func:`simulate`."""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+import warnings
+from typing import Any, Callable, Optional, Union
+
+import numpy as np
+
+from ..control import ControllerConfig, GazeController
+from ..model import HeadModel
+from ..stereo import StereoHead
+from .config import SimConfig
+from .plants import Plant, RigidPlant
+from .results import SimResult
+
+TargetInput = Union[Callable[[np.ndarray], np.ndarray], np.ndarray]
+
+_OPTIONAL = ("q_meas", "qd_meas", "fixation", "fixation_error", "torso", "torso_v", "torso_a", "side_tilt_world")
+
+
+def _targets(target: TargetInput, config: SimConfig) -> np.ndarray:
+    n = config.n_ticks
+    if callable(target):
+        try:
+            out = target(config.times())
+        except Exception as e:  # noqa: BLE001 - the user's function failed: say so, with the cause
+            raise ValueError(f"target function failed on the (N,) = ({n},) tick times: {e!r}") from e
+        what = "target function"
+    else:
+        out = target
+        what = "target array"
+    try:
+        a = np.array(out, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what} must give numbers [m], got {type(out).__name__}") from None
+    if a.shape == (3,):
+        a = np.tile(a, (n, 1))
+    if a.shape != (n, 3):
+        raise ValueError(f"{what} must give shape (N, 3) with N = round(duration * rate) + 1 = {n} (or one (3,) "
+                         f"point), got shape {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def warn_sampling(c: ControllerConfig, rate: float) -> None:
+    """Warns when the gains are too fast for the control rate (the sampled loop rings or goes
+    unstable): lambda above 2 pi rate / 5 (a rule of thumb for sampled sliding mode), or the
+    boundary layer's gain (k / eps for sat, k for eq. 33) beyond 2 rate (the discrete bound)."""
+    for part in ("neck", "eye"):
+        lam, k, eps = (getattr(c, f"{part}_{x}") for x in ("lambda", "k", "eps"))
+        if lam > 2 * math.pi * rate / 5:
+            warnings.warn(f"{part}_lambda = {lam:g} 1/s exceeds 2 pi rate / 5 = {2 * math.pi * rate / 5:g} at "
+                          f"{rate:g} Hz: the sampled loop will ring or diverge", RuntimeWarning, stacklevel=3)
+        g = k / eps if c.switch == "sat" else (k if c.switch == "paper" else 0.0)
+        if g > 2 * rate:
+            warnings.warn(f"{part}: the boundary layer's gain {g:g} 1/s exceeds 2 rate = {2 * rate:g} at {rate:g} Hz: "
+                          f"it is unstable when sampled (it chatters like sign)", RuntimeWarning, stacklevel=3)
+
+
+def simulate(
+    model: Union[HeadModel, StereoHead, GazeController, None],
+    target: TargetInput,
+    controller: Union[ControllerConfig, GazeController, None] = None,
+    config: Optional[SimConfig] = None,
+    *,
+    plant: Union[RigidPlant, Plant, None] = None,
+    directions: bool = False,
+) -> SimResult:
+    """Runs the one loop: the controller against a plant, one row per control tick.
+
+    Args:
+        model: the head (:class:`gazectl.HeadModel`: one eye; :class:`gazectl.StereoHead`: both), or
+            None when ``controller`` is a :class:`GazeController` (its head).
+        target: an (N, 3) array of targets at the ticks t_k [m, world] (N = round(duration * rate) +
+            1), one (3,) point, or a vectorised function of the tick times (N,) [s] -> (N, 3).
+            Non-finite rows keep the last command (an event marks it); before the first finite one
+            the head holds its initial posture. With ``directions`` the rows are directions.
+        controller: a :class:`ControllerConfig` (a controller is made for the head at
+            ``config.rate``; default: the paper's) or a :class:`GazeController` (used as it is,
+            blocked / bound joints and pending commands included; it is left in its end state).
+        config: the simulation (:class:`SimConfig`). May be omitted for an (N, 3) target array:
+            then duration = (N - 1) / rate at the controller's rate (1 kHz by default).
+        plant: None or a :class:`RigidPlant` (Pinocchio; optionally another head), or a Python
+            object with the :class:`Plant` interface (e.g. the MuJoCo plant).
+        directions: the target rows are directions to look along (``look_at_direction``).
+    Returns:
+        a :class:`SimResult`.
+    Raises:
+        TypeError, ValueError: an invalid argument, before anything runs.
+    """
+    t_wall = time.perf_counter()
+    from .. import _sim  # the simulator module (Pinocchio inside)
+
+    ctl: Optional[GazeController] = controller if isinstance(controller, GazeController) else None
+    if isinstance(model, GazeController):
+        if ctl is not None and ctl is not model:
+            raise ValueError("pass the GazeController once (as model or as controller)")
+        ctl, model = model, model.head
+    if ctl is not None:
+        if model is None:
+            model = ctl.head
+        elif model is not ctl.head:
+            raise ValueError("model must be the GazeController's head (controller.head) or None")
+        law = ctl.config
+    else:
+        law = ControllerConfig() if controller is None else controller
+        if not isinstance(law, ControllerConfig):
+            raise TypeError(f"controller must be a ControllerConfig or a gazectl.GazeController, "
+                            f"got {type(controller).__name__}")
+    if not isinstance(model, (HeadModel, StereoHead)):
+        raise TypeError(f"model must be a gazectl.HeadModel or gazectl.StereoHead, got {type(model).__name__}")
+    stereo = isinstance(model, StereoHead)
+    if config is None:
+        a = None if callable(target) else np.asarray(target)
+        if a is None or a.ndim != 2 or a.shape[0] < 2:
+            raise ValueError("config (a SimConfig with a duration) is required unless target is an (N, 3) array, N >= 2")
+        rate = ctl.rate if ctl else 1000.0
+        config = SimConfig(duration=(a.shape[0] - 1) / rate, rate=rate)
+    if not isinstance(config, SimConfig):
+        raise TypeError(f"config must be a SimConfig, got {type(config).__name__}")
+    law.validate(model)
+    config.validate(model)
+    if ctl is None:
+        warn_sampling(law, float(config.rate))
+        ctl = GazeController(model, law, float(config.rate), level=config.level, torque_limits=bool(config.torque_limits))
+    elif abs(ctl.rate - float(config.rate)) > 1e-9 * float(config.rate):
+        raise ValueError(f"config.rate ({float(config.rate):g} Hz) must equal the GazeController's rate ({ctl.rate:g} Hz)")
+    if plant is None:
+        plant = RigidPlant()
+    if not isinstance(directions, bool):
+        raise TypeError(f"directions must be True or False, got {type(directions).__name__}")
+    targets = _targets(target, config)
+    q0, qd0 = config.initial(6 if stereo else 5)
+    q0m, qd0m = ctl.to_motors(q0), ctl.to_motors(qd0)
+    if isinstance(plant, RigidPlant):
+        ph = model if plant.head is None else plant.head
+        if not isinstance(ph, type(model)):
+            raise TypeError(f"plant.head must be a {type(model).__name__} like the controller's head, got {type(ph).__name__}")
+        kw: dict = dict(compensate=bool(config.compensate), base_dynamics=bool(config.base_dynamics),
+                        same_model=plant.head is None or plant.head is model)
+        if config.torso is not None:
+            if stereo:
+                raise ValueError("torso: the moving torso is modelled for the one-eye head only "
+                                 "(use a gazectl.HeadModel, or torso=None)")
+            tq, tv, ta = config.torso.evaluate(config.torso_times())
+            config.torso.check_limits(tq)
+            kw.update(torso_q=np.ascontiguousarray(tq), torso_v=np.ascontiguousarray(tv), torso_a=np.ascontiguousarray(ta))
+        rec, events, timing = _sim.run_rigid(ctl._c, ph._core, targets, directions, q0m, qd0m, bool(config.gravity),
+                                             bool(plant.joint_limits), int(config.substeps), **kw)
+        plant_info = {"kind": "pinocchio", "head": ph.name if isinstance(ph, HeadModel) else ph.right.name,
+                      "same_as_controller": kw["same_model"], "joint_limits": bool(plant.joint_limits),
+                      "substeps": int(config.substeps)}
+    else:
+        for attr in ("read", "write", "advance", "truth", "command_mode"):
+            if not hasattr(plant, attr):
+                raise TypeError(f"plant must be a gazectl.sim.RigidPlant or have read/write/advance/truth and "
+                                f"command_mode (gazectl.sim.Plant); {type(plant).__name__} has no {attr!r}")
+        if config.torso is not None:
+            raise ValueError("torso: a moving base is only modelled by the Pinocchio plant (RigidPlant)")
+        if hasattr(plant, "reset"):
+            plant.reset(q0m, qd0m)
+        rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity))
+        plant_info = {"kind": type(plant).__name__, "command_mode": str(plant.command_mode)}
+        describe = getattr(plant, "describe", None)
+        if callable(describe):
+            plant_info.update(describe())
+    fields = {k: rec[k] for k in ("t", "target", "q", "qd", "q_des", "qd_des", "tau", "S", "q_motor", "tau_motor",
+                                  "gaze_point", "face_error", "ik_status", "tau_saturated", "at_limit",
+                                  "motion_done", "measurement_ok")}
+    fields.update({k: rec[k] for k in _OPTIONAL if k in rec})
+    return SimResult(
+        **fields,
+        gaze_errors=rec["gaze_errors"],
+        events=list(events),
+        model_name=model.name if isinstance(model, HeadModel) else model.right.name,
+        controller=copy.deepcopy(law),
+        config=copy.deepcopy(config),
+        plant=plant_info,
+        joint_names=ctl.joint_names,
+        motor_names=ctl.motor_names,
+        eyes=ctl.eyes,
+        lower=np.asarray(ctl.lower, dtype=np.float64),
+        upper=np.asarray(ctl.upper, dtype=np.float64),
+        effort_limit=np.asarray(ctl.effort_limits, dtype=np.float64),
+        half_baseline=float(ctl.half_baseline),
+        gaze_origin=np.asarray(ctl.gaze_origin, dtype=np.float64),
+        wall_time=time.perf_counter() - t_wall,
+        timing=dict(timing),
+    )

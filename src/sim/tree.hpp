@@ -1,0 +1,215 @@
+// gazectl simulator: the one rigid-body tree builder. Every plant (one eye, both eyes, a fixed or
+// a moving base) and the controller-side dynamics model come from a `Tree` made here from the
+// head model alone, then turned into one Pinocchio model (header-only Pinocchio).
+//
+// A Tree is a list of revolute joints, each with its parent (-1: the base), its placement (parent
+// joint frame -> joint frame at q = 0), axis, limits and the inertia of the link it carries, plus
+// named operational frames. The joints are in the order of the plant's coordinates:
+//   [prescribed base joints (a moving torso: 3)] then the head's motors:
+//   one eye  (HeadModel):  neck_pitch, neck_roll, neck_yaw, eye_tilt, eye_pan
+//   two eyes (StereoHead): neck_pitch, neck_roll, neck_yaw, eye_tilt, eye_pan_right, eye_pan_left
+// (both pans are children of the shared tilt link; the tilt link's inertia is carried once).
+// Pinocchio joint i + 1 is tree joint i (idx_q = idx_v = i). Frames: each joint's frame (named like
+// the joint), its body frame "<joint>_link", "eye" (or "eye_right", "eye_left") on the pan link
+// and "head_center" on the neck-yaw link.
+//
+// A moving torso (iCub's, iKin v2: TorsoChain in sim/torso.hpp) adds three massless RZ joints in
+// front: their motion is prescribed, so their own inertia never enters the head's equations. The
+// neck's placement relative to the torso-yaw link is DH_2's fixed part * A(0)^-1 * joints[0].placement,
+// so in the world the neck sits at T_world_base(theta) * joints[0].placement for any head.
+//
+// The model's joint collection holds only the joint types a head uses (revolute about x, y, z,
+// about any axis, and the mimic joint Pinocchio's Model itself refers to) instead of Pinocchio's
+// ~25 default types: the same algorithms and numbers, and the module compiles ~3.5x faster.
+#pragma once
+
+#include <pinocchio/multibody.hpp>
+
+#include <string>
+#include <vector>
+
+#include "gazectl/stereo.hpp"
+#include "sim/torso.hpp"
+
+namespace gazectl::sim {
+
+template <typename S, int O>
+struct HeadJointCollectionTpl {
+  typedef S Scalar;
+  static constexpr int Options = O;
+  typedef pinocchio::JointModelRevoluteTpl<S, O, 0> JointModelRX;
+  typedef pinocchio::JointModelRevoluteTpl<S, O, 1> JointModelRY;
+  typedef pinocchio::JointModelRevoluteTpl<S, O, 2> JointModelRZ;
+  typedef pinocchio::JointModelRevoluteUnalignedTpl<S, O> JointModelRevoluteUnaligned;
+  typedef pinocchio::JointModelMimicTpl<S, O, HeadJointCollectionTpl> JointModelMimic;
+  typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelRevoluteUnaligned,
+                         boost::recursive_wrapper<JointModelMimic>>
+      JointModelVariant;
+  typedef pinocchio::JointDataRevoluteTpl<S, O, 0> JointDataRX;
+  typedef pinocchio::JointDataRevoluteTpl<S, O, 1> JointDataRY;
+  typedef pinocchio::JointDataRevoluteTpl<S, O, 2> JointDataRZ;
+  typedef pinocchio::JointDataRevoluteUnalignedTpl<S, O> JointDataRevoluteUnaligned;
+  typedef pinocchio::JointDataMimicTpl<S, O, HeadJointCollectionTpl> JointDataMimic;
+  typedef boost::variant<JointDataRX, JointDataRY, JointDataRZ, JointDataRevoluteUnaligned,
+                         boost::recursive_wrapper<JointDataMimic>>
+      JointDataVariant;
+};
+
+using Model = pinocchio::ModelTpl<double, 0, HeadJointCollectionTpl>;
+using Data = pinocchio::DataTpl<double, 0, HeadJointCollectionTpl>;
+using JointModel = pinocchio::JointModelTpl<double, 0, HeadJointCollectionTpl>;
+
+constexpr double kGravity = 9.81;  // [m/s^2], as gazectl.dynamics.GRAVITY
+
+struct TreeJoint {
+  std::string name;
+  int parent = -1;           // index of the parent joint; -1: the base
+  Transform placement;       // parent joint frame -> this joint's frame at q = 0
+  Vec3 axis = Vec3::UnitZ();
+  double lower = 0.0, upper = 0.0, velocity_limit = 0.0, effort_limit = 0.0;
+  Inertia link;              // the link this joint moves (zero mass: a prescribed base joint)
+};
+
+struct TreeFrame {
+  std::string name;
+  int joint = 0;  // the tree joint whose link carries it
+  Transform placement;
+};
+
+struct Tree {
+  std::string name;
+  std::vector<TreeJoint> joints;
+  std::vector<TreeFrame> frames;
+  Vec3 up = Vec3::UnitZ();  // the vertical; gravity is -kGravity * up
+  int base_joints = 0;      // how many leading joints are a prescribed base (0: a fixed base)
+};
+
+namespace detail {
+
+inline TreeJoint tree_joint(const Joint& j, const std::string& name, int parent) {
+  TreeJoint t;
+  t.name = name;
+  t.parent = parent;
+  t.placement = j.placement;
+  t.axis = j.axis;
+  t.lower = j.lower;
+  t.upper = j.upper;
+  t.velocity_limit = j.velocity_limit;
+  t.effort_limit = j.effort_limit;
+  t.link = j.link;
+  return t;
+}
+
+}  // namespace detail
+
+// One eye: the 5-joint chain of a HeadModel.
+inline Tree head_tree(const HeadModel& m) {
+  Tree t;
+  t.name = m.name;
+  t.up = m.up;
+  for (int i = 0; i < kJoints; ++i) t.joints.push_back(detail::tree_joint(m.joints[i], joint_name(i), i - 1));
+  t.frames.push_back(TreeFrame{"eye", kEyePan, m.T_pan_eye});
+  t.frames.push_back(TreeFrame{"head_center", kNeckYaw, m.T_yaw_head_center});
+  return t;
+}
+
+// Both eyes: the neck and the shared tilt (the right model's placements, axes, inertias; the
+// StereoHead has checked the left model agrees), then each eye's pan on the tilt link.
+inline Tree head_tree(const StereoHead& s) {
+  Tree t;
+  t.name = s.right.name;
+  t.up = s.right.up;
+  for (int i = 0; i <= kEyeTilt; ++i) t.joints.push_back(detail::tree_joint(s.right.joints[i], joint_name(i), i - 1));
+  t.joints.push_back(detail::tree_joint(s.right.joints[kEyePan], "eye_pan_right", kEyeTilt));
+  t.joints.push_back(detail::tree_joint(s.left.joints[kEyePan], "eye_pan_left", kEyeTilt));
+  t.frames.push_back(TreeFrame{"eye_right", 4, s.right.T_pan_eye});
+  t.frames.push_back(TreeFrame{"eye_left", 5, s.left.T_pan_eye});
+  t.frames.push_back(TreeFrame{"head_center", kNeckYaw, s.right.T_yaw_head_center});
+  return t;
+}
+
+// The same head on iCub's moving torso (3 massless prescribed joints in front).
+inline Tree with_torso(const Tree& head, const TorsoChain& tc) {
+  Tree t;
+  t.name = head.name + "+torso";
+  t.up = head.up;
+  t.base_joints = kTorsoJoints;
+  Transform placement = tc.H0;
+  for (int i = 0; i < kTorsoJoints; ++i) {
+    const DhRow& r = tc.rows[i];
+    TreeJoint j;
+    j.name = torso_joint_name(i);
+    j.parent = i - 1;
+    j.placement = placement;
+    j.axis = Vec3::UnitZ();
+    j.lower = r.lower;
+    j.upper = r.upper;
+    j.velocity_limit = j.effort_limit = 1e6;
+    t.joints.push_back(j);
+    placement = dh_transform(r.a, r.d, r.alpha, r.offset);
+  }
+  for (const TreeJoint& h : head.joints) {
+    TreeJoint j = h;
+    j.parent = h.parent + kTorsoJoints;
+    if (h.parent < 0) {
+      j.parent = kTorsoJoints - 1;
+      j.placement = placement * tc.A0_inv * h.placement;
+    }
+    t.joints.push_back(j);
+  }
+  for (TreeFrame f : head.frames) {
+    f.joint += kTorsoJoints;
+    t.frames.push_back(f);
+  }
+  return t;
+}
+
+inline pinocchio::SE3 to_se3(const Transform& T) { return pinocchio::SE3(T.R, T.p); }
+
+inline JointModel joint_model(const Vec3& axis) {
+  if (axis == Vec3::UnitX()) return JointModel(pinocchio::JointModelRX());
+  if (axis == Vec3::UnitY()) return JointModel(pinocchio::JointModelRY());
+  if (axis == Vec3::UnitZ()) return JointModel(pinocchio::JointModelRZ());
+  return JointModel(pinocchio::JointModelRevoluteUnaligned(axis));
+}
+
+// The Pinocchio model of a tree; gravity -kGravity * up, or zero.
+inline Model to_pinocchio(const Tree& t, bool gravity = true) {
+  Model pm;
+  pm.name = t.name;
+  const int n = static_cast<int>(t.joints.size());
+  Eigen::VectorXd eff(n), vel(n), lo(n), hi(n);
+  std::vector<int> body_frame(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const TreeJoint& j = t.joints[static_cast<std::size_t>(i)];
+    eff[i] = j.effort_limit;
+    vel[i] = j.velocity_limit;
+    lo[i] = j.lower;
+    hi[i] = j.upper;
+    const pinocchio::JointIndex parent = j.parent < 0 ? 0 : static_cast<pinocchio::JointIndex>(j.parent + 1);
+    const int parent_frame = j.parent < 0 ? 0 : body_frame[static_cast<std::size_t>(j.parent)];
+    const pinocchio::JointIndex jid =
+        pm.addJoint(parent, joint_model(j.axis), to_se3(j.placement), j.name, Eigen::VectorXd::Constant(1, j.effort_limit),
+                    Eigen::VectorXd::Constant(1, j.velocity_limit), Eigen::VectorXd::Constant(1, j.lower),
+                    Eigen::VectorXd::Constant(1, j.upper));
+    if (j.link.mass > 0.0)
+      pm.appendBodyToJoint(jid, pinocchio::Inertia(j.link.mass, j.link.com, j.link.inertia), pinocchio::SE3::Identity());
+    const int jf = static_cast<int>(pm.addJointFrame(jid, parent_frame));
+    body_frame[static_cast<std::size_t>(i)] =
+        static_cast<int>(pm.addBodyFrame(j.name + "_link", jid, pinocchio::SE3::Identity(), jf));
+  }
+  for (const TreeFrame& f : t.frames)
+    pm.addFrame(pinocchio::Frame(f.name, static_cast<pinocchio::JointIndex>(f.joint + 1),
+                                 static_cast<pinocchio::FrameIndex>(body_frame[static_cast<std::size_t>(f.joint)]),
+                                 to_se3(f.placement), pinocchio::FrameType::OP_FRAME));
+  pm.lowerPositionLimit = lo;
+  pm.upperPositionLimit = hi;
+  pm.lowerVelocityLimit = -vel;  // addJoint sets the lower velocity limit to +max (Pinocchio 4.1)
+  pm.upperVelocityLimit = vel;
+  pm.lowerEffortLimit = -eff;
+  pm.upperEffortLimit = eff;
+  pm.gravity = pinocchio::Motion(gravity ? Vec3(-kGravity * t.up) : Vec3::Zero(), Vec3::Zero());
+  return pm;
+}
+
+}  // namespace gazectl::sim
