@@ -12,7 +12,7 @@ from conftest import scaled
 
 import gazectl
 from gazectl import _core
-from gazectl.simulate import DEFAULT_EYE_EPS, DEFAULT_NECK_EPS, ControllerConfig, smc_law
+from gazectl.control import DEFAULT_EYE_EPS, DEFAULT_NECK_EPS, ControllerConfig, smc_law
 
 
 def _sw(kind: str, s: np.ndarray, eps: np.ndarray) -> np.ndarray:
@@ -130,16 +130,18 @@ def test_profiles():
         ("eye_k", -30.0, "eye_k must be a finite number > 0 [rad/s^2], got -30.0"),
         ("eye_eps", -0.1, "eye_eps must be a finite number > 0 [rad/s], got -0.1"),
         ("eye_eps", math.inf, "eye_eps must be a finite number > 0"),
-        ("neck_k", "15", "neck_k must be a finite number > 0"),
+        ("neck_k", "15", "neck_k must be a number [rad/s^2], got str '15'"),
         ("switch", "tanh", "switch must be one of 'sign', 'sat', 'paper', got 'tanh'"),
-        ("feedforward", 1, "feedforward must be True or False, got 1"),
+        ("feedforward", 1, "feedforward must be True or False, got int 1"),
         ("rule", "free", "rule must be one of 'no_side_tilt', 'fixed_roll', got 'free'"),
         ("roll", math.nan, "roll must be a finite number [rad]"),
     ],
 )
 def test_config_validation_messages(field, value, needle):
+    """A wrong value raises ValueError, a wrong type (a str for a gain, an int for a flag) TypeError."""
     c = ControllerConfig(**{field: value})
-    with pytest.raises(ValueError) as e:
+    wrong_type = isinstance(value, str) and field not in ("switch", "rule") or field == "feedforward"
+    with pytest.raises(TypeError if wrong_type else ValueError) as e:
         c.validate()
     assert needle in str(e.value)
 
