@@ -26,7 +26,8 @@ from typing import Any, Dict, List
 import numpy as np
 
 import gazectl
-from gazectl.simulate import ControllerConfig, SimConfig, simulate
+from gazectl.control import ControllerConfig
+from gazectl.sim import SimConfig, simulate
 
 TARGETS_M = ([-1.7, 0.1, 1.55], [-1.1, 1.0, 0.95])
 DURATION_S = 4.0

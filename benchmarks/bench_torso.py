@@ -33,7 +33,8 @@ import numpy as np
 
 import gazectl
 from gazectl import scenarios
-from gazectl.simulate import ControllerConfig, SimConfig, simulate
+from gazectl.control import ControllerConfig
+from gazectl.sim import SimConfig, simulate
 from gazectl.torso import TorsoMotion
 
 STEADY_FROM_S = 1.0

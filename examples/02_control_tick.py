@@ -5,7 +5,8 @@ import numpy as np
 
 import gazectl
 from gazectl.dynamics import Dynamics
-from gazectl.simulate import ControllerConfig, SimConfig, simulate, smc_law
+from gazectl.control import ControllerConfig, smc_law
+from gazectl.sim import SimConfig, simulate
 
 head = gazectl.icub()
 q = np.array([0.05, 0.0, -0.10, 0.02, 0.01])  # measured [rad]

@@ -400,23 +400,34 @@ void bind_dynamics(nb::module_& m) {
           return out;
         },
         "head"_a, "torso"_a = false);
-  m.def("model_info", [](const Head& h, bool gravity) {
-    const gazectl::sim::Model pm = gazectl::sim::to_pinocchio(gazectl::sim::head_tree(h), gravity);
+  m.def("model_info", [](const Head& h, bool gravity, bool torso) {
+    Tree t = gazectl::sim::head_tree(h);
+    if (torso) t = gazectl::sim::with_torso(t, {});
+    const gazectl::sim::Model pm = gazectl::sim::to_pinocchio(t, gravity);
     nb::dict d;
     d["nq"] = pm.nq;
     d["nv"] = pm.nv;
     d["njoints"] = pm.njoints;
-    nb::list names;
-    for (const auto& s : pm.names) names.append(s);
+    nb::list names, shortnames, frames, masses;
+    for (int i = 0; i < pm.njoints; ++i) {
+      names.append(pm.names[static_cast<size_t>(i)]);
+      shortnames.append(pm.joints[static_cast<size_t>(i)].shortname());
+      masses.append(pm.inertias[static_cast<size_t>(i)].mass());
+    }
+    for (const auto& f : pm.frames) frames.append(nb::make_tuple(f.name, static_cast<int>(f.parentJoint)));
     d["names"] = names;
+    d["joint_types"] = shortnames;
+    d["frames"] = frames;
+    d["masses"] = masses;
+    d["lowerPositionLimit"] = Vec(pm.lowerPositionLimit);
+    d["upperPositionLimit"] = Vec(pm.upperPositionLimit);
+    d["lowerVelocityLimit"] = Vec(pm.lowerVelocityLimit);
+    d["upperVelocityLimit"] = Vec(pm.upperVelocityLimit);
+    d["lowerEffortLimit"] = Vec(pm.lowerEffortLimit);
+    d["upperEffortLimit"] = Vec(pm.upperEffortLimit);
     d["gravity"] = Eigen::Matrix<double, 6, 1>(pm.gravity.toVector());
-    d["lower"] = Vec(pm.lowerPositionLimit);
-    d["upper"] = Vec(pm.upperPositionLimit);
-    d["velocity_limit"] = Vec(pm.upperVelocityLimit);
-    d["effort_limit"] = Vec(pm.upperEffortLimit);
-    d["rotor_inertia"] = Vec(pm.armature);
     return d;
-  }, "head"_a, "gravity"_a = true);
+  }, "head"_a, "gravity"_a = true, "torso"_a = false);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 """Rigid-body dynamics of a gazectl head, through Pinocchio.
 
-The Pinocchio model is built in code from the :class:`gazectl.HeadModel` alone (placements, axes,
-limits, inertias, ``up``), so the head model stays the one source of truth: no URDF is read.
+The Pinocchio model is built from the one tree description of the head (``src/sim/tree.hpp``: the same
+tree as the simulator's plants), made from the head model alone: no URDF is read.
 
 Frames of the Pinocchio model (names as in :func:`gazectl.HeadModel.fk`):
 
@@ -17,11 +17,12 @@ Units: metres, radians, kilograms, seconds, newton-metres.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Dict, Tuple
+from typing import TYPE_CHECKING, Any, Dict, Tuple, Union
 
 import numpy as np
 
 from .model import JOINT_NAMES, HeadModel
+from .stereo import StereoHead
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio as pin
@@ -61,72 +62,56 @@ def _se3(pin: Any, T: np.ndarray) -> Any:
     return pin.SE3(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
 
 
-def to_pinocchio(model: HeadModel) -> Tuple["pin.Model", Dict[str, int]]:
-    """A Pinocchio model of ``model``, built from the HeadModel's data alone.
+def to_pinocchio(model: Union[HeadModel, StereoHead], torso: bool = False) -> Tuple["pin.Model", Dict[str, int]]:
+    """The Pinocchio model of a head, from the one tree description every plant and the
+    simulator's dynamics are built from (``src/sim/tree.hpp``, via ``gazectl._sim.tree``).
 
     Args:
-        model: a gazectl head.
+        model: a gazectl head: a :class:`gazectl.HeadModel` (one eye, 5 joints) or a
+            :class:`gazectl.StereoHead` (6 motors: ..., eye_tilt, eye_pan_right, eye_pan_left).
+        torso: put iCub's moving torso (3 massless joints) in front.
     Returns:
-        ``(pin_model, frames)``: ``frames`` maps ``"eye"``, ``"head_center"``, the joint names
-        (their JOINT frames, posed as gazectl's link frames) and ``"<joint>_link"`` (the BODY
-        frames, same pose) to Pinocchio frame ids. Joint i of gazectl is Pinocchio joint i + 1,
-        with ``idx_q = idx_v = i``.
+        ``(pin_model, frames)``: ``frames`` maps the operational frames (``"eye"`` or
+        ``"eye_right"``/``"eye_left"``, ``"head_center"``), the joint names (their JOINT frames,
+        posed as gazectl's link frames) and ``"<joint>_link"`` (the BODY frames, same pose) to
+        Pinocchio frame ids. Tree joint i is Pinocchio joint i + 1, with ``idx_q = idx_v = i``.
     Raises:
         ImportError: Pinocchio is not installed (``pip install gazectl[dynamics]``).
     """
     pin = _import_pinocchio()
-    if not isinstance(model, HeadModel):
-        raise TypeError(f"model must be a gazectl.HeadModel, got {type(model).__name__}")
+    if not isinstance(model, (HeadModel, StereoHead)):
+        raise TypeError(f"model must be a gazectl.HeadModel or gazectl.StereoHead, got {type(model).__name__}")
+    from . import _sim
+
+    tree = _sim.tree(model._core, bool(torso))
     pm = pin.Model()
-    pm.name = model.name
+    pm.name = tree["name"]
     frames: Dict[str, int] = {}
-    parent_joint = 0
-    parent_frame = 0  # the universe frame
-    eff = np.empty(_N)
-    vel = np.empty(_N)
-    for i, name in enumerate(JOINT_NAMES):
-        j = model.joint(i)
-        eff[i] = j["effort_limit"]
-        vel[i] = j["velocity_limit"]
-        jid = pm.addJoint(
-            parent_joint,
-            _joint_model(pin, np.asarray(j["axis"], dtype=np.float64)),
-            _se3(pin, j["placement"]),
-            name,
-            np.array([j["effort_limit"]]),
-            np.array([j["velocity_limit"]]),
-            np.array([j["lower"]]),
-            np.array([j["upper"]]),
-        )
-        # Inertia about the COM, link-frame axes; the body sits at the joint (= link) frame.
-        inertia = pin.Inertia(
-            float(j["mass"]),
-            np.ascontiguousarray(j["com"], dtype=np.float64),
-            np.ascontiguousarray(j["inertia"], dtype=np.float64),
-        )
-        pm.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+    body_frame = []
+    joints = tree["joints"]
+    for i, j in enumerate(joints):
+        parent = 0 if j["parent"] < 0 else j["parent"] + 1
+        parent_frame = 0 if j["parent"] < 0 else body_frame[j["parent"]]
+        jid = pm.addJoint(parent, _joint_model(pin, np.asarray(j["axis"], dtype=np.float64)), _se3(pin, j["placement"]),
+                          j["name"], np.array([j["effort_limit"]]), np.array([j["velocity_limit"]]),
+                          np.array([j["lower"]]), np.array([j["upper"]]))
+        if j["mass"] > 0.0:  # inertia about the COM, link-frame axes; the body sits at the joint (= link) frame
+            pm.appendBodyToJoint(jid, pin.Inertia(float(j["mass"]), np.ascontiguousarray(j["com"], dtype=np.float64),
+                                                  np.ascontiguousarray(j["inertia"], dtype=np.float64)),
+                                 pin.SE3.Identity())
         jf = pm.addJointFrame(jid, parent_frame)
-        bf = pm.addBodyFrame(name + "_link", jid, pin.SE3.Identity(), jf)
-        frames[name] = jf
-        frames[name + "_link"] = bf
-        parent_joint, parent_frame = jid, bf
-    yaw_joint = pm.getJointId("neck_yaw")
-    pan_joint = pm.getJointId("eye_pan")
-    frames["eye"] = pm.addFrame(
-        pin.Frame("eye", pan_joint, frames["eye_pan_link"], _se3(pin, model.T_pan_eye), pin.FrameType.OP_FRAME)
-    )
-    frames["head_center"] = pm.addFrame(
-        pin.Frame(
-            "head_center",
-            yaw_joint,
-            frames["neck_yaw_link"],
-            _se3(pin, model.T_yaw_head_center),
-            pin.FrameType.OP_FRAME,
-        )
-    )
+        bf = pm.addBodyFrame(j["name"] + "_link", jid, pin.SE3.Identity(), jf)
+        frames[j["name"]] = jf
+        frames[j["name"] + "_link"] = bf
+        body_frame.append(bf)
+    for f in tree["frames"]:
+        frames[f["name"]] = pm.addFrame(pin.Frame(f["name"], f["joint"] + 1, body_frame[f["joint"]],
+                                                  _se3(pin, f["placement"]), pin.FrameType.OP_FRAME))
+    vel = np.array([j["velocity_limit"] for j in joints], dtype=np.float64)
+    eff = np.array([j["effort_limit"] for j in joints], dtype=np.float64)
     # Limits: set both the symmetric (Pinocchio 3) and the lower/upper (Pinocchio >= 4) forms.
-    pm.lowerPositionLimit = np.ascontiguousarray(model.lower, dtype=np.float64)
-    pm.upperPositionLimit = np.ascontiguousarray(model.upper, dtype=np.float64)
+    pm.lowerPositionLimit = np.array([j["lower"] for j in joints], dtype=np.float64)
+    pm.upperPositionLimit = np.array([j["upper"] for j in joints], dtype=np.float64)
     pm.velocityLimit = vel.copy()
     pm.effortLimit = eff.copy()
     if hasattr(pm, "lowerVelocityLimit"):
@@ -135,8 +120,7 @@ def to_pinocchio(model: HeadModel) -> Tuple["pin.Model", Dict[str, int]]:
     if hasattr(pm, "lowerEffortLimit"):
         pm.lowerEffortLimit = -eff
         pm.upperEffortLimit = eff.copy()
-    up = np.asarray(model.up, dtype=np.float64)
-    pm.gravity = pin.Motion(-GRAVITY * up, np.zeros(3))
+    pm.gravity = pin.Motion(-GRAVITY * np.asarray(tree["up"], dtype=np.float64), np.zeros(3))
     return pm, frames
 
 

@@ -147,10 +147,9 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
   MotorVector b = MotorVector::Zero();
   PlantCommand<NM> cmd;
   Vec3 commanded = Vec3::Constant(nan);
-  bool have = c.has_target(), held = false, ik_held = false, rejected = false, first_status = true;
+  bool have = c.has_target(), held = false, ik_held = false, rejected = false;
   if (have) commanded = c.looks_along_direction() ? c.direction() : c.target();
   long held_since = 0;
-  Status last_status = Status::InvalidInput;
 
   long k = 0;
   for (; k < N; ++k) {
@@ -209,14 +208,7 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
       event(k, ik_held ? "ik_hold" : "ik_resumed",
             std::string("IK status ") + status_name(u->status) + (ik_held ? ": holding the last valid references" : ""));
     }
-    const Status st = u->status;
-    if (first_status || st != last_status) {
-      if (!first_status || (st != Status::Ok && have))
-        event(k, "ik_status", std::string("IK status ") + status_name(st) +
-                                  (first_status ? "" : std::string(" (was ") + status_name(last_status) + ")"));
-      last_status = st;
-      first_status = false;
-    }
+    const Status st = u->status;  // recorded per tick (ik_status); events mark only holds
     // 4. record row k (the true state)
     plant.truth(&q_true, &qd_true, &base_true);
     const Transform T_wb = moving_base ? chain.world_base(base_true.q) : Transform::identity();

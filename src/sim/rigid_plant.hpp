@@ -19,7 +19,10 @@
 // Joint limits: inelastic stops on every motor joint (sim/rk4.hpp): after every RK4 substep a
 // joint past a limit is put back on it and its outward velocity is zeroed; while a joint rests on
 // a limit and the free dynamics would push it further out, it is locked for the substep
-// (qdd_F = M_FF^-1 (tau - b)_F). On two eyes each pan motor has its own stops.
+// (qdd_F = M_FF^-1 (tau - b)_F). On two eyes each pan motor has its own stops, and the vergence
+// (pan_left - pan_right) its limits too (a coupled stop: after every substep a vergence past a
+// limit is put back on it by moving both pans symmetrically, the version kept, and its outward
+// rate zeroed, the version rate kept).
 //
 // Allocation-free after construction (Pinocchio's Data is preallocated; fixed-size Eigen).
 #pragma once
@@ -122,6 +125,10 @@ class RigidBodyPlant {
       lower_[i] = t.joints[static_cast<std::size_t>(NB + i)].lower;
       upper_[i] = t.joints[static_cast<std::size_t>(NB + i)].upper;
     }
+    for (const TreeCoupledLimit& c : t.coupled) {
+      if (n_coupled_ == kMaxCoupled) throw std::invalid_argument("too many coupled limits in tree '" + t.name + "'");
+      coupled_[n_coupled_++] = Coupled{c.a - NB, c.b - NB, c.lower, c.upper};
+    }
   }
 
   Dynamics& dynamics() noexcept { return dyn_; }
@@ -158,6 +165,7 @@ class RigidBodyPlant {
                                  [&](int stage, const MotorVector& q, const MotorVector& v, std::uint8_t locked) {
                                    return dyn_.forward(q, v, *at[stage], tau_, locked);
                                  });
+      if (opt_.joint_limits) coupled_stops();
     }
     ++tick_;
   }
@@ -166,6 +174,31 @@ class RigidBodyPlant {
   std::uint8_t at_limit(const MotorVector& q) const noexcept { return joints_at_limit<NM>(q, lower_, upper_); }
 
  private:
+  // The coupled (difference) stops, inelastic; then the motors' own stops again.
+  void coupled_stops() noexcept {
+    for (int n = 0; n < n_coupled_; ++n) {
+      const Coupled& c = coupled_[n];
+      const double g = q_[c.b] - q_[c.a], gd = qd_[c.b] - qd_[c.a];
+      const double over = g > c.upper ? g - c.upper : (g < c.lower ? g - c.lower : 0.0);
+      if (over == 0.0) continue;
+      q_[c.a] += 0.5 * over;
+      q_[c.b] -= 0.5 * over;
+      if ((over > 0.0 && gd > 0.0) || (over < 0.0 && gd < 0.0)) {
+        qd_[c.a] += 0.5 * gd;
+        qd_[c.b] -= 0.5 * gd;
+      }
+      for (int i : {c.a, c.b}) {
+        if (q_[i] < lower_[i]) {
+          q_[i] = lower_[i];
+          if (qd_[i] < 0.0) qd_[i] = 0.0;
+        } else if (q_[i] > upper_[i]) {
+          q_[i] = upper_[i];
+          if (qd_[i] > 0.0) qd_[i] = 0.0;
+        }
+      }
+    }
+  }
+
   long stride() const noexcept { return 2L * opt_.substeps; }
   TorsoState base_at(long j) const noexcept {
     if constexpr (NB == 0) {
@@ -180,6 +213,13 @@ class RigidBodyPlant {
   const TorsoTrack* track_;
   MotorVector q_ = MotorVector::Zero(), qd_ = MotorVector::Zero(), tau_ = MotorVector::Zero();
   MotorVector lower_, upper_;
+  struct Coupled {
+    int a, b;
+    double lower, upper;
+  };
+  static constexpr int kMaxCoupled = 4;
+  Coupled coupled_[kMaxCoupled] = {};
+  int n_coupled_ = 0;
   long tick_ = 0;
 };
 

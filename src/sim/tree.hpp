@@ -76,10 +76,19 @@ struct TreeFrame {
   Transform placement;
 };
 
+// A limit on the difference of two joints, q[b] - q[a] in [lower, upper] (two eyes: the vergence,
+// pan_left - pan_right, which the robot limits besides each pan's own range).
+struct TreeCoupledLimit {
+  std::string name;
+  int a = 0, b = 0;  // tree joints
+  double lower = 0.0, upper = 0.0;
+};
+
 struct Tree {
   std::string name;
   std::vector<TreeJoint> joints;
   std::vector<TreeFrame> frames;
+  std::vector<TreeCoupledLimit> coupled;
   Vec3 up = Vec3::UnitZ();  // the vertical; gravity is -kGravity * up
   int base_joints = 0;      // how many leading joints are a prescribed base (0: a fixed base)
 };
@@ -125,6 +134,7 @@ inline Tree head_tree(const StereoHead& s) {
   t.frames.push_back(TreeFrame{"eye_right", 4, s.right.T_pan_eye});
   t.frames.push_back(TreeFrame{"eye_left", 5, s.left.T_pan_eye});
   t.frames.push_back(TreeFrame{"head_center", kNeckYaw, s.right.T_yaw_head_center});
+  t.coupled.push_back(TreeCoupledLimit{"eye_vergence", 4, 5, s.vergence_lower, s.vergence_upper});
   return t;
 }
 
@@ -160,6 +170,11 @@ inline Tree with_torso(const Tree& head, const TorsoChain& tc) {
   for (TreeFrame f : head.frames) {
     f.joint += kTorsoJoints;
     t.frames.push_back(f);
+  }
+  for (TreeCoupledLimit c : head.coupled) {
+    c.a += kTorsoJoints;
+    c.b += kTorsoJoints;
+    t.coupled.push_back(c);
   }
   return t;
 }

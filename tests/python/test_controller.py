@@ -169,7 +169,7 @@ def test_motion_done(stereo):
 
 
 def test_update_torques(stereo):
-    law = gazectl.simulate.ControllerConfig.paper()
+    law = gazectl.ControllerConfig.paper()
     c = GazeController(stereo, law=law)
     c.look_at_point([-1.0, 0.2, 0.4])
     M = 0.01 * np.eye(5)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-if importlib.util.find_spec("gazectl.simulate") is None:
+if importlib.util.find_spec("gazectl.sim") is None:
     pytest.skip("gazectl.simulate (the closed-loop simulator) is not in this build yet; the paper's claims "
                 "need closed-loop runs", allow_module_level=True)
 

@@ -25,7 +25,8 @@ from helpers import random_targets
 
 import gazectl
 from gazectl import Status
-from gazectl.simulate import ControllerConfig, SimConfig, SimResult, simulate, smc_law
+from gazectl.control import ControllerConfig, smc_law
+from gazectl.sim import SimConfig, SimResult, simulate
 
 pin = pytest.importorskip("pinocchio")
 from gazectl import _sim  # noqa: E402
@@ -81,8 +82,8 @@ def test_cpp_and_python_pinocchio_models_agree(make, cases_scale):
         q = rng.uniform(model.lower, model.upper)
         qd = rng.uniform(-5, 5, 5)
         tau = rng.uniform(-1, 1, 5) * model.effort_limit
-        M, b = _sim.dynamics_terms(model._core, q, qd, True)
-        a_chol, a_aba = _sim.forward_dynamics(model._core, q, qd, tau, True)
+        M, b = _sim.terms(model._core, q, qd, True)
+        a_chol, a_aba = _sim.forward(model._core, q, qd, tau, True)
         a_py = dyn.forward_dynamics(q, qd, tau)
         worst = np.maximum(worst, [
             np.max(np.abs(M - dyn.mass_matrix(q))) / np.max(np.abs(M)),
@@ -90,7 +91,7 @@ def test_cpp_and_python_pinocchio_models_agree(make, cases_scale):
             np.max(np.abs(a_chol - a_py)) / np.max(np.abs(a_py)),
             np.max(np.abs(a_aba - a_py)) / np.max(np.abs(a_py)),
         ])
-        M0, b0 = _sim.dynamics_terms(model._core, q, qd, False)
+        M0, b0 = _sim.terms(model._core, q, qd, False)
         np.testing.assert_array_equal(M0, M)
         np.testing.assert_allclose(b - b0, dyn.gravity(q), rtol=1e-12, atol=1e-14)
     print(f"{model.name}/{model.eye_side}: C++ vs Python Pinocchio, relative: M {worst[0]:.2g}, bias {worst[1]:.2g}, "
@@ -350,7 +351,9 @@ def test_bad_controller(icub, controller, needle):
     ],
 )
 def test_bad_sim_config(icub, config, needle):
-    with pytest.raises(ValueError) as e:
+    """A wrong value raises ValueError; a wrong type (substeps 2.5, gravity "yes") TypeError."""
+    wrong_type = isinstance(config.substeps, float) or isinstance(config.gravity, str)
+    with pytest.raises(TypeError if wrong_type else ValueError) as e:
         simulate(icub, _point(icub, 10, 0), ControllerConfig(), config)
     assert needle in str(e.value)
 
@@ -365,17 +368,26 @@ def test_bad_targets(icub):
         simulate(icub, lambda t: 1 / 0, config=cfg)
     with pytest.raises(ValueError, match=r"config \(a SimConfig with a duration\) is required"):
         simulate(icub, lambda t: np.zeros((len(t), 3)))
-    with pytest.raises(ValueError, match=r"model must be a gazectl.HeadModel"):
+    with pytest.raises(TypeError, match=r"model must be a gazectl.HeadModel"):
         simulate("icub", np.zeros((101, 3)), config=cfg)
     # The C++ boundary validates too (std::invalid_argument -> ValueError naming the field).
+    from gazectl import _core
+
     z = np.zeros(5)
     g = np.array([3.5, 15.0, 0.1])
+
+    def cfg_of(neck):
+        return _core.controller_config(neck, g, 1, False, 0, 0.0, 6, 1, True, True, 10.0)
+
     with pytest.raises(ValueError, match=r"rate = -1; allowed: a finite number > 0"):
-        _sim.run(icub._core, np.zeros((3, 3)), z, z, -1.0, 4, True, True, False, g, g, 1, 0, 0.0)
-    with pytest.raises(ValueError, match=r"substeps = 0"):
-        _sim.run(icub._core, np.zeros((3, 3)), z, z, 1000.0, 0, True, True, False, g, g, 1, 0, 0.0)
+        _core.MonoGazeController(icub._core, cfg_of(g), -1.0)
     with pytest.raises(ValueError, match=r"neck\.k = -15"):
-        _sim.run(icub._core, np.zeros((3, 3)), z, z, 1000.0, 4, True, True, False, np.array([3.5, -15, 0.1]), g, 1, 0, 0.0)
+        _core.MonoGazeController(icub._core, cfg_of(np.array([3.5, -15, 0.1])), 1000.0)
+    c = _core.MonoGazeController(icub._core, cfg_of(g), 1000.0)
+    with pytest.raises(ValueError, match=r"substeps must be an integer >= 1, got 0"):
+        _sim.run_rigid(c, icub._core, np.zeros((3, 3)), False, z, z, True, True, 0)
+    with pytest.raises(ValueError, match=r"q0\[4\] \(eye_pan\) = 3\.0+ rad lies outside the joint limits"):
+        _sim.run_rigid(c, icub._core, np.zeros((3, 3)), False, np.array([0, 0, 0, 0, 3.0]), z, True, True, 2)
 
 
 def test_gains_too_fast_for_the_rate_warn(icub):
@@ -406,7 +418,7 @@ def test_nan_target_mid_run_is_held_and_recorded(icub):
     r = simulate(icub, bad, ControllerConfig.tuned(), SimConfig(duration=1.0))
     kinds = [(e["tick"], e["kind"]) for e in r.events]
     assert kinds == [(300, "nan_target"), (320, "target_restored"), (700, "nan_target"), (701, "target_restored")]
-    assert "holding the last valid target" in r.events[0]["message"] and "20 tick(s)" in r.events[1]["message"]
+    assert "keeping the last command" in r.events[0]["message"] and "20 tick(s)" in r.events[1]["message"]
     assert r.events[0]["t"] == pytest.approx(0.3)
     np.testing.assert_array_equal(r.target[300:320], np.tile(targets[299], (20, 1)))
     assert len(r) == n and np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.tau))
@@ -420,7 +432,7 @@ def test_nan_target_mid_run_is_held_and_recorded(icub):
     early = targets.copy()
     early[:10] = np.nan
     r = simulate(icub, early, ControllerConfig(), SimConfig(duration=1.0))
-    assert r.events[0]["kind"] == "nan_target" and "the initial gaze point" in r.events[0]["message"]
+    assert r.events[0]["kind"] == "nan_target" and "no command yet: holding the posture" in r.events[0]["message"]
     assert np.all(r.ik_status[:10] == Status.INVALID_INPUT) and np.all(r.q_des[:10] == 0.0)
     assert np.all(r.ik_status[10:] != Status.INVALID_INPUT)
     # All NaN: completes, holds, says so at the end.
@@ -448,7 +460,7 @@ def test_result_outputs(icub, tmp_path):
     for k, s in shapes.items():
         assert getattr(r, k).shape == s, k
     assert r.ik_status.dtype == np.uint8 and r.tau_saturated.dtype == np.uint8 and r.at_limit.dtype == np.uint8
-    assert set(r.timing) == {"ik", "dynamics", "integration", "other", "total"}
+    assert set(r.timing) == {"controller", "dynamics", "integration", "other", "total"}
     assert all(v >= 0 for k, v in r.timing.items() if k != "other")
     assert r.timing["total"] <= r.wall_time and r.model_name == "icub"
     # gaze point: on the gaze ray, at the target's distance
@@ -458,11 +470,19 @@ def test_result_outputs(icub, tmp_path):
     p = r.to_csv(tmp_path / "run.csv")
     lines = p.read_text().splitlines()
     header = lines[0].split(",")
-    assert len(lines) == 12 and header[:5] == ["t_s", "target_x_m", "target_y_m", "target_z_m", "q0_rad"]
-    assert {"qd4_rad_s", "tau2_Nm", "S3_rad_s", "q_des1_rad", "gaze_error_rad", "face_error_rad", "ik_status",
-            "tau_saturated_mask", "at_limit_mask"} <= set(header)
+    assert len(lines) == 12 and header[:5] == ["t_s", "target_x_m", "target_y_m", "target_z_m", "q_neck_pitch_rad"]
+    assert {"qd_eye_pan_rad_s", "tau_neck_yaw_Nm", "S_eye_tilt_rad_s", "q_des_neck_roll_rad", "qd_des_eye_pan_rad_s",
+            "tau_motor_eye_pan_Nm", "gaze_error_right_rad", "face_error_rad", "ik_status", "tau_saturated_mask",
+            "at_limit_mask", "motion_done", "measurement_ok"} <= set(header)
     row = lines[-1].split(",")
-    assert float(row[header.index("q2_rad")]) == r.q[-1, 2] and int(row[header.index("ik_status")]) == r.ik_status[-1]
+    assert float(row[header.index("q_neck_yaw_rad")]) == r.q[-1, 2] and int(row[header.index("ik_status")]) == r.ik_status[-1]
+    # Every recorded array is in the file, exactly (so every metric can be re-derived from it).
+    table = np.loadtxt(p, delimiter=",", skiprows=1)
+    col = {name: i for i, name in enumerate(header)}
+    for name, unit in (("q", "rad"), ("qd", "rad_s"), ("q_des", "rad"), ("tau", "Nm"), ("tau_motor", "Nm")):
+        got = table[:, [col[f"{name}_{j}_{unit}"] for j in r.joint_names]]
+        np.testing.assert_array_equal(got, getattr(r, name), err_msg=name)
+    np.testing.assert_array_equal(table[:, col["gaze_error_right_rad"]], r.gaze_error)
     d = json.loads(json.dumps(r.to_dict()))
     assert d["controller"]["neck_lambda"] == 3.5 and d["config"]["rate"] == 200.0 and d["summary"]["ticks"] == 11
     assert len(json.loads(json.dumps(r.to_dict(include_arrays=True)))["arrays"]["q"]) == 11

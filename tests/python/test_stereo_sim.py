@@ -9,13 +9,27 @@ import pytest
 
 import gazectl
 from gazectl import GazeController, Status
-from gazectl.simulate import ControllerConfig, SimConfig, StereoSimResult, simulate_stereo
+from gazectl.control import ControllerConfig
+from gazectl.sim import SimConfig, SimResult, simulate
 
 _sim = pytest.importorskip("gazectl._sim")
 
 G = 9.81
-T_MAP = np.eye(6)
+T_MAP = np.eye(6)  # q_motor = T q: pan_r = version - vergence / 2, pan_l = version + vergence / 2
 T_MAP[4:, 4:] = [[1.0, -0.5], [1.0, 0.5]]
+
+
+def _stereo_terms(s, q, qd, gravity):
+    """M, b in the stereo coordinates from the plant's motor-coordinate terms: T^T M_p T, T^T b_p."""
+    Mp, bp = _sim.terms(s._core, T_MAP @ q, T_MAP @ qd, gravity)
+    return T_MAP.T @ Mp @ T_MAP, T_MAP.T @ bp
+
+
+def _stereo_rollout(s, q0, qd0, tau, rate, substeps, ticks, gravity, limits):
+    """The plant alone under a constant generalised force tau (stereo coordinates), in the stereo coordinates."""
+    Ti = np.linalg.inv(T_MAP)
+    Q, QD = _sim.rollout(s._core, T_MAP @ q0, T_MAP @ qd0, Ti.T @ tau, rate, substeps, ticks, gravity, limits)
+    return Q @ Ti.T, QD @ Ti.T
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +100,7 @@ def test_mass_matrix_and_gravity_match_the_energy_route(stereo):
     worst_m = worst_g = 0.0
     for _ in range(5):
         q = _random_q(rng, stereo)
-        M6, b0 = _sim.stereo_terms(stereo._core, q, np.zeros(6), True)
+        M6, b0 = _stereo_terms(stereo, q, np.zeros(6), True)
         M_ref = _fk_mass_matrix(stereo, q)
         g_ref = _fk_gravity(stereo, q)
         assert np.allclose(M6, M6.T, atol=0, rtol=0) or np.abs(M6 - M6.T).max() < 1e-15
@@ -98,20 +112,16 @@ def test_mass_matrix_and_gravity_match_the_energy_route(stereo):
 
 
 def test_mapping_and_coriolis_are_lagrangian(stereo):
-    """M6 = T^T M_p T, b6 = T^T b_p; b(q, qd) - G(q) = Mdot qd - 1/2 d/dq (qd^T M qd) (Lagrange),
+    """In the stereo coordinates: b(q, qd) - G(q) = Mdot qd - 1/2 d/dq (qd^T M qd) (Lagrange),
     with Mdot and d/dq by central differences of the plant's own M(q)."""
     rng = np.random.default_rng(11)
     h = 1e-6
     for _ in range(5):
         q, qd = _random_q(rng, stereo), rng.uniform(-2, 2, 6)
-        M6, b6 = _sim.stereo_terms(stereo._core, q, qd, False)
-        Mp, bp, T = _sim.stereo_physical_terms(stereo._core, T_MAP @ q, T_MAP @ qd, False)
-        assert np.array_equal(T, T_MAP)
-        assert np.allclose(M6, T.T @ Mp @ T, rtol=0, atol=1e-15)
-        assert np.allclose(b6, T.T @ bp, rtol=0, atol=1e-15)
+        M6, b6 = _stereo_terms(stereo, q, qd, False)
 
         def M(qq):
-            return _sim.stereo_terms(stereo._core, qq, np.zeros(6), False)[0]
+            return _stereo_terms(stereo, qq, np.zeros(6), False)[0]
 
         Mdot = (M(q + h * qd) - M(q - h * qd)) / (2 * h)
         dT = np.array([(qd @ M(q + h * e) @ qd - qd @ M(q - h * e) @ qd) / (2 * h) for e in np.eye(6)])
@@ -123,10 +133,10 @@ def test_energy_is_conserved_without_torque_and_gravity(stereo):
     q0 = np.array([0.1, -0.2, 0.3, -0.1, 0.05, 0.2])
     qd0 = np.array([0.8, -0.6, 1.0, 2.0, -3.0, 1.5])
     rate, ticks = 1000.0, 2001
-    Q, QD = _sim.stereo_rollout(stereo._core, q0, qd0, np.zeros(6), rate, 2, ticks, False, False)
+    Q, QD = _stereo_rollout(stereo, q0, qd0, np.zeros(6), rate, 2, ticks, False, False)
 
     def energy(q, qd):
-        M, _ = _sim.stereo_terms(stereo._core, q, np.zeros(6), False)
+        M, _ = _stereo_terms(stereo, q, np.zeros(6), False)
         return 0.5 * qd @ M @ qd
 
     E = np.array([energy(Q[k], QD[k]) for k in range(0, ticks, 50)])
@@ -140,16 +150,32 @@ def test_plant_stops_hold_the_vergence_limit(stereo):
     q0[5] = stereo.upper[5] - 0.01
     tau = np.zeros(6)
     tau[5] = 0.01  # pushes the vergence outward
-    Q, QD = _sim.stereo_rollout(stereo._core, q0, np.zeros(6), tau, 1000.0, 2, 500, True, True)
-    assert Q[:, 5].max() <= stereo.upper[5]
-    assert Q[-1, 5] == stereo.upper[5] and QD[-1, 5] == 0.0
+    Q, QD = _stereo_rollout(stereo, q0, np.zeros(6), tau, 1000.0, 2, 500, True, True)
+    assert Q[:, 5].max() <= stereo.upper[5] + 1e-15
+    assert abs(Q[-1, 5] - stereo.upper[5]) < 1e-15 and abs(QD[-1, 5]) < 1e-12
+
+
+def test_plant_stops_hold_each_pan_at_its_own_limit(stereo):
+    """Version and vergence within their limits can still put one pan past its own: the plant stops
+    each pan motor at its limit (the version saturates, the vergence follows)."""
+    right, left = stereo.right, stereo.left
+    q0 = np.zeros(6)
+    q0[5] = 0.5  # converged
+    q0[4] = right.lower[4] + 0.25 + 0.01  # pan_r = version - 0.25 just above its lower limit
+    tau = np.zeros(6)
+    tau[4] = -0.05  # pushes the version (both pans) toward negative pan
+    Q, QD = _stereo_rollout(stereo, q0, np.zeros(6), tau, 1000.0, 2, 500, True, True)
+    pan_r, pan_l = Q[:, 4] - 0.5 * Q[:, 5], Q[:, 4] + 0.5 * Q[:, 5]
+    assert pan_r.min() >= right.lower[4] - 1e-15 and pan_l.min() >= left.lower[4] - 1e-15
+    assert abs(pan_r[-1] - right.lower[4]) < 1e-12  # the right pan rests on its stop
+    assert Q[-1, 4] < q0[4] - 0.2  # while the left pan went on: the version kept turning
 
 
 # ---- the closed loop -------------------------------------------------------------------------------
 
 
 def _reachable_targets(stereo, rng, n):
-    c = GazeController(stereo=stereo)
+    c = GazeController(stereo)
     out = []
     while len(out) < n:
         d = rng.uniform(0.25, 2.0)
@@ -169,12 +195,12 @@ def test_closed_loop_converges_on_random_reachable_targets(stereo, profile):
     for p in _reachable_targets(stereo, rng, 4):
         q0 = _random_q(rng, stereo, 0.3)
         q0[5] = abs(q0[5])
-        r = simulate_stereo(stereo, p, law, SimConfig(duration=duration, q0=q0))
-        assert isinstance(r, StereoSimResult)
+        r = simulate(stereo, p, law, SimConfig(duration=duration, q0=q0))
+        assert isinstance(r, SimResult)
         assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.tau))
         assert math.degrees(r.gaze_error_right[-1]) < 0.01 and math.degrees(r.gaze_error_left[-1]) < 0.01
         assert r.fixation_error[-1] < 1e-3  # [m]
-        assert np.all(np.abs(r.tau) <= r.effort_limit + 1e-12)
+        assert np.all(np.abs(r.tau_motor) <= r.effort_limit + 1e-12)  # each motor within its own limit
         assert np.all(r.q >= r.lower - 1e-12) and np.all(r.q <= r.upper + 1e-12)
         assert r.motion_done[-1] == 1
         assert r.ik_status[-1] in (Status.OK, Status.NECK_LIMITED)
@@ -183,33 +209,33 @@ def test_closed_loop_converges_on_random_reachable_targets(stereo, profile):
 def test_the_loop_uses_the_gaze_controller_object(stereo):
     """A neck yaw blocked through the Python GazeController stays put in the simulation; the
     eyes and the other neck joints make up for it, and the controller is left in its end state."""
-    c = GazeController(stereo=stereo, law=ControllerConfig.tuned())
+    c = GazeController(stereo, ControllerConfig.tuned())
     c.block_neck("neck_yaw", 0.0)
     p = c.point_of(math.radians(20), math.radians(5), 2 * math.atan(c.half_baseline / 0.6))
-    r = simulate_stereo(None, p, c, SimConfig(duration=1.5))
+    r = simulate(None, p, c, SimConfig(duration=1.5))
     assert np.all(r.q_des[:, 2] == 0.0)  # the reference never leaves the block
     assert np.abs(r.q[:, 2]).max() < 1e-5  # held by the law against the other joints' reaction [rad]
     assert math.degrees(max(r.gaze_error_right[-1], r.gaze_error_left[-1])) < 0.01
     assert np.allclose(c.measured_q, r.q[-1])
     assert np.allclose(c.target, p)
     # Unblocked, the yaw moves.
-    r2 = simulate_stereo(stereo, p, ControllerConfig.tuned(), SimConfig(duration=1.5))
+    r2 = simulate(stereo, p, ControllerConfig.tuned(), SimConfig(duration=1.5))
     assert abs(r2.q[-1, 2]) > math.radians(5)
 
 
-def test_update_stereo_torques_matches_the_loop(stereo):
-    """The Python object's update_stereo_torques with the plant's M, b gives the loop's tick 0."""
+def test_update_torques_matches_the_loop(stereo):
+    """The Python object's update_torques with the plant's motor M, b gives the loop's tick 0."""
     p = np.array([-0.6, 0.1, 0.4])
-    r = simulate_stereo(stereo, p, ControllerConfig.tuned(), SimConfig(duration=0.01))
-    c = GazeController(stereo=stereo, law=ControllerConfig.tuned())
+    r = simulate(stereo, p, ControllerConfig.tuned(), SimConfig(duration=0.01))
+    c = GazeController(stereo, ControllerConfig.tuned())
     c.look_at_point(p)
-    M, b = _sim.stereo_terms(stereo._core, np.zeros(6), np.zeros(6), True)
-    out = c.update_stereo_torques(np.zeros(6), np.zeros(6), M, b)
-    assert np.array_equal(out["tau"], r.tau[0])
-    assert np.array_equal(out["q_des"], r.q_des[0])
-    assert np.array_equal(c.stereo_effort_limits, r.effort_limit)
+    M, b = _sim.terms(stereo._core, np.zeros(6), np.zeros(6), True)
+    out = c.update_torques(np.zeros(6), np.zeros(6), M, b)
+    assert np.array_equal(out.tau, r.tau_motor[0])
+    assert np.array_equal(out.q_des, r.q_des[0])
+    assert np.array_equal(c.effort_limits, r.effort_limit)
     with pytest.raises(ValueError, match=r"shape \(6, 6\)"):
-        c.update_stereo_torques(np.zeros(6), np.zeros(6), np.eye(5), np.zeros(6))
+        c.update_torques(np.zeros(6), np.zeros(6), np.eye(5), np.zeros(6))
 
 
 def test_approach_reports_too_close_at_the_vergence_limit(stereo):
@@ -217,9 +243,9 @@ def test_approach_reports_too_close_at_the_vergence_limit(stereo):
     from gazectl.scenarios import stereo_scenario
 
     sc = stereo_scenario("stereo-approach", stereo)
-    r = simulate_stereo(stereo, sc.target, ControllerConfig.tuned(), SimConfig(duration=sc.duration))
+    r = simulate(stereo, sc.target, ControllerConfig.tuned(), SimConfig(duration=sc.duration))
     vmax = stereo.upper[5]
-    assert r.vergence.max() <= vmax
+    assert r.vergence.max() <= vmax + 1e-12
     tc = np.flatnonzero(r.ik_status == Status.TARGET_TOO_CLOSE)
     assert tc.size > 0
     # Reported from the first tick the vergence needed exceeds the limit, and from then on.
@@ -228,8 +254,7 @@ def test_approach_reports_too_close_at_the_vergence_limit(stereo):
     assert np.all(r.ik_status[tc[0]:] == Status.TARGET_TOO_CLOSE)
     assert np.all(r.q_des[tc[0]:, 5] == vmax)
     assert abs(r.vergence[-1] - vmax) < 1e-6
-    events = [e for e in r.events if e["kind"] == "ik_status" and "target_too_close" in e["message"]]
-    assert len(events) == 1 and events[0]["tick"] == tc[0]
+    assert not any(e["kind"] == "ik_hold" for e in r.events)  # the converged references stay in use
     m = evaluate_stereo(r, sc.phases)
     assert m["vergence_within_limit"] and abs(m["too_close_first_t"] - r.t[tc[0]]) < 1e-12
     assert abs(m["too_close_first_distance_m"] - sc.too_close_distance) < 2e-3
@@ -260,7 +285,7 @@ def test_depths_scenario_metrics_and_files(stereo, tmp_path):
     assert "formats" not in paper.format_stereo_run(run)
 
 
-def test_cli_simulate_stereo(tmp_path, capsys):
+def test_cli_simulate(tmp_path, capsys):
     from gazectl.cli import main
 
     out = tmp_path / "run"
@@ -287,22 +312,24 @@ def test_cli_simulate_stereo(tmp_path, capsys):
         (dict(config=SimConfig(duration=1.0), controller=3), "controller must be"),
         (dict(config="nope"), "config must be a SimConfig"),
         (dict(config=SimConfig(duration=1.0), target=np.zeros((7, 3))), r"shape \(N, 3\)"),
-        (dict(config=SimConfig(duration=1.0), stereo=gazectl.icub()), "stereo must be"),
+        (dict(config=SimConfig(duration=1.0), stereo="icub"), "model must be a gazectl.HeadModel or gazectl.StereoHead"),
     ],
 )
 def test_bad_inputs_raise_clear_errors(stereo, kwargs, match):
+    """A wrong value raises ValueError; a wrong type (a controller 3, a config "nope") TypeError."""
     args = dict(stereo=stereo, target=np.array([-0.6, 0.0, 0.35]), controller=None, config=None)
     args.update(kwargs)
-    if args["controller"] == "ctl":
-        args["controller"] = GazeController(stereo=stereo)
-    with pytest.raises(ValueError, match=match):
-        simulate_stereo(args["stereo"], args["target"], args["controller"], args["config"])
+    wrong_type = args["controller"] == 3 or isinstance(args["config"], str) or isinstance(args["stereo"], str)
+    if isinstance(args["controller"], str) and args["controller"] == "ctl":
+        args["controller"] = GazeController(stereo)
+    with pytest.raises(TypeError if wrong_type else ValueError, match=match):
+        simulate(args["stereo"], args["target"], args["controller"], args["config"])
 
 
 def test_nan_targets_keep_the_last_command(stereo):
     T = np.tile([-0.6, 0.05, 0.35], (1001, 1))
     T[400:600] = np.nan
-    r = simulate_stereo(stereo, T, ControllerConfig.tuned(), SimConfig(duration=1.0))
+    r = simulate(stereo, T, ControllerConfig.tuned(), SimConfig(duration=1.0))
     kinds = [e["kind"] for e in r.events]
     assert "nan_target" in kinds and "target_restored" in kinds
     assert np.all(np.isfinite(r.tau)) and math.degrees(r.gaze_error_right[-1]) < 0.01

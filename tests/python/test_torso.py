@@ -25,7 +25,8 @@ import pytest
 
 import gazectl
 from gazectl import scenarios
-from gazectl.simulate import ControllerConfig, SimConfig, simulate
+from gazectl.control import ControllerConfig
+from gazectl.sim import SimConfig, simulate
 from gazectl.torso import TORSO_LIMITS, Sway, TorsoMotion
 
 pin = pytest.importorskip("pinocchio")
@@ -111,7 +112,7 @@ def test_head_block_dynamics_crosscheck(icub):
         tv, ta = rng.normal(0, 1.5, 3), rng.normal(0, 20, 3)
         q = rng.uniform(icub.lower, icub.upper) * 0.5
         qd, tau = rng.normal(0, 2, 5), rng.normal(0, 0.3, 5)
-        M, b = _sim.torso_terms(icub._core, tq, tv, ta, q, qd)
+        M, b = _sim.terms(icub._core, q, qd, True, tq, tv, ta)
         q8, v8 = np.r_[tq, q], np.r_[tv, qd]
         Mf = pin.crba(full, data, q8)
         Mf = np.triu(Mf) + np.triu(Mf, 1).T
@@ -119,10 +120,10 @@ def test_head_block_dynamics_crosscheck(icub):
         bf = pin.nonLinearEffects(full, data, q8, v8) + Mf[:, :3] @ ta
         np.testing.assert_allclose(b, bf[3:], rtol=1e-10, atol=1e-12)
         # The plant's head accelerations: RNEA at (a_t, a_h) gives back tau on the head rows.
-        ah = _sim.torso_forward(icub._core, tq, tv, ta, q, qd, tau)
+        ah = _sim.forward(icub._core, q, qd, tau, True, tq, tv, ta)
         np.testing.assert_allclose(pin.rnea(full, data, q8, v8, np.r_[ta, ah])[3:], tau, rtol=1e-9, atol=1e-11)
         # The base's motion matters: the fixed-base terms differ.
-        M0, b0 = _sim.dynamics_terms(icub._core, q, qd)
+        M0, b0 = _sim.terms(icub._core, q, qd)
         assert np.max(np.abs(b - b0)) > 1e-3
         # The world frames: the eye of the 8-DOF model = T_world_base * the head model's eye.
         pin.framesForwardKinematics(full, data, q8)
@@ -258,13 +259,13 @@ def test_bad_torso(make, field):
 def test_bad_sim_config(icub):
     p = world_target(icub)
     ok = TorsoMotion.sway("yaw", 0.1, 1.0)
-    for kw, field in (
-        ({"torso": "yaw"}, "torso"),
-        ({"torso": ok, "level": "world"}, "level"),
-        ({"torso": ok, "compensate": 1}, "compensate"),
-        ({"torso": ok, "base_dynamics": None}, "base_dynamics"),
-        ({"torso": TorsoMotion.sway("roll", math.radians(45), 1.0)}, "torso"),  # beyond +-39 deg
-        ({"torso": TorsoMotion(sways=(Sway("yaw", float("nan"), 1.0),))}, "amplitude"),
+    for kw, field, err in (  # a wrong type: TypeError; a wrong value: ValueError
+        ({"torso": "yaw"}, "torso", TypeError),
+        ({"torso": ok, "level": "world"}, "level", ValueError),
+        ({"torso": ok, "compensate": 1}, "compensate", TypeError),
+        ({"torso": ok, "base_dynamics": None}, "base_dynamics", TypeError),
+        ({"torso": TorsoMotion.sway("roll", math.radians(45), 1.0)}, "torso", ValueError),  # beyond +-39 deg
+        ({"torso": TorsoMotion(sways=(Sway("yaw", float("nan"), 1.0),))}, "amplitude", ValueError),
     ):
-        with pytest.raises(ValueError, match=field):
+        with pytest.raises(err, match=field):
             simulate(icub, p, ControllerConfig.tuned(), SimConfig(duration=0.5, **kw))
