@@ -93,14 +93,14 @@ def format_table(res: Dict[str, Any]) -> str:
     lines = [
         f"closed loop, {res['scenario']['model']}, {res['scenario']['duration_s']} s at {res['scenario']['rate_hz']:.0f} Hz "
         f"(step scenario), real-time factor = simulated s / wall s",
-        f"{'profile':7s} {'sub':>3s} {'RTF p50':>8s} {'worst':>7s} | per tick [us]: {'ik':>5s} {'dyn':>5s} {'rk4':>6s} "
+        f"{'profile':7s} {'sub':>3s} {'RTF p50':>8s} {'worst':>7s} | per tick [us]: {'ctl':>5s} {'dyn':>5s} {'rk4':>6s} "
         f"{'other':>5s} {'total':>6s} | max |q - q(32 sub)| [rad]",
     ]
     for r in res["runs"]:
         t = r["timing_per_tick_us"]
         lines.append(
             f"{r['profile']:7s} {r['substeps']:3d} {r['real_time_factor']['p50']:8.1f} {r['real_time_factor_worst']:7.1f} | "
-            f"{'':14s} {t['ik']:5.2f} {t['dynamics']:5.2f} {t['integration']:6.2f} {t['other']:5.2f} {t['total']:6.2f} | "
+            f"{'':14s} {t['controller']:5.2f} {t['dynamics']:5.2f} {t['integration']:6.2f} {t['other']:5.2f} {t['total']:6.2f} | "
             f"{r['max_q_diff_vs_32_substeps_rad']:.2g}"
         )
     return "\n".join(lines)

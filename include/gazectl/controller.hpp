@@ -352,8 +352,7 @@ class BasicGazeController {
       xr = centre[0] - centre[1];
     } else {
       origin_ = f0.head_center.p;
-      // x toward the right eye: the head-centre frame's x points to the modelled eye.
-      xr = Shape::eye(head, 0) == Eye::Right ? Vec3(f0.head_center.R.col(0)) : Vec3(-f0.head_center.R.col(0));
+      xr = f0.head_center.R.col(0);  // the head-centre frame's x points to the robot's right, for either eye's model
     }
     half_baseline_ = kEyes == 2 ? 0.5 * (centre[0] - centre[1]).norm() : (centre[0] - origin_).norm();
     if (!(half_baseline_ > 1e-6)) fail("head", half_baseline_, "eye centres at least 1e-6 m from the cyclopean point");

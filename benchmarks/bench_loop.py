@@ -1,0 +1,134 @@
+"""Benchmark of the one control loop: real-time factor of the one-eye, stereo and moving-torso runs.
+
+Each run is 4 s at 1 kHz with the tuned controller on the Pinocchio plant (2 RK4 substeps):
+  one-eye:  gazectl.icub(), the paper's step scenario (two targets, 2 s each);
+  stereo:   gazectl.icub_stereo(), the first 4 s of the stereo-depths scenario (2 m, then 0.5 m);
+  torso:    gazectl.icub() on iCub's torso swaying in yaw (+-10 deg, 1 Hz) under a fixed world target.
+For each, `--repeats` runs give the real-time factor (simulated s / wall s of the whole call:
+median, worst) and, of the median run, the loop's time per tick [us] (controller, the controller
+model's M and b, the plant, recording).
+
+`--baseline-python PY` runs the same measurement, in the same invocation, with another Python
+environment's gazectl (e.g. an install of an earlier commit): the ratio of the two medians is the
+number that travels between machines. Both APIs are handled (gazectl.sim and the earlier
+gazectl.simulate).
+
+    python benchmarks/bench_loop.py [--repeats 7] [--baseline-python OTHER/bin/python] [--out bench_loop.json]
+
+Nothing here asserts; the target is a real-time factor >= 100 for all three on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import platform
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any, Dict, List
+
+import numpy as np
+
+DURATION_S = 4.0
+RATE_HZ = 1000.0
+
+
+def _cases():
+    """(name, callable running one simulation and returning its result) for the installed gazectl."""
+    import gazectl
+    from gazectl import scenarios
+
+    try:  # the one loop
+        from gazectl.control import ControllerConfig
+        from gazectl.sim import SimConfig, simulate
+
+        stereo_sim = simulate
+    except ImportError:  # an earlier gazectl: two loops
+        from gazectl.simulate import ControllerConfig, SimConfig, simulate, simulate_stereo as stereo_sim
+    from gazectl.torso import TorsoMotion
+
+    mono, stereo = gazectl.icub(), gazectl.icub_stereo()
+    step = scenarios.builtin("paper-step", mono)
+    depths = scenarios.stereo_scenario("stereo-depths", stereo)
+    ahead = scenarios.torso_scenario("torso-sway-yaw", mono).scenario.target(np.zeros(1))[0]
+    tuned = ControllerConfig.tuned()
+    cfg = SimConfig(duration=DURATION_S, rate=RATE_HZ, q0=step.q0.copy())
+    return [
+        ("one-eye", lambda: simulate(mono, step.target, tuned, cfg)),
+        ("stereo", lambda: stereo_sim(stereo, depths.target, tuned, SimConfig(duration=DURATION_S, rate=RATE_HZ))),
+        ("torso", lambda: simulate(mono, ahead, tuned, SimConfig(duration=DURATION_S, rate=RATE_HZ,
+                                                                 torso=TorsoMotion.sway("yaw", np.radians(10), 1.0)))),
+    ]
+
+
+def _final_gaze_error(r: Any) -> float:
+    """The worst eye's gaze error at the end [rad] (either API's result)."""
+    if hasattr(r, "gaze_errors"):
+        return float(np.nanmax(r.gaze_errors[-1]))
+    if hasattr(r, "gaze_error_right"):
+        return float(max(r.gaze_error_right[-1], r.gaze_error_left[-1]))
+    return float(r.gaze_error[-1])
+
+
+def measure(repeats: int) -> Dict[str, Any]:
+    import gazectl
+
+    out: Dict[str, Any] = {"gazectl": getattr(gazectl, "__version__", "?"), "python": sys.executable, "cases": {}}
+    for name, run in _cases():
+        run()  # warm-up
+        res = [run() for _ in range(repeats)]
+        rtf = [r.real_time_factor for r in res]
+        med = res[int(np.argsort(rtf)[len(rtf) // 2])]
+        ticks = len(med)
+        out["cases"][name] = {
+            "real_time_factor_p50": float(np.median(rtf)),
+            "real_time_factor_worst": float(min(rtf)),
+            "real_time_factor_all": [float(x) for x in rtf],
+            "per_tick_us": {k: 1e6 * float(v) / ticks for k, v in med.timing.items()},
+            "final_gaze_error_deg": float(np.degrees(_final_gaze_error(med))),
+        }
+    return out
+
+
+def main(argv: List[str] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=7, help="runs per case (default 7)")
+    ap.add_argument("--baseline-python", help="another environment's python to measure in the same run")
+    ap.add_argument("--out", type=Path, default=Path("bench_loop.json"), help="JSON output (default bench_loop.json)")
+    ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)  # the child process
+    a = ap.parse_args(argv)
+    if a.repeats < 1:
+        ap.error("--repeats must be >= 1")
+    if a.measure_only:
+        print(json.dumps(measure(a.repeats)))
+        return 0
+    doc: Dict[str, Any] = {
+        "date": _dt.datetime.now().isoformat(timespec="seconds"),
+        "machine": {"platform": platform.platform(), "processor": platform.processor()},
+        "duration_s": DURATION_S, "rate_hz": RATE_HZ,
+    }
+    runs = {}
+    if a.baseline_python:  # interleave: baseline, this, baseline again (drift on a shared machine shows)
+        child = [a.baseline_python, str(Path(__file__).resolve()), "--measure-only", "--repeats", str(a.repeats)]
+        runs["baseline"] = json.loads(subprocess.run(child, check=True, capture_output=True, text=True).stdout)
+    runs["this"] = measure(a.repeats)
+    doc["runs"] = runs
+    print(f"real-time factor, {DURATION_S} s at {RATE_HZ:.0f} Hz, tuned controller, Pinocchio plant (median of {a.repeats})")
+    for name, c in runs["this"]["cases"].items():
+        t = c["per_tick_us"]
+        line = (f"  {name:8s} {c['real_time_factor_p50']:7.1f}x (worst {c['real_time_factor_worst']:6.1f}x)  per tick "
+                f"[us]: controller {t.get('controller', t.get('ik', float('nan'))):.2f}, dynamics {t['dynamics']:.2f}, "
+                f"plant {t['integration']:.2f}, other {t['other']:.2f}")
+        if "baseline" in runs:
+            b = runs["baseline"]["cases"][name]["real_time_factor_p50"]
+            line += f"  | baseline {b:7.1f}x, ratio {c['real_time_factor_p50'] / b:.2f}"
+        print(line)
+    a.out.write_text(json.dumps(doc, indent=2))
+    print(f"saved {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
