@@ -6,6 +6,8 @@
     gazectl simulate SCENARIO [--model ...] [--profile paper|tuned] [--gains k=v,...] [--rate HZ]
                      [--duration S] [--out DIR]
     gazectl paper [--out DIR] [--model paper|icub]
+    gazectl sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR]
+    gazectl sweep --plot DIR
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
 """
@@ -272,6 +274,41 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``gazectl sweep SPEC.toml --out DIR`` runs a sweep; ``gazectl sweep --plot DIR`` draws it."""
+    from . import sweep
+
+    if args.plot:
+        if args.spec:
+            raise CliError("give either SPEC.toml (to run a sweep) or --plot DIR (to draw one), not both")
+        from .sweep.plots import plot_all
+
+        res = sweep.open_results(Path(args.plot))
+        out = Path(args.figures) if args.figures else res.out_dir / "figures"
+        formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+        files = plot_all(res.table(), out, formats)
+        print(f"gazectl sweep: {res.table().num_rows} runs; wrote {len(files)} figures to {out}")
+        return 0
+    if not args.spec:
+        raise CliError("give a spec file (gazectl sweep SPEC.toml --out DIR) or --plot DIR")
+    if not args.out:
+        raise CliError("--out DIR is required to run a sweep (the results folder; rerun it to resume)")
+    try:
+        res = sweep.run_sweep(Path(args.spec), Path(args.out), backend=args.backend, workers=args.workers,
+                              address=args.address, progress=True if args.progress else None,
+                              batch_size=args.batch_size)
+    except (ConnectionError, TypeError, ModuleNotFoundError) as e:
+        raise CliError(str(e)) from None
+    except KeyboardInterrupt:
+        print(f"gazectl sweep: interrupted; the finished runs are in {args.out}: rerun the same command to resume",
+              file=sys.stderr)
+        return 130
+    counts = ", ".join(f"{k} {v}" for k, v in res.counts.items() if v)
+    print(f"gazectl sweep: {res.total} runs ({res.computed} computed, {res.skipped} already done) in "
+          f"{res.wall_time:.3g} s on {args.backend}: {counts}; wrote {res.out_dir}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gazectl", description="Algebraic gaze control for humanoid robot heads.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -341,6 +378,19 @@ def build_parser() -> argparse.ArgumentParser:
     pap.add_argument("--no-figures", action="store_true", help="skip the figures")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     pap.set_defaults(func=cmd_paper)
+
+    sw = sub.add_parser("sweep", help="many closed-loop runs from a spec (Parquet results), or --plot their maps")
+    sw.add_argument("spec", nargs="?", help="the sweep's spec, a .toml (or .json) file")
+    sw.add_argument("--out", help="results folder (rerun with the same spec to resume)")
+    sw.add_argument("--backend", default="local", choices=["local", "ray"], help="local processes (default) or Ray")
+    sw.add_argument("--workers", type=int, default=1, help="local processes, or CPUs of a local Ray (default 1)")
+    sw.add_argument("--address", help="a Ray cluster, host:port or ray://host:port (--backend ray)")
+    sw.add_argument("--batch-size", type=int, help="runs per batch (one Parquet part each; default ~8 per worker)")
+    sw.add_argument("--progress", action="store_true", help="a progress bar even when stderr is not a terminal")
+    sw.add_argument("--plot", metavar="DIR", help="draw the figures of the sweep results in DIR")
+    sw.add_argument("--figures", metavar="DIR", help="where --plot writes (default DIR/figures)")
+    sw.add_argument("--formats", default="png,svg", help="figure formats for --plot (default png,svg)")
+    sw.set_defaults(func=cmd_sweep)
     return p
 
 
