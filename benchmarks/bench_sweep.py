@@ -6,17 +6,20 @@ The sweep: ``--runs`` step runs of ``--duration`` s at 1 kHz on iCub (targets ov
 shipping, the runs, the Parquet parts, the merge):
 
 * ``local-1``: this process (``workers=1``);
-* ``local-2``: a process pool of 2 (spawned per sweep: its start-up is inside the time, and
-  measured alone as ``pool_startup_s`` with a 2-run sweep);
+* ``local-2``: a process pool of 2, new for each sweep (its start-up is inside the time; the
+  first pool of a process also starts the fork server that preloads the simulator, measured
+  alone as ``pool_startup_s``: a 2-run sweep, first and later);
 * ``ray-2``: a local Ray with 2 CPUs, started once (``ray_init_s``) and warmed up by a small sweep
-  before the timed repeats.
+  before the timed repeats (it stays up, idle, while the local backends run).
+
+The backends take turns within each repeat (local-1, local-2, ray-2, local-1, ...).
 
 Reported: runs/s (median and range over the repeats), the time per run (wall / runs) and, from
 the rows, the run itself (``run_one``: simulation and metrics, p50/p99). Ray's overhead per run is
 ``(wall_ray - wall_local2) / runs`` at the same 2 workers, and the per-run cost above the runs'
 own time. Machines here are shared: compare the ratios of one run.
 
-    python benchmarks/bench_sweep.py [--runs 96] [--repeats 3] [--out bench_sweep.json]
+    python benchmarks/bench_sweep.py [--runs 240] [--repeats 5] [--out bench_sweep.json]
 """
 
 from __future__ import annotations
@@ -63,8 +66,7 @@ def _time(spec: Dict[str, Any], **kw: Any) -> Dict[str, Any]:
             "run_one_s_sum": float(np.sum(per_run)), "errors": res.counts["error"]}
 
 
-def _backend(name: str, spec: Dict[str, Any], repeats: int, **kw: Any) -> Dict[str, Any]:
-    reps = [_time(spec, **kw) for _ in range(repeats)]
+def _summary(name: str, reps: List[Dict[str, Any]]) -> Dict[str, Any]:
     n = reps[0]["runs"]
     walls = [r["wall_s"] for r in reps]
     return {"backend": name, "runs": n, "wall_s": _stats(walls), "runs_per_s": _stats([r["runs_per_s"] for r in reps]),
@@ -75,7 +77,8 @@ def _backend(name: str, spec: Dict[str, Any], repeats: int, **kw: Any) -> Dict[s
             "errors": sum(r["errors"] for r in reps)}
 
 
-def run(runs: int = 96, repeats: int = 3, duration: float = 0.3) -> Dict[str, Any]:
+def run(runs: int = 240, repeats: int = 5, duration: float = 0.3) -> Dict[str, Any]:
+    """The backends take turns within each repeat, so a shared machine's load changes hit all alike."""
     spec = spec_for(runs, duration)
     out: Dict[str, Any] = {
         "sweep": spec,
@@ -83,26 +86,32 @@ def run(runs: int = 96, repeats: int = 3, duration: float = 0.3) -> Dict[str, An
         "date": _dt.datetime.now().isoformat(timespec="seconds"),
         "backends": [],
     }
-    tiny = dict(spec, targets=dict(spec["targets"], azimuth_deg=[0.0], elevation_deg=[0.0], distance_m=[1.0]),
-                profile="tuned")
-    out["pool_startup_s"] = _stats([_time(dict(tiny, profile=["paper", "tuned"]), workers=2)["wall_s"]
-                                    for _ in range(repeats)])
-    out["backends"].append(_backend("local-1", spec, repeats, workers=1))
-    out["backends"].append(_backend("local-2", spec, repeats, workers=2))
+    tiny = dict(spec, targets=dict(spec["targets"], azimuth_deg=[0.0], elevation_deg=[0.0], distance_m=[1.0]))
+    starts = [_time(tiny, workers=2)["wall_s"] for _ in range(repeats + 1)]
+    out["pool_startup_first_s"] = starts[0]  # with the fork server's start
+    out["pool_startup_s"] = _stats(starts[1:])
+    backends: Dict[str, Dict[str, Any]] = {"local-1": dict(workers=1), "local-2": dict(workers=2)}
     try:
         import ray
     except ModuleNotFoundError:
+        ray = None
         out["ray"] = "not installed"
-    else:
+    if ray is not None:
         t0 = time.perf_counter()
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
         out["ray_init_s"] = time.perf_counter() - t0
-        try:
-            _time(dict(tiny, profile=["paper", "tuned"]), backend="ray", workers=2)  # warm the workers
-            out["backends"].append(_backend("ray-2", spec, repeats, backend="ray", workers=2))
-        finally:
-            ray.shutdown()
         out["ray_version"] = ray.__version__
+        _time(tiny, backend="ray", workers=2)  # start and warm the workers
+        backends["ray-2"] = dict(backend="ray", workers=2)
+    reps: Dict[str, List[Dict[str, Any]]] = {k: [] for k in backends}
+    try:
+        for _ in range(repeats):
+            for name, kw in backends.items():
+                reps[name].append(_time(spec, **kw))
+    finally:
+        if ray is not None:
+            ray.shutdown()
+    out["backends"] = [_summary(name, r) for name, r in reps.items()]
     by = {b["backend"]: b for b in out["backends"]}
     l1, l2 = by["local-1"], by["local-2"]
     out["speedup_local2_vs_local1"] = l2["runs_per_s"]["p50"] / l1["runs_per_s"]["p50"]
@@ -124,7 +133,8 @@ def format_table(res: Dict[str, Any]) -> str:
         lines.append(f"{b['backend']:8s} {b['runs']:5d} {b['wall_s']['p50']:12.3f} {rs['p50']:11.1f} "
                      f"{rs['min']:7.1f}..{rs['max']:<7.1f} {1e3 * b['per_run_s_p50']:12.2f} "
                      f"{1e3 * b['run_one_s_p50']:16.2f}")
-    lines.append(f"pool start-up (2-run sweep, 2 workers): {res['pool_startup_s']['p50']:.2f} s; "
+    lines.append(f"pool start-up (a 2-run sweep, 2 workers): first {res['pool_startup_first_s']:.2f} s, then "
+                 f"{res['pool_startup_s']['p50']:.2f} s; "
                  f"2 vs 1 local workers: x{res['speedup_local2_vs_local1']:.2f}")
     if "ray_overhead_per_run_s" in res:
         lines.append(f"ray.init: {res['ray_init_s']:.2f} s; Ray overhead per run vs the local pool: "
@@ -135,8 +145,8 @@ def format_table(res: Dict[str, Any]) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runs", type=int, default=96, help="runs per sweep (default 96)")
-    ap.add_argument("--repeats", type=int, default=3, help="timed sweeps per backend (default 3)")
+    ap.add_argument("--runs", type=int, default=240, help="runs per sweep (default 240)")
+    ap.add_argument("--repeats", type=int, default=5, help="timed sweeps per backend (default 5)")
     ap.add_argument("--duration", type=float, default=0.3, help="simulated time per run [s] (default 0.3)")
     ap.add_argument("--out", type=Path, help="write the results as JSON")
     a = ap.parse_args(argv)

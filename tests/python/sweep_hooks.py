@@ -1,21 +1,19 @@
 """Runners for the sweep tests: picklable module-level functions that wrap ``run_one``.
 
-The worker processes find this module on the path the test process passes them (spawn). Each call
-appends its run id to a file in ``$GAZECTL_TEST_CALLS`` (one file per process), so the test can
-count the calls made in any process; ``$GAZECTL_TEST_INTERRUPT_AFTER`` = k makes the runner raise
-KeyboardInterrupt once k calls have been made over all processes.
+Use them through ``functools.partial(counting_runner, calls_dir, interrupt_after)`` (picklable:
+the worker processes import this module from the path the test process passes them). Each call
+appends its run id to a file in ``calls_dir`` (one file per process), so the test can count the
+calls made in any process; with ``interrupt_after`` = k the runner raises KeyboardInterrupt once
+k calls have been made over all processes.
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Optional
 
 from gazectl.sweep import RunRow, RunSpec, run_one
-
-
-def _calls_dir() -> Path:
-    return Path(os.environ["GAZECTL_TEST_CALLS"])
 
 
 def calls(directory: Path) -> list:
@@ -26,11 +24,10 @@ def calls(directory: Path) -> list:
     return out
 
 
-def counting_runner(run: RunSpec) -> RunRow:
-    d = _calls_dir()
-    limit = os.environ.get("GAZECTL_TEST_INTERRUPT_AFTER")
-    if limit is not None and len(calls(d)) >= int(limit):
-        raise KeyboardInterrupt(f"test interrupt after {limit} runs")
+def counting_runner(calls_dir: str, interrupt_after: Optional[int], run: RunSpec) -> RunRow:
+    d = Path(calls_dir)
+    if interrupt_after is not None and len(calls(d)) >= interrupt_after:
+        raise KeyboardInterrupt(f"test interrupt after {interrupt_after} runs")
     row = run_one(run)
     with (d / f"calls-{os.getpid()}.txt").open("a") as f:
         f.write(run.run_id + "\n")

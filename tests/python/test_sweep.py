@@ -3,6 +3,7 @@ workspace map against direct simulations, failing runs, and the CLI."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -24,8 +25,6 @@ from gazectl.sweep import TIMING_COLUMNS, gaze_frame, open_results, parse_spec, 
 from gazectl.sweep.plots import OUTCOMES, plot_all, plot_gain_robustness, workspace_grids  # noqa: E402
 
 import sweep_hooks  # noqa: E402
-
-HERE = Path(__file__).resolve().parent
 
 #: 24 short runs: 3 azimuths x 2 elevations x 2 distances x 2 profiles.
 SPEC = {
@@ -51,13 +50,15 @@ def reference(tmp_path_factory):
 
 
 @pytest.fixture()
-def hook_env(tmp_path, monkeypatch):
+def calls_dir(tmp_path):
     d = tmp_path / "calls"
     d.mkdir()
-    monkeypatch.setenv("GAZECTL_TEST_CALLS", str(d))
-    # The spawned workers import sweep_hooks from here.
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
     return d
+
+
+def counting(calls_dir: Path, interrupt_after=None):
+    """A runner that records each call in calls_dir (any process) and may interrupt the sweep."""
+    return functools.partial(sweep_hooks.counting_runner, str(calls_dir), interrupt_after)
 
 
 # ---- the spec -----------------------------------------------------------------------------------
@@ -235,21 +236,19 @@ def test_bad_run_sweep_arguments(tmp_path):
 # ---- resume -------------------------------------------------------------------------------------
 
 
-def test_interrupted_and_resumed_on_the_pool(reference, tmp_path, hook_env, monkeypatch):
+def test_interrupted_and_resumed_on_the_pool(reference, tmp_path, calls_dir):
     out = tmp_path / "out"
-    monkeypatch.setenv("GAZECTL_TEST_INTERRUPT_AFTER", "9")
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(SPEC, out, workers=2, batch_size=2, runner=sweep_hooks.counting_runner)
-    first = set(sweep_hooks.calls(hook_env))
+        run_sweep(SPEC, out, workers=2, batch_size=2, runner=counting(calls_dir, interrupt_after=9))
+    first = set(sweep_hooks.calls(calls_dir))
     stored = set(open_results(out).table().column("run_id").to_pylist())
     assert 0 < len(stored) < 24 and stored <= first
     assert not (out / "results.parquet").exists()  # not complete: no merged file yet
 
-    monkeypatch.delenv("GAZECTL_TEST_INTERRUPT_AFTER")
-    for p in hook_env.glob("calls-*.txt"):
+    for p in calls_dir.glob("calls-*.txt"):
         p.unlink()
-    res = run_sweep(SPEC, out, workers=2, batch_size=2, runner=sweep_hooks.counting_runner)
-    second = sweep_hooks.calls(hook_env)
+    res = run_sweep(SPEC, out, workers=2, batch_size=2, runner=counting(calls_dir))
+    second = sweep_hooks.calls(calls_dir)
     assert len(second) == len(set(second)) == 24 - len(stored) == res.computed
     assert set(second).isdisjoint(stored)  # the finished runs were not recomputed
     assert res.skipped == len(stored)
@@ -257,7 +256,7 @@ def test_interrupted_and_resumed_on_the_pool(reference, tmp_path, hook_env, monk
     assert rows(pq.read_table(out / "results.parquet")) == rows(reference.table())
 
 
-def test_killed_process_resumes(tmp_path, hook_env):
+def test_killed_process_resumes(tmp_path, calls_dir):
     spec = dict(SPEC, duration=1.0, head=["icub", "paper"])  # 48 runs
     spec_file = tmp_path / "spec.json"
     spec_file.write_text(json.dumps(spec))
@@ -277,8 +276,8 @@ def test_killed_process_resumes(tmp_path, hook_env):
     if len(stored) == 48:
         pytest.skip("the sweep finished before it could be killed")
     assert len(stored) >= 3 and not (out / "results.parquet").exists(), err
-    res = run_sweep(spec_file, out, runner=sweep_hooks.counting_runner)
-    again = sweep_hooks.calls(hook_env)
+    res = run_sweep(spec_file, out, runner=counting(calls_dir))
+    again = sweep_hooks.calls(calls_dir)
     assert set(again).isdisjoint(stored) and len(again) == 48 - len(stored) == res.computed
     ref = run_sweep(spec_file, tmp_path / "ref")
     assert rows(res.table()) == rows(ref.table())

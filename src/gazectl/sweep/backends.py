@@ -38,10 +38,20 @@ def _serial(runner: Runner, batches: Sequence[Sequence[RunSpec]]) -> Iterator[Li
         yield run_batch(runner, b)
 
 
+def _context() -> Any:
+    """Workers forked from a fork server with the simulator already imported: no threads or locks
+    inherited from this process (a progress bar's, Ray's), and after the first pool a worker
+    starts in milliseconds instead of re-importing numpy, Pinocchio and gazectl. Where there is
+    no fork server (not POSIX), fresh interpreters (spawn)."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["gazectl.sweep.runner", "gazectl.simulate", "gazectl.metrics", "gazectl._sim"])
+    return ctx
+
+
 def _pool(runner: Runner, batches: Sequence[Sequence[RunSpec]], workers: int) -> Iterator[List[RunRow]]:
-    # spawn: fresh interpreters, no inherited threads or locks (the progress bar's, Ray's).
-    ctx = multiprocessing.get_context("spawn")
-    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=_context())
     pending: Dict[cf.Future, int] = {}
     it = iter(batches)
     try:

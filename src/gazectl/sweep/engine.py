@@ -123,7 +123,9 @@ def run_sweep(spec: Union[str, Path, Mapping[str, Any], Spec], out_dir: Union[st
 
     Rows are written batch by batch as Parquet parts; after an interruption (KeyboardInterrupt, a
     killed process) the same call runs only the runs not yet stored. A run that fails is recorded
-    (status ``error``, its text in ``error``) and the sweep goes on.
+    (status ``error``, its text in ``error``) and the sweep goes on. With ``workers`` > 1 locally,
+    the workers start from a fork server (as ``multiprocessing`` does), so a script calling this
+    needs the usual ``if __name__ == "__main__":`` guard.
 
     Args:
         spec: a TOML/JSON file, a dict or a :class:`~gazectl.sweep.spec.Spec`.
