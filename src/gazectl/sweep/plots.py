@@ -239,7 +239,7 @@ def plot_workspace(table: Any, out_dir: Union[str, Path], formats: Sequence[str]
                     m = ax.scatter(az, el, c=val.ravel(), cmap=cmap, norm=norm, s=28, edgecolors="none",
                                    plotnonfinite=True)
                 if g.gridded and k > 0 and val.size <= 80:
-                    _annotate(ax, g.azimuth, g.elevation, val, "{:.0f}" if k == 1 else "{:.2g}", m)
+                    _annotate(ax, g.azimuth, g.elevation, val, "{:.0f}" if k == 1 else _short, m)
                 ax.set_aspect("equal", adjustable="box")
                 ax.set_xlabel("azimuth [°] (> 0: robot's right)")
                 ax.set_ylabel("elevation [°]")
@@ -260,15 +260,23 @@ def _text_colour(mappable: Any, v: float) -> str:
     return "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
 
 
-def _annotate(ax: Any, xs: np.ndarray, ys: np.ndarray, val: np.ndarray, fmt: str, mappable: Any,
+def _short(v: float) -> str:
+    """A number in at most 5 characters: 0.25, 12, 7e-04."""
+    return f"{v:.0e}".replace("e-0", "e-") if 0 < abs(v) < 0.01 else f"{v:.2g}"
+
+
+def _annotate(ax: Any, xs: np.ndarray, ys: np.ndarray, val: np.ndarray, fmt: Any, mappable: Any,
               degrees: bool = True) -> None:
-    """Writes each finite cell's value at its centre (x, y in rad when ``degrees``, else indices)."""
+    """Writes each finite cell's value at its centre (x, y in rad when ``degrees``, else indices);
+    ``fmt``: a format string or a function of the value."""
+    size = 7 if val.shape[1] <= 6 else 6
     for i in range(val.shape[0]):
         for j in range(val.shape[1]):
             v = val[i, j]
             if np.isfinite(v):
                 x, y = (math.degrees(xs[j]), math.degrees(ys[i])) if degrees else (j, i)
-                ax.text(x, y, fmt.format(v), ha="center", va="center", fontsize=7, color=_text_colour(mappable, v))
+                text = fmt(v) if callable(fmt) else fmt.format(v)
+                ax.text(x, y, text, ha="center", va="center", fontsize=size, color=_text_colour(mappable, v))
 
 
 def _gain_label(name: str) -> str:
@@ -351,7 +359,7 @@ def plot_gain_robustness(table: Any, out_dir: Union[str, Path],
                 ax.set_ylabel(_gain_label(g2))
                 ax.set_title(titles[k], fontsize=10)
                 if len(v1) * len(v2) <= 64:
-                    _annotate(ax, np.arange(len(v1)), np.arange(len(v2)), d, ("{:.2f}", "{:.0f}", "{:.2g}")[k], m,
+                    _annotate(ax, np.arange(len(v1)), np.arange(len(v2)), d, ("{:.2f}", "{:.0f}", _short)[k], m,
                               degrees=False)
                 fig.colorbar(m, ax=ax, shrink=0.9)
             others = [g for g in varying if g not in (g1, g2)]
@@ -390,7 +398,9 @@ def plot_main_sequence(table: Any, out_dir: Union[str, Path],
             t = c[col][ii] * 1e3
             ok = np.isfinite(t)
             marker, colour = styles[(head, profile)]
-            ax.plot(amp[ii][ok], t[ok], marker, color=colour, ms=4, alpha=0.7, label=f"{head}, {profile} profile")
+            # Hollow markers: series that coincide (heads with the same geometry) stay visible.
+            ax.plot(amp[ii][ok], t[ok], marker, color=colour, mfc="none", mew=1.1, ms=5, alpha=0.85,
+                    label=f"{head}, {profile} profile")
             counts.append(f"{head}, {profile}: {ok.sum()}/{ok.size}")
         ax.text(0.98, 0.02, "runs there within the time:\n" + "\n".join(counts), transform=ax.transAxes,
                 ha="right", va="bottom", fontsize=8, bbox=dict(facecolor="white", alpha=0.8, edgecolor="none"))
