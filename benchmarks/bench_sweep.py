@@ -98,7 +98,7 @@ def run(runs: int = 240, repeats: int = 5, duration: float = 0.3) -> Dict[str, A
         out["ray"] = "not installed"
     if ray is not None:
         t0 = time.perf_counter()
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
         out["ray_init_s"] = time.perf_counter() - t0
         out["ray_version"] = ray.__version__
         _time(tiny, backend="ray", workers=2)  # start and warm the workers

@@ -196,14 +196,25 @@ def test_local_pool_gives_the_same_rows(reference, tmp_path):
 
 def test_ray_gives_the_same_rows(reference, tmp_path):
     ray = pytest.importorskip("ray")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        res = run_sweep(SPEC, tmp_path / "ray", backend="ray", workers=2, batch_size=3)
+        # By the address of this instance's head (GCS): it passes the reachability check.
+        address = ray.get_runtime_context().gcs_address
+        res = run_sweep(SPEC, tmp_path / "ray", backend="ray", workers=2, batch_size=3, address=address)
     finally:
         ray.shutdown()
     assert res.computed == 24
     assert rows(res.table()) == rows(reference.table())
     assert "ray" in json.loads(res.metadata["gazectl.versions"])
+
+
+def test_ray_backend_starts_its_own_instance(tmp_path):
+    ray = pytest.importorskip("ray")
+    assert not ray.is_initialized()
+    small = dict(SPEC, profile="tuned", targets=dict(SPEC["targets"], distance_m=[1.0]))
+    res = run_sweep(small, tmp_path / "ray", backend="ray", workers=1)
+    assert not ray.is_initialized()  # shut down after the sweep
+    assert res.computed == 6 and rows(res.table()) == rows(run_sweep(small, tmp_path / "local").table())
 
 
 @pytest.mark.parametrize("address", ["127.0.0.1:{free}", "10.255.255.1:6379"])

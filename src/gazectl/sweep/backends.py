@@ -75,15 +75,17 @@ def _pool(runner: Runner, batches: Sequence[Sequence[RunSpec]], workers: int) ->
         ex.shutdown(wait=True, cancel_futures=True)
 
 
-def check_ray_address(address: str, timeout: float = RAY_CONNECT_TIMEOUT, handshake: bool = True) -> None:
-    """Checks that a Ray address (``host:port`` or ``ray://host:port``) answers, in seconds, before
-    ``ray.init`` (which retries for a long time): it must accept a TCP connection within
-    ``timeout`` [s], then (``handshake``) a Ray driver in a child process must connect to it within
-    :data:`RAY_HANDSHAKE_TIMEOUT` [s] (a port that accepts connections need not be Ray's: a proxy,
-    another service).
+def check_ray_address(address: str, timeout: float = RAY_CONNECT_TIMEOUT) -> None:
+    """Checks, within about ``timeout`` [s], that a Ray address (``host:port`` or
+    ``ray://host:port``) answers before ``ray.init`` is called (which retries for a long time).
+
+    The address must accept a TCP connection and answer a gRPC request (Ray's head speaks gRPC:
+    ``GetClusterId`` of its GCS) with HTTP status 200. A port that accepts connections but is no
+    gRPC server (another service, a proxy answering 404) fails here; a gRPC server that is not Ray
+    passes and fails later in ``ray.init``.
 
     Raises:
-        ValueError: a malformed address. ConnectionError: nothing answers there, or not Ray.
+        ValueError: a malformed address. ConnectionError: nothing answers there, or not gRPC.
     """
     if address == "auto":
         return
@@ -91,37 +93,73 @@ def check_ray_address(address: str, timeout: float = RAY_CONNECT_TIMEOUT, handsh
     host, sep, port_text = hostport.rpartition(":")
     if not sep or not host or not port_text.isdigit() or not 0 < int(port_text) < 65536:
         raise ValueError(f"--address must be 'host:port', 'ray://host:port' or 'auto', got {address!r}")
+    hint = "start a cluster there with 'ray start --head' (it prints the address) or give another --address"
     try:
-        with socket.create_connection((host.strip("[]"), int(port_text)), timeout=timeout):
-            pass
+        with socket.create_connection((host.strip("[]"), int(port_text)), timeout=timeout) as sock:
+            sock.settimeout(timeout)
+            status = _grpc_status(sock, hostport)
     except OSError as e:
-        raise ConnectionError(f"the Ray address {address!r} does not answer (no TCP connection within {timeout:g} s: "
-                              f"{e}); start a cluster there with 'ray start --head' or give another --address") \
+        raise ConnectionError(f"the Ray address {address!r} does not answer (within {timeout:g} s: {e}); {hint}") \
             from None
-    if handshake:
-        _ray_handshake(address)
+    if status != 200:
+        raise ConnectionError(f"the Ray address {address!r} does not answer as a Ray cluster (a gRPC request got "
+                              f"{'HTTP status ' + str(status) if status else 'no gRPC answer'}); {hint}")
 
 
-#: How long a Ray driver may take to connect to a cluster's address in the reachability check [s].
-RAY_HANDSHAKE_TIMEOUT: float = 6.0
-_HANDSHAKE = "import sys, ray; ray.init(address=sys.argv[1], log_to_driver=False, logging_level='ERROR'); ray.shutdown()"
+# HTTP/2 (RFC 7540) frame types and flags, and the HPACK (RFC 7541) static-table indices of
+# ":status" values, for the one request the check sends.
+_DATA, _HEADERS, _RST_STREAM, _SETTINGS, _GOAWAY = 0x0, 0x1, 0x3, 0x4, 0x7
+_END_STREAM, _ACK, _END_HEADERS, _PADDED, _PRIORITY = 0x1, 0x1, 0x4, 0x8, 0x20
+_HPACK_STATUS = {8: 200, 9: 204, 10: 206, 11: 304, 12: 400, 13: 404, 14: 500}
+_RAY_PROBE_PATH = "/ray.rpc.NodeInfoGcsService/GetClusterId"
 
 
-def _ray_handshake(address: str) -> None:
-    """Connects a throw-away Ray driver (a child process, so a hung connect can be killed)."""
-    import subprocess
-    import sys
+def _frame(kind: int, flags: int, stream: int, payload: bytes) -> bytes:
+    return len(payload).to_bytes(3, "big") + bytes([kind, flags]) + stream.to_bytes(4, "big") + payload
 
-    try:
-        proc = subprocess.run([sys.executable, "-c", _HANDSHAKE, address], capture_output=True, text=True,
-                              timeout=RAY_HANDSHAKE_TIMEOUT)
-    except subprocess.TimeoutExpired:
-        raise ConnectionError(f"the Ray address {address!r} does not answer as a Ray cluster (a driver could not "
-                              f"connect within {RAY_HANDSHAKE_TIMEOUT:g} s); check --address ('ray start --head' "
-                              f"prints it)") from None
-    if proc.returncode != 0:
-        last = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()][-1:] or ["(no message)"]
-        raise ConnectionError(f"the Ray address {address!r} does not answer as a Ray cluster: {last[0]}")
+
+def _literal(name: str, value: str) -> bytes:
+    """An HPACK literal header field without indexing, plain strings (both < 127 bytes)."""
+    n, v = name.encode(), value.encode()
+    return b"\x00" + bytes([len(n)]) + n + bytes([len(v)]) + v
+
+
+def _recv_exact(sock: socket.socket, n: int) -> bytes:
+    buf = b""
+    while len(buf) < n:
+        chunk = sock.recv(n - len(buf))
+        if not chunk:
+            raise ConnectionError("the connection was closed")
+        buf += chunk
+    return buf
+
+
+def _grpc_status(sock: socket.socket, authority: str) -> Optional[int]:
+    """Sends one gRPC request over HTTP/2 (no TLS) and returns the response's HTTP status (None if
+    it is not an HTTP/2 answer we can read)."""
+    headers = b"".join(_literal(k, v) for k, v in (
+        (":method", "POST"), (":scheme", "http"), (":path", _RAY_PROBE_PATH), (":authority", authority),
+        ("content-type", "application/grpc"), ("te", "trailers")))
+    sock.sendall(b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + _frame(_SETTINGS, 0, 0, b"")
+                 + _frame(_HEADERS, _END_HEADERS, 1, headers)
+                 + _frame(_DATA, _END_STREAM, 1, b"\x00\x00\x00\x00\x00"))  # an empty message
+    for _ in range(32):  # a few frames come first (SETTINGS, WINDOW_UPDATE)
+        head = _recv_exact(sock, 9)
+        length, kind, flags = int.from_bytes(head[:3], "big"), head[3], head[4]
+        stream = int.from_bytes(head[5:9], "big") & 0x7FFFFFFF
+        if length > 1 << 20:
+            return None
+        payload = _recv_exact(sock, length)
+        if kind == _SETTINGS and not flags & _ACK:
+            sock.sendall(_frame(_SETTINGS, _ACK, 0, b""))
+        elif kind in (_GOAWAY, _RST_STREAM):
+            return None
+        elif kind == _HEADERS and stream == 1:
+            i = 1 + payload[0] if flags & _PADDED else 0
+            i += 5 if flags & _PRIORITY else 0
+            first = payload[i] if i < len(payload) else 0
+            return _HPACK_STATUS.get(first & 0x7F) if first & 0x80 else None
+    return None
 
 
 def _ray(runner: Runner, batches: Sequence[Sequence[RunSpec]], workers: int,
@@ -135,7 +173,8 @@ def _ray(runner: Runner, batches: Sequence[Sequence[RunSpec]], workers: int,
         if address is not None:
             ray.init(address=address, log_to_driver=False)
         else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            # "local": a new instance, whatever a RAY_ADDRESS or an earlier "ray start" left behind
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
         started = True
     try:
         task = ray.remote(num_cpus=1)(run_batch)

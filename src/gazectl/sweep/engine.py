@@ -159,7 +159,7 @@ def run_sweep(spec: Union[str, Path, Mapping[str, Any], Spec], out_dir: Union[st
         except ModuleNotFoundError:
             raise ModuleNotFoundError("backend 'ray' needs ray: pip install 'gazectl[sweep]'") from None
         if address is not None:  # in seconds, before anything is written (ray.init retries for long)
-            check_ray_address(address, handshake=not ray.is_initialized())
+            check_ray_address(address)
     store = Store(Path(out_dir), sp, extra)
     store.open()
     done = store.finished_ids()
