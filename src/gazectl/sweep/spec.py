@@ -247,7 +247,8 @@ class RunSpec:
 
     Attributes:
         run_id: a hash of the parameters below (16 hex digits).
-        seed: the run's own seed, from the spec's seed and ``run_id`` [0, 2^63).
+        seed: the run's own seed, from the spec's seed and ``run_id`` [0, 2^63): what a stochastic
+            part of a run (sampled plant imperfections) draws from; today's runs are deterministic.
         index: its position in the spec's expansion (for sorting only).
         head, model, imperfections, profile, scenario: see :mod:`gazectl.sweep.spec`.
         azimuth, elevation [rad], distance [m]: the target in the head's gaze frame (``step``
