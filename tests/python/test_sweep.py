@@ -298,7 +298,7 @@ def test_killed_process_resumes(tmp_path, calls_dir):
 
 
 def test_failing_runs_are_recorded_and_the_sweep_goes_on(reference, tmp_path, monkeypatch):
-    import gazectl.simulate as sim
+    import gazectl.sim as sim
 
     real = sim.simulate
 
@@ -341,7 +341,8 @@ def _direction(az: float, el: float, forward: np.ndarray, up: np.ndarray) -> np.
 
 
 def test_workspace_map_cells_agree_with_single_simulations(reference):
-    from gazectl.simulate import ControllerConfig, SimConfig, simulate
+    from gazectl.control import ControllerConfig
+    from gazectl.sim import SimConfig, simulate
 
     head = gazectl.icub()
     T = head.fk(np.zeros(5))["head_center"]

@@ -46,7 +46,7 @@ def _context() -> Any:
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["gazectl.sweep.runner", "gazectl.simulate", "gazectl.metrics", "gazectl._sim"])
+    ctx.set_forkserver_preload(["gazectl.sweep.runner", "gazectl.sim", "gazectl.control", "gazectl.metrics", "gazectl._sim"])
     return ctx
 
 

@@ -117,7 +117,7 @@ def _head(name: str) -> Any:
 
 
 def _controller(run: RunSpec) -> Any:
-    from ..simulate import ControllerConfig
+    from ..control import ControllerConfig
 
     base = ControllerConfig.paper() if run.profile == "paper" else ControllerConfig.tuned()
     return dataclasses.replace(base, **dict(run.gains))
@@ -126,7 +126,7 @@ def _controller(run: RunSpec) -> Any:
 def _plan(run: RunSpec, head: Any) -> Tuple[Any, Any, List[Any], Optional[Any]]:
     """(target input, SimConfig, phases, torso) of a run."""
     from ..scenarios import Phase, get_scenario, torso_scenario, torso_scenario_names
-    from ..simulate import SimConfig
+    from ..sim import SimConfig
     from .targets import gaze_frame
 
     if run.scenario == STEP:
@@ -188,7 +188,7 @@ def run_one(run: RunSpec) -> RunRow:
 def _fill(row: RunRow, run: RunSpec) -> None:
     from .. import metrics as M
     from ..model import Status
-    from ..simulate import simulate
+    from ..sim import simulate
 
     head = _head(run.head)
     controller = _controller(run)

@@ -8,7 +8,7 @@ A spec is a TOML file or a dict::
     duration = 0.5                # [s] every run; default 1 s for "step", a built-in scenario's own
     rate = 1000.0                 # control rate [Hz]
     head = ["icub", "paper"]      # built-in heads
-    profile = ["paper", "tuned"]  # controller profiles (gazectl.simulate.ControllerConfig)
+    profile = ["paper", "tuned"]  # controller profiles (gazectl.ControllerConfig)
     scenario = "step"             # "step": from rest at the zero posture to a fixed target; or a
                                   # built-in scenario name (paper-step, torso-sway-yaw, ...)
     imperfections = "none"        # plant imperfections (only "none" so far)
