@@ -187,15 +187,7 @@ class RigidBodyPlant {
         qd_[c.a] += 0.5 * gd;
         qd_[c.b] -= 0.5 * gd;
       }
-      for (int i : {c.a, c.b}) {
-        if (q_[i] < lower_[i]) {
-          q_[i] = lower_[i];
-          if (qd_[i] < 0.0) qd_[i] = 0.0;
-        } else if (q_[i] > upper_[i]) {
-          q_[i] = upper_[i];
-          if (qd_[i] > 0.0) qd_[i] = 0.0;
-        }
-      }
+      for (int i : {c.a, c.b}) inelastic_stop(&q_[i], &qd_[i], lower_[i], upper_[i]);
     }
   }
 

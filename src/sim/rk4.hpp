@@ -41,6 +41,17 @@ std::uint8_t joints_at_limit(const SimVector<N>& q, const SimVector<N>& lower, c
   return m;
 }
 
+// An inelastic stop: a joint past a limit is put back on it and its outward velocity zeroed.
+inline void inelastic_stop(double* q, double* v, double lower, double upper) noexcept {
+  if (*q < lower) {
+    *q = lower;
+    if (*v < 0.0) *v = 0.0;
+  } else if (*q > upper) {
+    *q = upper;
+    if (*v > 0.0) *v = 0.0;
+  }
+}
+
 // One RK4 substep of length h. `a_start`: the unlocked acceleration at (q, v) (the caller may have
 // it already); `accel(stage, q, v, locked)` the acceleration at stage 0 (the substep's start),
 // 1 (its middle) or 2 (its end), which lets a plant with a prescribed, time-varying base sample it.
@@ -72,17 +83,8 @@ void rk4_substep_with_stops(SimVector<N>* qp, SimVector<N>* vp, double h, bool l
   const double h6 = h / 6.0;
   q += h6 * (v + 2.0 * v2 + 2.0 * v3 + v4);
   v += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-  if (limits) {
-    for (int i = 0; i < N; ++i) {
-      if (q[i] < lower[i]) {
-        q[i] = lower[i];
-        if (v[i] < 0.0) v[i] = 0.0;
-      } else if (q[i] > upper[i]) {
-        q[i] = upper[i];
-        if (v[i] > 0.0) v[i] = 0.0;
-      }
-    }
-  }
+  if (limits)
+    for (int i = 0; i < N; ++i) inelastic_stop(&q[i], &v[i], lower[i], upper[i]);
 }
 
 }  // namespace gazectl::sim
