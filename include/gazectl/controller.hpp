@@ -462,10 +462,11 @@ class BasicGazeController {
     return camera_[Shape::eye_index(nominal_, eye)];
   }
 
-  // Forget the command: the head holds the last reference (latched).
+  // Forget the command: the head holds the last reference (latched). If no tick has made a
+  // reference for a command yet, the hold posture stays what it was (the first valid measurement,
+  // latched when it arrives), never the constructor's placeholder.
   void stop() noexcept {
-    if (has_target_) hold_ = tick_.q_des;
-    latched_ = true;
+    if (has_target_ && tick_.has_command) hold_ = tick_.q_des;
     has_target_ = false;
     direction_ = false;
     diff_.reset();

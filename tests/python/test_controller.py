@@ -93,11 +93,17 @@ def gaze_frame_by_fk(head):
     return o, np.column_stack([x, np.cross(z, x), z]), b
 
 
+def direction_of(R, azimuth, elevation) -> np.ndarray:
+    """The unit direction of gaze angles [rad] in a gaze frame R (x right, y down, z ahead)."""
+    ce = math.cos(elevation)
+    return R @ [ce * math.sin(azimuth), -math.sin(elevation), ce * math.cos(azimuth)]
+
+
 def random_targets(head, rng, n, r=(0.3, 2.5), az=60.0, el=40.0):
     o, R, _ = gaze_frame_by_fk(head)
     for _ in range(n):
         a, e = np.radians(rng.uniform(-az, az)), np.radians(rng.uniform(-el, el))
-        yield o + rng.uniform(*r) * (R @ [math.cos(e) * math.sin(a), -math.sin(e), math.cos(e) * math.cos(a)])
+        yield o + rng.uniform(*r) * direction_of(R, a, e)
 
 
 def random_posture(head, rng, shrink=0.8) -> np.ndarray:
@@ -270,7 +276,7 @@ def test_look_at_angles_absolute_and_relative(head, cases_scale):
         c.look_at_angles(*cmd)
         # The point of these angles, from the header's definition and the FK gaze frame.
         az, el, ver = cmd
-        p = o + (b / math.tan(ver / 2)) * (R @ [math.cos(el) * math.sin(az), -math.sin(el), math.cos(el) * math.cos(az)])
+        p = o + (b / math.tan(ver / 2)) * direction_of(R, az, el)
         assert np.linalg.norm(c.target - p) <= 1e-12 * (1 + np.linalg.norm(p))
         settle(c, head)
         if c.goal.status not in REACHED:
@@ -592,6 +598,32 @@ def test_idle_holds_the_first_measurement_and_stop_the_last_reference(head, case
         assert not np.allclose(c.measured_q, last_ref, atol=1e-3)  # it did drift away
 
 
+def test_stop_before_any_reference_keeps_the_first_measurement(head, cases_scale):
+    """stop() before a tick has made a reference (before the first measurement, or right after a
+    command) leaves nothing to hold but the measured posture: the head must not be driven to the
+    constructor's zero posture."""
+    T = T_of(head)
+    Ti = np.linalg.inv(T)
+    n = n_of(head)
+    lo, hi = np.asarray(head.lower), np.asarray(head.upper)
+    rng = np.random.default_rng(41)
+    for k in range(scaled(30, cases_scale)):
+        q1 = T @ random_posture(head, rng)
+        c = GazeController(head)
+        if k % 3 == 0:
+            c.stop()  # a reset before the loop starts
+        elif k % 3 == 1:
+            c.look_at_point(next(random_targets(head, rng, 1)))
+            c.stop()
+        else:
+            c.set_state(q1)
+            c.look_at_point(next(random_targets(head, rng, 1)))
+            c.stop()
+        u = c.update(q1, np.zeros(n))
+        assert not u.has_command
+        assert close(u.q_des, np.clip(Ti @ q1, lo, hi), 1e-15), (k % 3, u.q_des, Ti @ q1)
+
+
 # ---- measurement faults (issue 7, item 4) ---------------------------------------------------------
 
 def _bad_measurements(head, rng, q, qd, torque: bool):
@@ -707,13 +739,12 @@ def test_look_at_direction(head, cases_scale):
     T = T_of(head)
     n = n_of(head)
     c = GazeController(head)
-    o, R, _ = gaze_frame_by_fk(head)
+    _, R, _ = gaze_frame_by_fk(head)
     rng = np.random.default_rng(70)
     m = scaled(200, cases_scale)
     n_ok = 0
     for k in range(m):
-        a, e = np.radians(rng.uniform(-35, 35)), np.radians(rng.uniform(-25, 25))
-        d = R @ [math.cos(e) * math.sin(a), -math.sin(e), math.cos(e) * math.cos(a)]
+        d = direction_of(R, *np.radians([rng.uniform(-35, 35), rng.uniform(-25, 25)]))
         d *= 10 ** rng.uniform(-3, 3)
         Hwb = np.eye(4)
         if k % 3 == 2:  # a torso turned about the vertical, somewhere in the world
