@@ -565,7 +565,9 @@ def test_idle_holds_the_first_measurement_and_stop_the_last_reference(head, case
     rng = np.random.default_rng(40)
     for _ in range(scaled(20, cases_scale)):
         c = GazeController(head, cfg)
-        q_first = T @ random_posture(head, rng, shrink=1.1)  # may lie a little outside the limits
+        # Per motor, may lie a little outside the limits (but within the plausible margin).
+        mlo, mhi = motor_attr(head, "lower"), motor_attr(head, "upper")
+        q_first = rng.uniform(mlo - 0.05 * (mhi - mlo), mhi + 0.05 * (mhi - mlo))
         hold = np.clip(Ti @ q_first, lo, hi)
         q_m = q_first.copy()
         for k in range(30):  # the head sags: the measurement drifts; the reference does not
