@@ -287,9 +287,11 @@ struct Stereo {
     T(5, 5) = 0.5;
     return T.transpose() * M * T;
   }
+  // Version (the pans' mean) moves as fast as the slower pan; vergence (their difference) twice that.
   static double speed_limit(const Head& h, int i) noexcept {
-    return i < 4 ? h.right.joints[i].velocity_limit
-                 : std::min(h.right.joints[kEyePan].velocity_limit, h.left.joints[kEyePan].velocity_limit);
+    if (i < 4) return h.right.joints[i].velocity_limit;
+    const double pan = std::min(h.right.joints[kEyePan].velocity_limit, h.left.joints[kEyePan].velocity_limit);
+    return i == kVersion ? pan : 2.0 * pan;
   }
 };
 
