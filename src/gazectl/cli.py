@@ -6,6 +6,7 @@
     gazectl simulate SCENARIO [--model ...] [--profile paper|tuned] [--gains k=v,...] [--rate HZ]
                      [--duration S] [--out DIR]
     gazectl paper [--out DIR] [--model paper|icub]
+    gazectl export mjcf [--model icub|paper|icub-stereo] [--actuator torque|position|velocity] --out FILE
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
 """
@@ -272,6 +273,25 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export_mjcf(args: argparse.Namespace) -> int:
+    from .mjcf import write_mjcf
+    from .sim.imperfections import Imperfections
+
+    if args.model == "icub-stereo":
+        from .stereo import icub_stereo
+
+        head = icub_stereo()
+    else:
+        try:
+            head = _model(args.model, args.eye)
+        except CliError:
+            raise CliError(f"--model must be 'icub', 'paper', 'icub-stereo' or a .json/.toml DH file, got {args.model!r}") from None
+    imp = Imperfections.parse(args.imperfect) if args.imperfect else None
+    path = write_mjcf(head, Path(args.out), args.actuator, imp)
+    print(f"wrote {path} (open it with `python -m mujoco.viewer --mjcf {path}`)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gazectl", description="Algebraic gaze control for humanoid robot heads.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -332,6 +352,16 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--level", default="gravity", choices=["gravity", "torso"],
                      help="moving-torso scenarios: level the eye baseline to gravity (default) or to the torso")
     sim.set_defaults(func=cmd_simulate)
+
+    exp = sub.add_parser("export", help="write the head model in another format (see 'gazectl export mjcf')")
+    esub = exp.add_subparsers(dest="export", required=True)
+    emj = esub.add_parser("mjcf", help="the head as a MuJoCo MJCF: bodies, inertias, joints, eye cameras")
+    emj.add_argument("--model", default="icub", help="icub (default), paper, icub-stereo, or a .json/.toml DH file")
+    emj.add_argument("--eye", default="right", choices=["right", "left"], help="which eye (one-eye built-in models)")
+    emj.add_argument("--actuator", default="torque", choices=["torque", "position", "velocity"])
+    emj.add_argument("--imperfect", help="physical imperfections, e.g. mass=1.3,friction=0.02")
+    emj.add_argument("--out", required=True, help="output .xml file")
+    emj.set_defaults(func=cmd_export_mjcf)
 
     pap = sub.add_parser("paper", help="reproduce the paper's step, moving and circular scenarios; summary table")
     pap.add_argument("--out", default="out/paper", help="output folder (default out/paper)")

@@ -252,6 +252,17 @@ class HeadModel:
         }
 
     @property
+    def head_sphere_center(self) -> np.ndarray:
+        """Centre of the head sphere (radius :attr:`head_radius`): P, where the face line crosses
+        the neck-yaw axis, in the neck-yaw link frame [m], (3,)."""
+        T = self.T_yaw_head_center
+        a = np.asarray(self._core.axis(2), dtype=np.float64)  # the yaw axis, through the link origin
+        c, f = T[:3, 3], T[:3, 2]
+        # closest point of the line {s a} to the line {c + t f} (they intersect: finalize checks it)
+        s, _t = np.linalg.lstsq(np.column_stack([a, -f]), c, rcond=None)[0]
+        return s * a
+
+    @property
     def T_pan_eye(self) -> np.ndarray:
         """Eye-pan link -> eye (camera) frame, 4x4; optical axis +z."""
         return self._core.T_pan_eye()
