@@ -1,0 +1,315 @@
+"""MuJoCo as the plant: a head gazectl did not build, with a real head's imperfections.
+
+:class:`MujocoPlant` is the plant a control loop drives, tick by tick::
+
+    q_meas, qd_meas = plant.read()        # what the encoders say (quantised, delayed, noisy)
+    plant.write(u)                        # torques [N m], or q_ref [rad] (+ qd_ref), or qd_ref
+    plant.advance(dt)                     # MuJoCo steps dt [s] with its own time step, u held
+
+Joints are the head's physical joints: :data:`gazectl.JOINT_NAMES` for one eye,
+:data:`gazectl.mjcf.STEREO_PHYSICAL_JOINTS` for both (each eye's pan, not version/vergence).
+
+Timing. ``advance(dt)`` draws the real period ``dt + jitter * N(0, 1)`` (clipped to [0, 2 dt]) and
+steps MuJoCo by it exactly: as many whole time steps as fit, then, if the period is not a whole
+number of steps (a dt that is not a multiple of the time step, or a jittered period), one
+shorter step for the remainder. No rounding: the plant's clock is the sum of the real periods
+(to ~1e-9 of a step).
+
+Measurement. After each advance the encoders take a sample: ``q`` rounded to the nearest count
+(``2 pi / encoder_counts``) plus white noise (``q_noise``); ``qd`` (a velocity estimate: the
+true rate) plus white noise (``qd_noise``). ``read()`` returns the sample ``delay_ticks`` samples
+old, or the newest sample at least ``delay`` seconds old; before enough samples exist, the
+oldest (the reset state's). The noise comes from numpy Generators seeded by ``seed`` (one stream
+each for the measurement, the torque noise and the jitter).
+
+Servos (position and velocity modes), at the joint, with the head's effort limits as force range,
+gains from :func:`default_servo_gains` unless given:
+
+* position: ``tau = kp (q_ref - q) + kv (qd_ref - qd) + ki * integral(q_ref - q)``;
+* velocity: ``tau = kv (qd_ref - qd) + ki * integral(qd_ref - qd)``.
+
+The proportional and damping terms act inside MuJoCo's step (an affine actuator); the integral
+is updated once per ``advance``, at the control rate, like a servo board's loop.
+
+Needs the ``mujoco`` extra: ``pip install gazectl[mujoco]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any, Deque, Optional, Tuple, Union
+
+import numpy as np
+
+from ..mjcf import ACTUATORS, DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, ServoGains, physical_joint_names, to_mjcf
+from ..model import HeadModel
+from ..stereo import StereoHead
+from .imperfections import Imperfections
+
+__all__ = ["MujocoPlant", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
+
+#: Default closed-loop bandwidths of the servos [rad/s]: the neck's and the eyes' joints.
+NECK_BANDWIDTH: float = 30.0
+EYE_BANDWIDTH: float = 100.0
+
+Head = Union[HeadModel, StereoHead]
+
+
+def _import_mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("the MuJoCo plant needs MuJoCo; install the extra with `pip install gazectl[mujoco]`") from e
+    return mujoco
+
+
+def full_mass_matrix(model: Any, data: Any) -> np.ndarray:
+    """The dense joint-space mass matrix M(q) [kg m^2] of a MuJoCo model at ``data``'s state
+    (after ``mj_forward`` or a step), armature included."""
+    mujoco = _import_mujoco()
+    M = np.zeros((model.nv, model.nv))
+    if hasattr(data, "qM"):  # MuJoCo 3.x: mj_fullM(m, dst, qM)
+        mujoco.mj_fullM(model, M, data.qM)
+    else:  # MuJoCo >= 4: mj_fullM(m, d, dst)
+        mujoco.mj_fullM(model, data, M)
+    return M
+
+
+def default_servo_gains(head: Head, actuator: str, imperfections: Optional[Imperfections] = None,
+                        neck_bandwidth: float = NECK_BANDWIDTH, eye_bandwidth: float = EYE_BANDWIDTH) -> ServoGains:
+    """Servo gains that place each joint's closed loop, taken alone with the inertia J = M_ii at
+    the zero pose (clipped into the limits; armature included), at a repeated real pole -w:
+
+    * position (PID): ``J s^3 + kv s^2 + kp s + ki = J (s + w)^3``: kp = 3 J w^2, kv = 3 J w, ki = J w^3;
+    * velocity (PI): ``J s^2 + kv s + ki = J (s + w)^2``: kv = 2 J w, ki = J w^2 (kp = 0).
+
+    w is ``neck_bandwidth`` for the neck's joints, ``eye_bandwidth`` for the eyes' [rad/s].
+    """
+    if actuator not in ("position", "velocity"):
+        raise ValueError(f"servo gains exist for the position and velocity actuators, got {actuator!r}")
+    for name, w in (("neck_bandwidth", neck_bandwidth), ("eye_bandwidth", eye_bandwidth)):
+        if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            raise ValueError(f"{name} must be a positive number [rad/s], got {w!r}")
+    mujoco = _import_mujoco()
+    m = mujoco.MjModel.from_xml_string(to_mjcf(head, "torque", imperfections))
+    d = mujoco.MjData(m)
+    d.qpos[:] = np.clip(0.0, m.jnt_range[:, 0], m.jnt_range[:, 1])
+    mujoco.mj_forward(m, d)
+    J = np.diag(full_mass_matrix(m, d))
+    w = np.where(np.arange(m.nv) < 3, float(neck_bandwidth), float(eye_bandwidth))
+    if actuator == "position":
+        return ServoGains(tuple(3 * J * w**2), tuple(3 * J * w), tuple(J * w**3))
+    return ServoGains(tuple(np.zeros(m.nv)), tuple(2 * J * w), tuple(J * w**2))
+
+
+class MujocoPlant:
+    """The head simulated by MuJoCo, behind the plant interface (read, write, advance).
+
+    Args:
+        head: a one-eye :class:`gazectl.HeadModel` (5 joints) or a :class:`gazectl.StereoHead`
+            (6 physical joints).
+        actuator: ``"torque"``, ``"position"`` or ``"velocity"`` (see :meth:`write`).
+        imperfections: the plant's departures from the model; None: the ideal plant.
+        timestep: MuJoCo's step [s] (default :data:`gazectl.mjcf.DEFAULT_TIMESTEP`).
+        seed: seeds the noise, the jitter and the COM-offset directions.
+        gains: servo gains (position/velocity); default :func:`default_servo_gains`.
+        integrator: MuJoCo's integrator (default RK4).
+
+    Attributes:
+        model, data: MuJoCo's MjModel and MjData (read them; the plant owns the stepping).
+        mjcf: the MJCF text the model was built from.
+    """
+
+    def __init__(self, head: Head, actuator: str = "torque", imperfections: Optional[Imperfections] = None,
+                 timestep: Optional[float] = None, seed: int = 0, *, gains: Optional[ServoGains] = None,
+                 integrator: str = DEFAULT_INTEGRATOR) -> None:
+        mujoco = _import_mujoco()
+        self._mj = mujoco
+        if actuator not in ACTUATORS:
+            raise ValueError(f"actuator must be one of {list(ACTUATORS)}, got {actuator!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+        imp = Imperfections() if imperfections is None else imperfections
+        if not isinstance(imp, Imperfections):
+            raise TypeError(f"imperfections must be an Imperfections, got {type(imp).__name__}")
+        ts = DEFAULT_TIMESTEP if timestep is None else timestep
+        if actuator != "torque" and gains is None:
+            gains = default_servo_gains(head, actuator, imp)
+        self.head = head
+        self.imperfections = imp
+        self.command_mode: str = actuator
+        self.joint_names: Tuple[str, ...] = physical_joint_names(head)
+        self.n_joints: int = len(self.joint_names)
+        self.gains: Optional[ServoGains] = gains if actuator != "torque" else None
+        self.mjcf: str = to_mjcf(head, actuator, imp, gains=gains, timestep=ts, integrator=integrator, seed=int(seed))
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        self.data = mujoco.MjData(self.model)
+        self.timestep: float = float(self.model.opt.timestep)
+        self._lower = self.model.jnt_range[:, 0].copy()
+        self._upper = self.model.jnt_range[:, 1].copy()
+        self.effort_limit: np.ndarray = np.abs(self.model.actuator_forcerange[:, 1]) * self.model.actuator_gear[:, 0]
+        ss = np.random.SeedSequence(int(seed)).spawn(3)
+        self._rng_meas, self._rng_torque, self._rng_jitter = (np.random.default_rng(s) for s in ss)
+        if gains is not None:
+            self._kp, self._kv, self._ki = (np.asarray(g, dtype=np.float64) for g in (gains.kp, gains.kv, gains.ki))
+            if actuator == "position" and np.any(self._kp <= 0):
+                raise ValueError("position servos need kp > 0 on every joint")
+            if actuator == "velocity" and np.any(self._kv <= 0):
+                raise ValueError("velocity servos need kv > 0 on every joint")
+        self._fifo: Deque[Tuple[float, np.ndarray, np.ndarray]] = deque()
+        self.reset(np.clip(0.0, self._lower, self._upper))
+        self._check_step(integrator)
+
+    def _check_step(self, integrator: str) -> None:
+        """Refuse an explicit integrator too coarse for the damping the plant has (its viscous
+        damping plus the servo's kv), judged with each joint's own inertia J = M_ii at the zero
+        pose: RK4 is stable for h * c / J < 2.78, Euler for < 2 (semi-implicit: integrated
+        explicitly too); 2 is the bound used for both."""
+        if integrator in ("implicit", "implicitfast"):
+            return  # MuJoCo integrates the damping and kv implicitly
+        J = np.diag(full_mass_matrix(self.model, self.data))
+        c = self.imperfections.damping + (self._kv if self.command_mode != "torque" else 0.0)
+        ratio = self.timestep * c / J
+        worst = int(np.argmax(ratio))
+        if ratio[worst] >= 2.0:
+            raise ValueError(
+                f"timestep {self.timestep:g} s is too long for joint {self.joint_names[worst]}: damping + kv = "
+                f"{float(np.broadcast_to(c, J.shape)[worst]):.3g} N m s/rad on an inertia of {J[worst]:.3g} kg m^2 needs "
+                f"timestep < {2.0 * J[worst] / float(np.broadcast_to(c, J.shape)[worst]):.3g} s with {integrator} "
+                "(or integrator='implicitfast')")
+
+    # ---- state -------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """The plant's clock [s] (MuJoCo's; a multiple of the time step)."""
+        return float(self.data.time)
+
+    def _vec(self, x: Any, name: str) -> np.ndarray:
+        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (self.n_joints,) and np.isfinite(x).all():
+            return x  # the loop's hot path
+        try:
+            a = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"{name} must be {self.n_joints} numbers ({', '.join(self.joint_names)}), got {x!r}") from None
+        if a.shape != (self.n_joints,):
+            raise ValueError(f"{name} must have shape ({self.n_joints},) ({', '.join(self.joint_names)}), got {a.shape}")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"{name}[{i}] ({self.joint_names[i]}) must be finite, got {a[i]}")
+        return a
+
+    def reset(self, q0: Any, qd0: Any = None) -> None:
+        """Put the plant at rest (or moving at ``qd0``) at ``q0`` [rad], clock 0, commands zeroed
+        (servos: holding q0), measurement buffer refilled with the new state."""
+        q = self._vec(q0, "q0")
+        qd = np.zeros(self.n_joints) if qd0 is None else self._vec(qd0, "qd0")
+        out = np.flatnonzero((q < self._lower - 1e-12) | (q > self._upper + 1e-12))
+        if out.size:
+            i = int(out[0])
+            raise ValueError(f"q0[{i}] ({self.joint_names[i]}) = {q[i]:.6g} rad is outside its limits "
+                             f"[{self._lower[i]:.6g}, {self._upper[i]:.6g}] rad")
+        mj, d = self._mj, self.data
+        mj.mj_resetData(self.model, d)
+        d.qpos[:] = q
+        d.qvel[:] = qd
+        d.ctrl[:] = 0.0
+        mj.mj_forward(self.model, d)
+        self._t_goal = 0.0
+        self._q_ref = q.copy()
+        self._qd_ref = np.zeros(self.n_joints)
+        self._x_ref = q.copy()  # the velocity servo's integrated reference
+        self._integral = np.zeros(self.n_joints)
+        self._fifo.clear()
+        self._sample()
+
+    def truth(self) -> Tuple[np.ndarray, np.ndarray]:
+        """The true (q [rad], qd [rad/s]), physical joints."""
+        return self.data.qpos.copy(), self.data.qvel.copy()
+
+    # ---- measurement -------------------------------------------------------------------------
+    def _sample(self) -> None:
+        imp = self.imperfections
+        q = self.data.qpos.copy()
+        qd = self.data.qvel.copy()
+        if imp.encoder_counts:
+            step = imp.quantum
+            q = np.round(q / step) * step
+        if imp.q_noise:
+            q += imp.q_noise * self._rng_meas.standard_normal(self.n_joints)
+        if imp.qd_noise:
+            qd += imp.qd_noise * self._rng_meas.standard_normal(self.n_joints)
+        self._fifo.append((float(self.data.time), q, qd))
+        if imp.delay_ticks:
+            while len(self._fifo) > imp.delay_ticks + 1:
+                self._fifo.popleft()
+        elif imp.delay:
+            # keep the newest sample at least `delay` old, and everything after it
+            cutoff = self._fifo[-1][0] - imp.delay + 1e-12
+            while len(self._fifo) > 1 and self._fifo[1][0] <= cutoff:
+                self._fifo.popleft()
+        else:
+            while len(self._fifo) > 1:
+                self._fifo.popleft()
+
+    def read(self) -> Tuple[np.ndarray, np.ndarray]:
+        """The measured (q [rad], qd [rad/s]) a controller sees: quantised, delayed, noisy."""
+        _, q, qd = self._fifo[0]
+        return q.copy(), qd.copy()
+
+    # ---- command -----------------------------------------------------------------------------
+    def write(self, u: Any, qd_ref: Any = None) -> None:
+        """Set the command, held until the next write.
+
+        * torque mode: ``u`` = joint torques [N m] (the effort at the joint; the motor gets
+          ``u / gear``; torque noise added; clamped to the effort limits by the actuator);
+          ``qd_ref`` must be None.
+        * position mode: ``u`` = q_ref [rad]; ``qd_ref`` [rad/s] (default 0) feeds the damping term.
+        * velocity mode: the velocity reference [rad/s] is ``qd_ref`` if given, else ``u``.
+        """
+        mode = self.command_mode
+        if mode == "torque":
+            if qd_ref is not None:
+                raise ValueError("qd_ref applies to the position and velocity servos, not to torque mode")
+            tau = self._vec(u, "u")
+            if self.imperfections.torque_noise:
+                tau = tau + self.imperfections.torque_noise * self._rng_torque.standard_normal(self.n_joints)
+            self.data.ctrl[:] = tau / self.imperfections.gear
+            return
+        if mode == "position":
+            self._q_ref = self._vec(u, "q_ref").copy()
+            self._qd_ref = np.zeros(self.n_joints) if qd_ref is None else self._vec(qd_ref, "qd_ref").copy()
+        else:
+            self._qd_ref = self._vec(u if qd_ref is None else qd_ref, "qd_ref").copy()
+
+    def advance(self, dt: float) -> None:
+        """Step MuJoCo by the control period ``dt`` [s] (jittered; see the module docstring), the
+        command held, then take the encoders' sample."""
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
+        real = float(dt)
+        if self.imperfections.jitter:
+            real = min(max(real + self.imperfections.jitter * self._rng_jitter.standard_normal(), 0.0), 2.0 * real)
+        d = self.data
+        if self.command_mode == "position":
+            self._integral += (self._q_ref - d.qpos) * real
+            d.ctrl[:] = self._q_ref + (self._kv * self._qd_ref + self._ki * self._integral) / self._kp
+        elif self.command_mode == "velocity":
+            self._x_ref += self._qd_ref * real
+            d.ctrl[:] = self._qd_ref + self._ki * (self._x_ref - d.qpos) / self._kv
+        self._t_goal += real
+        span = self._t_goal - d.time
+        n = int(span / self.timestep + 1e-9)
+        if n > 0:
+            self._mj.mj_step(self.model, d, n)
+        rest = self._t_goal - d.time
+        if rest > 1e-9 * self.timestep:  # the period is not a whole number of steps: one short step
+            self.model.opt.timestep = rest
+            self._mj.mj_step(self.model, d)
+            self.model.opt.timestep = self.timestep
+        self._sample()
+
+    def __repr__(self) -> str:
+        return (f"MujocoPlant({self.head.right.name if isinstance(self.head, StereoHead) else self.head.name!r}, "
+                f"{self.command_mode}, {self.imperfections.describe()}, timestep={self.timestep:g} s)")
