@@ -78,7 +78,7 @@ ALIASES: Dict[str, str] = {
     "noise": "q_noise",
 }
 
-_TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+_TIME_UNITS = {"s": 1.0, "ms": 1e3, "us": 1e6}  # divisors (exact for 5 ms, 200 us)
 
 
 def _range_text(name: str) -> str:
@@ -190,6 +190,6 @@ def _parse_value(name: str, raw: str) -> object:
         except ValueError:
             raise ValueError(f"imperfection {name!r} must be an integer in {_range_text(name)}, got {raw!r}") from None
     try:
-        return float(number) * scale
+        return float(number) / scale
     except ValueError:
         raise ValueError(f"imperfection {name!r} must be a number in {_range_text(name)}, got {raw!r}") from None
