@@ -145,6 +145,8 @@ class MujocoPlant:
         self.mjcf: str = to_mjcf(head, actuator, imp, gains=gains, timestep=ts, integrator=integrator, seed=int(seed))
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         self.data = mujoco.MjData(self.model)
+        # views into MjData's buffers (fixed for its lifetime): cheaper than the attribute each tick
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         self.timestep: float = float(self.model.opt.timestep)
         self._lower = self.model.jnt_range[:, 0].copy()
         self._upper = self.model.jnt_range[:, 1].copy()
@@ -186,8 +188,10 @@ class MujocoPlant:
         return float(self.data.time)
 
     def _vec(self, x: Any, name: str) -> np.ndarray:
-        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (self.n_joints,) and np.isfinite(x).all():
-            return x  # the loop's hot path
+        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (self.n_joints,):
+            s = float(np.dot(x, x))  # NaN/inf propagate; a cheap test for the loop's hot path
+            if s < math.inf:
+                return x
         try:
             a = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError):
@@ -231,8 +235,8 @@ class MujocoPlant:
     # ---- measurement -------------------------------------------------------------------------
     def _sample(self) -> None:
         imp = self.imperfections
-        q = self.data.qpos.copy()
-        qd = self.data.qvel.copy()
+        q = self._qpos.copy()
+        qd = self._qvel.copy()
         if imp.encoder_counts:
             step = imp.quantum
             q = np.round(q / step) * step
@@ -275,7 +279,8 @@ class MujocoPlant:
             tau = self._vec(u, "u")
             if self.imperfections.torque_noise:
                 tau = tau + self.imperfections.torque_noise * self._rng_torque.standard_normal(self.n_joints)
-            self.data.ctrl[:] = tau / self.imperfections.gear
+            gear = self.imperfections.gear
+            self._ctrl[:] = tau if gear == 1.0 else tau / gear
             return
         if mode == "position":
             self._q_ref = self._vec(u, "q_ref").copy()
@@ -293,11 +298,11 @@ class MujocoPlant:
             real = min(max(real + self.imperfections.jitter * self._rng_jitter.standard_normal(), 0.0), 2.0 * real)
         d = self.data
         if self.command_mode == "position":
-            self._integral += (self._q_ref - d.qpos) * real
-            d.ctrl[:] = self._q_ref + (self._kv * self._qd_ref + self._ki * self._integral) / self._kp
+            self._integral += (self._q_ref - self._qpos) * real
+            self._ctrl[:] = self._q_ref + (self._kv * self._qd_ref + self._ki * self._integral) / self._kp
         elif self.command_mode == "velocity":
             self._x_ref += self._qd_ref * real
-            d.ctrl[:] = self._qd_ref + self._ki * (self._x_ref - d.qpos) / self._kv
+            self._ctrl[:] = self._qd_ref + self._ki * (self._x_ref - self._qpos) / self._kv
         self._t_goal += real
         span = self._t_goal - d.time
         n = int(span / self.timestep + 1e-9)

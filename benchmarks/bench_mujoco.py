@@ -1,0 +1,235 @@
+"""Benchmark of the MuJoCo plant (gazectl.sim.mujoco_plant): its cost per control period and the
+convergence of the generated MJCF's time step.
+
+1. Cost. A 1 kHz loop driven from Python: each tick ``read()``, ``write(u)``, ``advance(1 ms)``
+   on the iCub head (one eye), for each actuator, ideal and with imperfections
+   (mass=1.3, friction=0.02, delay=5ms, encoder=4096, jitter=50us), at MuJoCo steps of 1 ms (the
+   default) and 0.5 ms. Reported per tick [us] (p50, p99, max over the ticks of every repeat) and
+   as the real-time factor (simulated s / wall s; median and worst repeat). Baselines in the
+   same run: MuJoCo's own ``mj_step`` with no Python around it (what the plant adds), and the
+   Pinocchio plant of ``gazectl._sim`` (C++, RK4, 2 substeps per tick, the closed-loop
+   simulator's default) called once per tick from Python the same way.
+2. Convergence. Under seeded smooth held torques (the inverse dynamics of slow sinusoids about
+   mid-range, one per tick), 0.3 s of open-loop motion from MuJoCo at each integrator and time
+   step against Pinocchio's plant (``gazectl._sim``) at a 64-substep RK4 (1/64 ms): the largest
+   joint-angle difference [rad].
+
+    python benchmarks/bench_mujoco.py [--repeats 5] [--ticks 2000] [--out bench_mujoco.json]
+
+Nothing here asserts; the target is a real-time factor >= 50 at 1 kHz on one core. The machine's
+load average is saved beside the numbers: shared machines are noisy, compare ratios in one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Tuple
+
+import numpy as np
+
+import gazectl
+from gazectl import _sim
+from gazectl.sim.imperfections import Imperfections
+from gazectl.sim.mujoco_plant import MujocoPlant
+
+IMPERFECT = "mass=1.3,friction=0.02,delay=5ms,encoder=4096,jitter=50us"
+DT = 1e-3
+
+
+def _pct(x: List[float]) -> Dict[str, float]:
+    a = np.asarray(x, dtype=float)
+    return {"p50": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max()), "samples": int(a.size)}
+
+
+def _commands(head: gazectl.HeadModel, plant: MujocoPlant, ticks: int) -> np.ndarray:
+    """Per-tick commands that keep the head moving inside its range: slow sinusoids about mid-range
+    as q_ref (position), their rate (velocity), or the gravity hold plus a small sinusoid (torque)."""
+    t = np.arange(ticks)[:, None] * DT
+    mid, span = 0.5 * (head.lower + head.upper), 0.2 * (head.upper - head.lower)
+    q = mid + span * np.sin(2 * np.pi * 0.5 * t + np.arange(5))
+    if plant.command_mode == "position":
+        return q
+    if plant.command_mode == "velocity":
+        return span * 2 * np.pi * 0.5 * np.cos(2 * np.pi * 0.5 * t + np.arange(5))
+    import mujoco
+
+    plant.reset(mid)
+    mujoco.mj_forward(plant.model, plant.data)
+    return plant.data.qfrc_bias + 0.02 * head.effort_limit * np.sin(2 * np.pi * 0.5 * t + np.arange(5))
+
+
+def time_plant(head, actuator: str, imperfect: bool, timestep: float, repeats: int, ticks: int) -> Dict[str, Any]:
+    imp = Imperfections.parse(IMPERFECT) if imperfect else None
+    plant = MujocoPlant(head, actuator, imp, timestep=timestep)
+    U = _commands(head, plant, ticks)
+    mid = 0.5 * (head.lower + head.upper)
+    per_tick: List[float] = []
+    rtf: List[float] = []
+    for _ in range(repeats + 1):  # the first is a warm-up
+        plant.reset(mid)
+        stamps = np.empty(ticks + 1)
+        stamps[0] = time.perf_counter()
+        for k in range(ticks):
+            plant.read()
+            plant.write(U[k])
+            plant.advance(DT)
+            stamps[k + 1] = time.perf_counter()
+        if _ == 0:
+            continue
+        per_tick += list(np.diff(stamps) * 1e6)
+        rtf.append(ticks * DT / (stamps[-1] - stamps[0]))
+    return {"actuator": actuator, "imperfections": IMPERFECT if imperfect else "ideal", "timestep_s": timestep,
+            "per_tick_us": _pct(per_tick), "real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))}}
+
+
+def time_mj_step(head, timestep: float, repeats: int, ticks: int) -> Dict[str, Any]:
+    import mujoco
+
+    plant = MujocoPlant(head, "torque", timestep=timestep)
+    n = int(round(DT / timestep))
+    rtf = []
+    for _ in range(repeats):
+        plant.reset(0.5 * (head.lower + head.upper))
+        t0 = time.perf_counter()
+        mujoco.mj_step(plant.model, plant.data, n * ticks)
+        rtf.append(ticks * DT / (time.perf_counter() - t0))
+    return {"timestep_s": timestep, "per_tick_us_median": 1e6 * DT / float(np.median(rtf)),
+            "real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))}}
+
+
+def time_pinocchio_plant(head, repeats: int, ticks: int, substeps: int = 2) -> Dict[str, Any]:
+    """gazectl._sim's C++ Pinocchio plant, one call per tick from Python (constant torque = 0)."""
+    q = 0.5 * (head.lower + head.upper)
+    qd = np.zeros(5)
+    tau = np.zeros(5)
+    per_tick: List[float] = []
+    rtf: List[float] = []
+    for _ in range(repeats + 1):
+        stamps = np.empty(ticks + 1)
+        stamps[0] = time.perf_counter()
+        for k in range(ticks):
+            Q, QD = _sim.rollout(head._core, q, qd, tau, 1.0 / DT, substeps, 2, True, True)
+            stamps[k + 1] = time.perf_counter()
+        if _ == 0:
+            continue
+        per_tick += list(np.diff(stamps) * 1e6)
+        rtf.append(ticks * DT / (stamps[-1] - stamps[0]))
+    return {"substeps": substeps, "per_tick_us": _pct(per_tick),
+            "real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))}}
+
+
+def _held_torques(head, seed: int, ticks: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q0, qd0, torques (ticks, 5)): the inverse dynamics of seeded slow sinusoids about
+    mid-range, one torque per tick (held), so the open-loop motion stays inside the limits."""
+    from gazectl.dynamics import Dynamics
+
+    dyn = Dynamics(head)
+    rng = np.random.default_rng(seed)
+    amp = rng.uniform(0.05, 0.15, 5) * (head.upper - head.lower)
+    w = rng.uniform(3.0, 9.0, 5)
+    phase = rng.uniform(0.0, 2 * np.pi, 5)
+    mid = 0.5 * (head.lower + head.upper)
+    t = np.arange(ticks) * DT
+    tau = np.array([dyn.inverse_dynamics(mid + amp * np.sin(w * s + phase), amp * w * np.cos(w * s + phase),
+                                         -amp * w * w * np.sin(w * s + phase)) for s in t])
+    return mid + amp * np.sin(phase), amp * w * np.cos(phase), tau
+
+
+def convergence(head, seeds=(0, 1, 2), duration: float = 0.3) -> Tuple[List[Dict[str, Any]], List[bool], float]:
+    """Max joint difference of MuJoCo (each integrator and step) from Pinocchio's plant at a
+    64-substep RK4, under the same held torques; plus whether the references stayed inside the
+    limits and how far they moved [rad]."""
+    ticks = int(round(duration / DT))
+    cases = []
+    for seed in seeds:
+        q0, qd0, tau = _held_torques(head, seed, ticks)
+        Q = np.empty((ticks, 5))
+        q, qd = q0, qd0
+        for k in range(ticks):
+            Qk, QDk = _sim.rollout(head._core, q, qd, tau[k], 1.0 / DT, 64, 2, True, False)
+            q, qd = Qk[1], QDk[1]
+            Q[k] = q
+        cases.append((q0, qd0, tau, Q))
+    rows = []
+    for integrator in ("RK4", "Euler", "implicitfast"):
+        for timestep in (1e-3, 5e-4, 2.5e-4, 1e-4):
+            err = 0.0
+            for q0, qd0, tau, Q in cases:
+                plant = MujocoPlant(head, timestep=timestep, integrator=integrator)
+                plant.reset(q0, qd0)
+                got = np.empty_like(Q)
+                for k in range(ticks):
+                    plant.write(tau[k])
+                    plant.advance(DT)
+                    got[k] = plant.truth()[0]
+                err = max(err, float(np.abs(got - Q).max()))
+            rows.append({"integrator": integrator, "timestep_s": timestep, "max_joint_error_rad": err})
+    inside = [bool(np.all((c[3] > head.lower) & (c[3] < head.upper))) for c in cases]
+    return rows, inside, float(max(np.abs(c[3] - c[0]).max() for c in cases))
+
+
+def run(repeats: int, ticks: int) -> Dict[str, Any]:
+    import mujoco
+
+    head = gazectl.icub()
+    out: Dict[str, Any] = {
+        "model": head.name,
+        "control_period_s": DT,
+        "machine": {"python": sys.version.split()[0], "platform": platform.platform(), "mujoco": mujoco.__version__,
+                    "cores": os.cpu_count(), "load_average_before": list(os.getloadavg())},
+        "date": _dt.datetime.now().isoformat(timespec="seconds"),
+        "plant": [],
+    }
+    for timestep in (1e-3, 5e-4):
+        for actuator in ("torque", "position", "velocity"):
+            for imperfect in (False, True):
+                out["plant"].append(time_plant(head, actuator, imperfect, timestep, repeats, ticks))
+    out["mj_step_alone"] = [time_mj_step(head, ts, repeats, ticks) for ts in (1e-3, 5e-4)]
+    out["pinocchio_plant"] = time_pinocchio_plant(head, repeats, ticks)
+    base = out["pinocchio_plant"]["real_time_factor"]["median"]
+    for row in out["plant"]:
+        row["rtf_ratio_to_pinocchio_plant"] = row["real_time_factor"]["median"] / base
+    rows, inside, moved = convergence(head)
+    out["convergence"] = {"reference": "gazectl._sim Pinocchio plant, RK4, 64 substeps per 1 ms", "duration_s": 0.3,
+                          "reference_inside_limits": inside, "largest_motion_rad": moved, "rows": rows}
+    out["machine"]["load_average_after"] = list(os.getloadavg())
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--ticks", type=int, default=2000)
+    ap.add_argument("--out", help="write the results as JSON")
+    args = ap.parse_args()
+    res = run(args.repeats, args.ticks)
+    print(f"{'timestep':>9} {'actuator':>9} {'imperfections':>14} {'p50 us':>8} {'p99 us':>8} {'RTF':>7} {'x pin':>6}")
+    for r in res["plant"]:
+        print(f"{r['timestep_s'] * 1e3:7.2f}ms {r['actuator']:>9} {('imperfect' if r['imperfections'] != 'ideal' else 'ideal'):>14} "
+              f"{r['per_tick_us']['p50']:8.1f} {r['per_tick_us']['p99']:8.1f} {r['real_time_factor']['median']:7.1f} "
+              f"{r['rtf_ratio_to_pinocchio_plant']:6.2f}")
+    for r in res["mj_step_alone"]:
+        print(f"mj_step alone at {r['timestep_s'] * 1e3:.2f} ms: {r['per_tick_us_median']:.1f} us per tick, "
+              f"RTF {r['real_time_factor']['median']:.1f}")
+    p = res["pinocchio_plant"]
+    print(f"Pinocchio plant (_sim.rollout per tick, {p['substeps']} RK4 substeps): {p['per_tick_us']['p50']:.1f} us, "
+          f"RTF {p['real_time_factor']['median']:.1f}")
+    print("convergence (max joint error [rad] against a 64-substep Pinocchio RK4):")
+    for r in res["convergence"]["rows"]:
+        print(f"  {r['integrator']:>12} {r['timestep_s'] * 1e3:6.2f} ms  {r['max_joint_error_rad']:.2e}")
+    print(f"load average before/after: {res['machine']['load_average_before']} / {res['machine']['load_average_after']}")
+    if args.out:
+        Path(args.out).write_text(json.dumps(res, indent=2))
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
