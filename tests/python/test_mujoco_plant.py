@@ -354,3 +354,18 @@ def test_plant_refuses_a_step_too_long_for_its_damping(head):
     # the implicit integrator takes it, and so does a short enough step
     MujocoPlant(head, imperfections=Imperfections(damping=0.05), integrator="implicitfast")
     MujocoPlant(head, imperfections=Imperfections(damping=0.05), timestep=2e-5)
+
+
+def test_readme_mujoco_example_runs(tmp_path):
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    section = text[text.index("## MuJoCo as a plant"):]
+    block = re.search(r"```python\n(.*?)```", section, flags=re.S).group(1)
+    r = subprocess.run([sys.executable, "-c", block], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    err = np.array(r.stdout.split("[")[1].split("]")[0].split(), dtype=float)
+    assert np.all(np.abs(err) < 0.05), r.stdout  # [deg]: the servos hold the reference despite the imperfections
