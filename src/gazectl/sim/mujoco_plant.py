@@ -47,7 +47,7 @@ from ..model import HeadModel
 from ..stereo import StereoHead
 from .imperfections import Imperfections
 
-__all__ = ["MujocoPlant", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
+__all__ = ["MujocoPlant", "Imperfections", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
 
 #: Default closed-loop bandwidths of the servos [rad/s]: the neck's and the eyes' joints.
 NECK_BANDWIDTH: float = 30.0
