@@ -369,3 +369,24 @@ def test_readme_mujoco_example_runs(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     err = np.array(r.stdout.split("[")[1].split("]")[0].split(), dtype=float)
     assert np.all(np.abs(err) < 0.05), r.stdout  # [deg]: the servos hold the reference despite the imperfections
+
+
+def test_position_servo_integral_does_not_wind_up_at_a_stop(head):
+    """A reference beyond the joint's stop for 2 s, then back inside: the integral term is clamped
+    (it alone asks for at most the effort limit), so the servo returns without a long overshoot."""
+    p = MujocoPlant(head, "position")
+    beyond = np.array([0.0, 0.0, head.upper[2] + 0.5, 0.0, 0.0])
+    for _ in range(2000):
+        p.write(beyond)
+        p.advance(DT)
+    back = np.array([0.0, 0.0, 0.3, 0.0, 0.0])
+    settled_at = None
+    for k in range(1500):
+        p.write(back)
+        p.advance(DT)
+        if abs(p.truth()[0][2] - back[2]) > 1e-3:
+            settled_at = None
+        elif settled_at is None:
+            settled_at = k * DT
+    # a wound-up integral (~180 N m of it on the yaw) would hold the yaw on its stop for ~1.5 s
+    assert settled_at is not None and settled_at < 0.5, settled_at

@@ -29,7 +29,8 @@ gains from :func:`default_servo_gains` unless given:
 * velocity: ``tau = kv (qd_ref - qd) + ki * integral(qd_ref - qd)``.
 
 The proportional and damping terms act inside MuJoCo's step (an affine actuator); the integral
-is updated once per ``advance``, at the control rate, like a servo board's loop.
+is updated once per ``advance``, at the control rate, like a servo board's loop, and clamped so
+that it alone never asks for more than the effort limit (anti-windup).
 
 Needs the ``mujoco`` extra: ``pip install gazectl[mujoco]``.
 """
@@ -159,6 +160,9 @@ class MujocoPlant:
                 raise ValueError("position servos need kp > 0 on every joint")
             if actuator == "velocity" and np.any(self._kv <= 0):
                 raise ValueError("velocity servos need kv > 0 on every joint")
+            # anti-windup: the integral term alone never asks for more than the effort limit
+            with np.errstate(divide="ignore"):
+                self._i_max = np.where(self._ki > 0, self.effort_limit / self._ki, np.inf)
         self._fifo: Deque[Tuple[float, np.ndarray, np.ndarray]] = deque()
         self.reset(np.clip(0.0, self._lower, self._upper))
         self._check_step(integrator)
@@ -171,20 +175,19 @@ class MujocoPlant:
         if integrator in ("implicit", "implicitfast"):
             return  # MuJoCo integrates the damping and kv implicitly
         J = np.diag(full_mass_matrix(self.model, self.data))
-        c = self.imperfections.damping + (self._kv if self.command_mode != "torque" else 0.0)
+        c = np.broadcast_to(self.imperfections.damping + (self._kv if self.command_mode != "torque" else 0.0), J.shape)
         ratio = self.timestep * c / J
-        worst = int(np.argmax(ratio))
-        if ratio[worst] >= 2.0:
+        i = int(np.argmax(ratio))
+        if ratio[i] >= 2.0:
             raise ValueError(
-                f"timestep {self.timestep:g} s is too long for joint {self.joint_names[worst]}: damping + kv = "
-                f"{float(np.broadcast_to(c, J.shape)[worst]):.3g} N m s/rad on an inertia of {J[worst]:.3g} kg m^2 needs "
-                f"timestep < {2.0 * J[worst] / float(np.broadcast_to(c, J.shape)[worst]):.3g} s with {integrator} "
-                "(or integrator='implicitfast')")
+                f"timestep {self.timestep:g} s is too long for joint {self.joint_names[i]}: damping + kv = {c[i]:.3g} "
+                f"N m s/rad on an inertia of {J[i]:.3g} kg m^2 needs timestep < {2.0 * J[i] / c[i]:.3g} s with "
+                f"{integrator} (or integrator='implicitfast')")
 
     # ---- state -------------------------------------------------------------------------------
     @property
     def time(self) -> float:
-        """The plant's clock [s] (MuJoCo's; a multiple of the time step)."""
+        """The plant's clock [s]: the sum of the real (jittered) control periods so far."""
         return float(self.data.time)
 
     def _vec(self, x: Any, name: str) -> np.ndarray:
@@ -299,9 +302,11 @@ class MujocoPlant:
         d = self.data
         if self.command_mode == "position":
             self._integral += (self._q_ref - self._qpos) * real
+            np.clip(self._integral, -self._i_max, self._i_max, out=self._integral)
             self._ctrl[:] = self._q_ref + (self._kv * self._qd_ref + self._ki * self._integral) / self._kp
         elif self.command_mode == "velocity":
             self._x_ref += self._qd_ref * real
+            np.clip(self._x_ref, self._qpos - self._i_max, self._qpos + self._i_max, out=self._x_ref)
             self._ctrl[:] = self._qd_ref + self._ki * (self._x_ref - self._qpos) / self._kv
         self._t_goal += real
         span = self._t_goal - d.time
