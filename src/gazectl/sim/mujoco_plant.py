@@ -70,10 +70,10 @@ def full_mass_matrix(model: Any, data: Any) -> np.ndarray:
     (after ``mj_forward`` or a step), armature included."""
     mujoco = _import_mujoco()
     M = np.zeros((model.nv, model.nv))
-    if hasattr(data, "qM"):  # MuJoCo 3.x: mj_fullM(m, dst, qM)
-        mujoco.mj_fullM(model, M, data.qM)
-    else:  # MuJoCo >= 4: mj_fullM(m, d, dst)
+    try:  # MuJoCo >= 4: mj_fullM(m, d, dst)
         mujoco.mj_fullM(model, data, M)
+    except TypeError:  # MuJoCo 3.x: mj_fullM(m, dst, qM)
+        mujoco.mj_fullM(model, M, data.qM)
     return M
 
 
