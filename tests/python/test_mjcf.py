@@ -245,60 +245,21 @@ def test_cli_export_mjcf_errors(tmp_path, capsys, argv, needle):
     assert not (tmp_path / "x.xml").exists()
 
 
-class _PinocchioPlant:
-    """gazectl._sim's Pinocchio plant (RK4, inelastic joint stops) behind read/write/advance."""
-
-    def __init__(self, head: gazectl.HeadModel, substeps: int) -> None:
-        from gazectl import _sim
-
-        self._rollout, self._head, self._substeps = _sim.rollout, head, substeps
-        self._tau = np.zeros(5)
-
-    def reset(self, q0, qd0=None) -> None:
-        self._q = np.array(q0, dtype=float)
-        self._qd = np.zeros(5) if qd0 is None else np.array(qd0, dtype=float)
-
-    def read(self):
-        return self._q.copy(), self._qd.copy()
-
-    truth = read
-
-    def write(self, u) -> None:
-        self._tau = np.array(u, dtype=float)
-
-    def advance(self, dt: float) -> None:
-        Q, QD = self._rollout(self._head._core, self._q, self._qd, self._tau, 1.0 / dt, self._substeps, 2, True, True)
-        self._q, self._qd = Q[1].copy(), QD[1].copy()
-
-
 def test_paper_step_in_closed_loop_matches_the_pinocchio_plant():
-    """The paper step, paper profile, at 1 kHz: the same controller on the MuJoCo plant (ideal)
-    and on the Pinocchio plant (8 RK4 substeps): joint trajectories within 1e-4 rad."""
-    from gazectl.dynamics import Dynamics
+    """The paper step, paper profile, at 1 kHz, through the one loop (gazectl.sim.simulate): the
+    same controller on the MuJoCo plant (ideal) and on the Pinocchio plant (8 RK4 substeps):
+    joint trajectories within 1e-4 rad."""
+    from gazectl.control import ControllerConfig
     from gazectl.scenarios import get_scenario
-    from gazectl.simulate import ControllerConfig
+    from gazectl.sim import RigidPlant, SimConfig, simulate
 
     head = gazectl.icub()
-    dyn = Dynamics(head)
     sc = get_scenario("paper-step", head)
-    rate = 1000.0
-
-    def run(plant):
-        ctl = gazectl.GazeController(gazectl.icub_stereo(), rate=rate, law=ControllerConfig.paper())
-        plant.reset(sc.q0, sc.qd0)
-        ts = sc.times(rate)[:-1]
-        targets = sc.target(ts)
-        out = np.empty((len(ts), 5))
-        for k in range(len(ts)):
-            if k == 0 or np.any(targets[k] != targets[k - 1]):
-                ctl.look_at_point(targets[k])
-            q, qd = plant.read()
-            plant.write(ctl.update_torques("right", q, qd, dyn.mass_matrix(q), dyn.bias(q, qd))["tau"])
-            plant.advance(1.0 / rate)
-            out[k] = plant.truth()[0]
-        return out
-
-    mj = run(MujocoPlant(head))
-    ref = run(_PinocchioPlant(head, 8))
-    assert np.abs(ref - sc.q0).max() > 0.3  # the step moves the head
-    assert np.abs(mj - ref).max() <= 1e-4, np.abs(mj - ref).max(axis=0)
+    cfg = SimConfig(duration=sc.duration, q0=sc.q0.copy(), qd0=sc.qd0.copy(), substeps=8)
+    mj = simulate(head, sc.target, ControllerConfig.paper(), cfg, plant=MujocoPlant(head))
+    ref = simulate(head, sc.target, ControllerConfig.paper(), cfg, plant=RigidPlant())
+    assert mj.plant["kind"] == "MujocoPlant" and ref.plant["kind"] == "pinocchio"
+    assert np.abs(ref.q - sc.q0).max() > 0.3  # the step moves the head
+    assert np.abs(mj.q - ref.q).max() <= 1e-4, np.abs(mj.q - ref.q).max(axis=0)
+    # Exact sensing on the ideal plant: the controller's measurement is the truth.
+    np.testing.assert_array_equal(mj.q_meas, mj.q_motor)

@@ -43,65 +43,15 @@ from typing import Any, Deque, Optional, Tuple, Union
 
 import numpy as np
 
-from ..mjcf import ACTUATORS, DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, ServoGains, physical_joint_names, to_mjcf
+from ..mjcf import (ACTUATORS, DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, EYE_BANDWIDTH, NECK_BANDWIDTH, ServoGains,
+                    _import_mujoco, default_servo_gains, full_mass_matrix, physical_joint_names, to_mjcf)
 from ..model import HeadModel
 from ..stereo import StereoHead
 from .imperfections import Imperfections
 
 __all__ = ["MujocoPlant", "Imperfections", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
 
-#: Default closed-loop bandwidths of the servos [rad/s]: the neck's and the eyes' joints.
-NECK_BANDWIDTH: float = 30.0
-EYE_BANDWIDTH: float = 100.0
-
 Head = Union[HeadModel, StereoHead]
-
-
-def _import_mujoco() -> Any:
-    try:
-        import mujoco
-    except ImportError as e:  # pragma: no cover - depends on the environment
-        raise ImportError("the MuJoCo plant needs MuJoCo; install the extra with `pip install gazectl[mujoco]`") from e
-    return mujoco
-
-
-def full_mass_matrix(model: Any, data: Any) -> np.ndarray:
-    """The dense joint-space mass matrix M(q) [kg m^2] of a MuJoCo model at ``data``'s state
-    (after ``mj_forward`` or a step), armature included."""
-    mujoco = _import_mujoco()
-    M = np.zeros((model.nv, model.nv))
-    try:  # MuJoCo >= 4: mj_fullM(m, d, dst)
-        mujoco.mj_fullM(model, data, M)
-    except TypeError:  # MuJoCo 3.x: mj_fullM(m, dst, qM)
-        mujoco.mj_fullM(model, M, data.qM)
-    return M
-
-
-def default_servo_gains(head: Head, actuator: str, imperfections: Optional[Imperfections] = None,
-                        neck_bandwidth: float = NECK_BANDWIDTH, eye_bandwidth: float = EYE_BANDWIDTH) -> ServoGains:
-    """Servo gains that place each joint's closed loop, taken alone with the inertia J = M_ii at
-    the zero pose (clipped into the limits; armature included), at a repeated real pole -w:
-
-    * position (PID): ``J s^3 + kv s^2 + kp s + ki = J (s + w)^3``: kp = 3 J w^2, kv = 3 J w, ki = J w^3;
-    * velocity (PI): ``J s^2 + kv s + ki = J (s + w)^2``: kv = 2 J w, ki = J w^2 (kp = 0).
-
-    w is ``neck_bandwidth`` for the neck's joints, ``eye_bandwidth`` for the eyes' [rad/s].
-    """
-    if actuator not in ("position", "velocity"):
-        raise ValueError(f"servo gains exist for the position and velocity actuators, got {actuator!r}")
-    for name, w in (("neck_bandwidth", neck_bandwidth), ("eye_bandwidth", eye_bandwidth)):
-        if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
-            raise ValueError(f"{name} must be a positive number [rad/s], got {w!r}")
-    mujoco = _import_mujoco()
-    m = mujoco.MjModel.from_xml_string(to_mjcf(head, "torque", imperfections))
-    d = mujoco.MjData(m)
-    d.qpos[:] = np.clip(0.0, m.jnt_range[:, 0], m.jnt_range[:, 1])
-    mujoco.mj_forward(m, d)
-    J = np.diag(full_mass_matrix(m, d))
-    w = np.where(np.arange(m.nv) < 3, float(neck_bandwidth), float(eye_bandwidth))
-    if actuator == "position":
-        return ServoGains(tuple(3 * J * w**2), tuple(3 * J * w), tuple(J * w**3))
-    return ServoGains(tuple(np.zeros(m.nv)), tuple(2 * J * w), tuple(J * w**2))
 
 
 class MujocoPlant:
