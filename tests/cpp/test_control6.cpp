@@ -1,17 +1,13 @@
 // The sliding-mode law for N joints (control.hpp's smc_law_n<N>, ReferenceDifferentiatorN<N>) at
 // N = 6 (the stereo head): eq. 32 evaluated directly, the neck/eye gain split (joints 0-2 / 3-5),
 // saturation and its mask, non-finite input; smc_law_n<5> bit-identical to the 5-joint smc_law;
-// the 6-joint differentiator; GazeController::update_stereo_torques against the law by hand.
-#include <atomic>
-#include <cstdlib>
-#include <new>
+// the 6-joint differentiator; the controller's update_torques against the law by hand on
+// T^T M T, T^T b, clamped per motor.
 #include <random>
 
 #include "check.hpp"
+#include "controller_rig.hpp"
 #include "gazectl/control.hpp"
-#include "gazectl/controller.hpp"
-
-#include "alloc_counter.hpp"
 
 using namespace gazectl;
 using V6 = Eigen::Matrix<double, 6, 1>;
@@ -29,6 +25,82 @@ static V6 rv(std::mt19937& rng, double s) {
   V6 v;
   for (int i = 0; i < 6; ++i) v[i] = u(rng);
   return v;
+}
+
+// iCub's stereo head with the left eye's pan motor weaker than the right's (each motor's own limit).
+static StereoHead uneven_pans() {
+  StereoHead s = icub_stereo();
+  s.left.joints[kEyePan].effort_limit = 0.3;
+  s.finalize();
+  return s;
+}
+
+// Torque limits per MOTOR. Old code: the stereo law clamped the version and vergence generalised
+// forces at the smaller pan limit L, so a pan motor got 0.5 tau_version -+ tau_vergence, up to
+// 1.5 L. Here, with huge M or gains: every |tau_i| <= motor i's effort limit (read from the head
+// model), the saturated mask is exactly the motors whose unclamped torque exceeds it, and each
+// torque equals T^-T of the law computed by hand with smc_law_n on T^T M T, T^T b (T built by hand),
+// clamped at its motor's limit; without torque limits, the unclamped one.
+template <class R>
+static void test_torque_limits_per_motor(const typename R::Head& h, double scale) {
+  using rig::MotorMat;
+  using rig::MotorVec;
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const MotorVec<R> effort = rig::effort_limits<R>(h);
+  long saturated = 0, n_free = 0, pan_saturated = 0;
+  double worst = 0.0;
+  for (long k = 0; k < check::scaled(3000, scale); ++k) {
+    ControllerConfig cfg;
+    cfg.feedforward = k % 2;
+    cfg.torque_limits = k % 5 != 0;
+    cfg.law.switching = static_cast<SwitchFunction>(k % 3);
+    const double gain = (k / 2) % 2 ? 1.0 : 1e3;  // huge gains, or huge M below
+    cfg.law.neck.k *= gain;
+    cfg.law.eye.k *= gain;
+    typename R::Controller c(h, cfg);
+    c.look_at_point(testing_util::random_target(rng, R::model(h, 0), 0.3, 2.0, deg2rad(60), deg2rad(40)));
+    const MotorMat<R> M = rig::random_spd<R::NM>(rng, gain > 1.0 ? 1e-4 : std::pow(10.0, -4.0 + 5.0 * std::abs(U(rng))));
+    MotorVec<R> bias;
+    for (int i = 0; i < R::NM; ++i) bias[i] = 0.2 * effort[i] * U(rng);
+    const rig::Vec<R> q = rig::random_posture<R>(rng, h, 0.6);
+    rig::Vec<R> qd;
+    for (int i = 0; i < R::N; ++i) qd[i] = 0.5 * U(rng);
+    const auto m = rig::meas<R>(q, qd);
+    c.update(m);  // a history for the feedforward
+    const auto& u = c.update_torques(m, M, bias);
+    const rig::HandTorques<R> ref = rig::hand_torques<R>(cfg.law, m, u, M, bias, effort, cfg.feedforward);
+    CHECK(u.measurement_ok && u.tau.allFinite());
+    for (int i = 0; i < R::NM; ++i) {
+      const double scale_i = 1e-12 * std::max(1.0, std::abs(ref.raw[i]));
+      if (cfg.torque_limits) {
+        CHECK_MSG(std::abs(u.tau[i]) <= effort[i], "%s motor %d: |tau| %.9g above its limit %.9g", R::kName, i, u.tau[i], effort[i]);
+        const bool clamped = (u.saturated >> i) & 1u;
+        if (std::abs(std::abs(ref.raw[i]) - effort[i]) > scale_i)  // not on the boundary itself
+          CHECK_MSG(clamped == bool((ref.mask >> i) & 1u), "%s motor %d: saturated bit %d, by hand %d", R::kName, i, clamped,
+                    int((ref.mask >> i) & 1u));
+        const double e = std::abs(u.tau[i] - ref.clamped[i]);
+        CHECK_MSG(e <= scale_i, "%s motor %d: tau %.17g, by hand %.17g", R::kName, i, u.tau[i], ref.clamped[i]);
+        if (clamped) {
+          ++saturated;
+          if (i >= 4) ++pan_saturated;
+        } else {
+          ++n_free;
+          worst = std::max(worst, e / std::max(1.0, std::abs(ref.raw[i])));
+        }
+      } else {
+        CHECK(u.saturated == 0);
+        CHECK_MSG(std::abs(u.tau[i] - ref.raw[i]) <= scale_i, "%s motor %d: unlimited tau %.17g, by hand %.17g", R::kName, i,
+                  u.tau[i], ref.raw[i]);
+      }
+    }
+    // tau_control is the generalised force of the motor torques: T^T tau.
+    CHECK((u.tau_control - R::T().transpose() * u.tau).cwiseAbs().maxCoeff() <= 1e-12 * std::max(1.0, u.tau.cwiseAbs().maxCoeff()));
+  }
+  CHECK_MSG(saturated > 100 && n_free > 100 && pan_saturated > 50, "%s: %ld saturated, %ld free, %ld pan-saturated", R::kName,
+            saturated, n_free, pan_saturated);
+  std::printf("%s torque limits per motor: %ld clamped (%ld pan), %ld free within %.2e of the law by hand\n", R::kName,
+              saturated, pan_saturated, n_free, worst);
 }
 
 int main(int argc, char** argv) {
@@ -114,36 +186,8 @@ int main(int argc, char** argv) {
     r = d.update(jump, dt, V6::Constant(0.1));
     CHECK(r.restarted == (1u << 4) && r.qd[4] == 0.0 && r.qdd[4] == 0.0);
   }
-  // GazeController::update_stereo_torques = update() + smc_law_n<6> with the head's limits.
-  {
-    const StereoHead s = icub_stereo();
-    GazeController c(s, p);
-    c.look_at_point(Vec3(-0.6, 0.1, 0.4));
-    const V6 q = V6::Zero(), qd = V6::Zero(), b = rv(rng, 0.01);
-    const M6 M = random_spd(rng);
-    const StereoTorqueTick& t = c.update_stereo_torques(q, qd, M, b);
-    const auto ref = smc_law_n<6>(p, q, qd, c.reference(), M, b, c.stereo_effort_limits());
-    CHECK(t.smc.valid && t.smc.tau == ref.tau && t.q_des == c.reference());
-    CHECK(c.stereo_effort_limits()[4] == std::min(s.right.joints[kEyePan].effort_limit, s.left.joints[kEyePan].effort_limit));
-    V6 bad = q;
-    bad[0] = std::numeric_limits<double>::infinity();
-    CHECK(!c.update_stereo_torques(bad, qd, M, b).smc.valid);
-    // The tick is allocation-free, with and without feedforward.
-    ControllerOptions o;
-    o.feedforward = true;
-    GazeController cf(s, p, 1000.0, o);
-    cf.look_at_point(Vec3(-0.6, -0.1, 0.3));
-    c.look_at_point(Vec3(-0.6, -0.1, 0.3));
-    g_allocations = 0;
-    g_counting = true;
-    double sum = 0.0;
-    for (int k = 0; k < 100; ++k) {
-      V6 qk = V6::Constant(1e-3 * k);
-      sum += c.update_stereo_torques(qk, qd, M, b).smc.tau.sum() + cf.update_stereo_torques(qk, qd, M, b).smc.tau.sum();
-    }
-    g_counting = false;
-    CHECK(std::isfinite(sum));
-    CHECK_MSG(g_allocations.load() == 0, "%ld allocations", g_allocations.load());
-  }
+  test_torque_limits_per_motor<rig::StereoRig>(icub_stereo(), scale);
+  test_torque_limits_per_motor<rig::StereoRig>(uneven_pans(), scale);
+  test_torque_limits_per_motor<rig::MonoRig>(icub(), scale);
   return check::finish("test_control6");
 }

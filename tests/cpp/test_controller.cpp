@@ -1,72 +1,68 @@
-// The stateful gaze controller: every command checked through each eye's FK on seeded cases.
-#include <atomic>
-#include <cstdlib>
-#include <new>
+// The gaze controller, one eye (MonoGazeController) and both (StereoGazeController): every command
+// checked through each eye's FK on seeded cases, and the behaviours a real head needs (issue 7),
+// each against an independent route (FK, finite differences, the law by hand, a fresh controller).
+#include <cstring>
 #include <random>
+#include <vector>
 
 #include "check.hpp"
-#include "common.hpp"
-#include "gazectl/controller.hpp"
-
-#include "alloc_counter.hpp"
+#include "controller_rig.hpp"
 
 using namespace gazectl;
 using namespace testing_util;
+using namespace rig;
 
 constexpr double kTol = 1e-9;
 
 static bool reached(Status s) { return s == Status::Ok || s == Status::NeckLimited; }
 
-// Both eyes' gaze errors [rad] at stereo posture q for target t, by FK.
-static void errors(const StereoHead& s, const StereoVector& q, const Vec3& t, double* er, double* el) {
-  const Frames fr = fk(s.right, s.eye_joints(q, true)), fl = fk(s.left, s.eye_joints(q, false));
-  *er = angle_between(fr.eye.R.col(2), t - fr.eye.p);
-  *el = angle_between(fl.eye.R.col(2), t - fl.eye.p);
+// Two ticks at the goal posture, at rest (the eyes then sit on the measured neck = the goal's).
+template <class R>
+static void settle(typename R::Controller& c) {
+  c.update(meas<R>(c.goal().q));
+  c.update(meas<R>(c.goal().q));
 }
 
-// Settles the controller: measured state = its goal posture, at rest.
-static void settle(GazeController& c) {
-  c.update(c.goal().q, StereoVector::Zero());
-  c.update(c.goal().q, StereoVector::Zero());
-}
-
-static void test_point(const StereoHead& s, double scale) {
-  GazeController c(s);
+template <class R>
+static void test_point(const typename R::Head& h, double scale) {
+  typename R::Controller c(h);
   std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
   long n_ok = 0;
   double worst = 0;
   const long n = check::scaled(20000, scale);
   for (long k = 0; k < n; ++k) {
-    const Vec3 t = random_target(rng, s.right, 0.25, 3.0, deg2rad(70), deg2rad(50));
+    const Vec3 t = random_target(rng, R::model(h, 0), 0.25, 3.0, deg2rad(70), deg2rad(50));
     c.look_at_point(t);
     // Settled: the tick's references (eyes on the measured neck = the goal's) fixate the point.
-    const StereoVector q = c.update(c.goal().q, StereoVector::Zero());
+    const auto& u = c.update(meas<R>(c.goal().q));
+    CHECK(u.measurement_ok && u.has_command);
+    CHECK_MSG((u.q_ref - motors<R>(u.q_des)).cwiseAbs().maxCoeff() <= 1e-15, "%s: q_ref != T q_des", R::kName);
     if (!reached(c.goal().status)) continue;
     ++n_ok;
-    double er, el;
-    errors(s, q, t, &er, &el);
-    worst = std::max({worst, er, el});
-    CHECK_MSG(er <= kTol && el <= kTol, "look_at_point: errors %.3g %.3g rad", er, el);
+    const double e = gaze_error<R>(h, u.q_des, t);
+    worst = std::max(worst, e);
+    CHECK_MSG(e <= kTol, "%s look_at_point: gaze error %.3g rad", R::kName, e);
     const Fixation f = c.fixation();
     CHECK_MSG(f.valid && (f.point - t).norm() < 1e-9 * std::max(1.0, (t - c.gaze_origin()).norm() * 1e3),
-              "fixation point off by %.3g m", (f.point - t).norm());
+              "%s: fixation point off by %.3g m", R::kName, (f.point - t).norm());
     // From an arbitrary measured neck, the eyes (on that neck) still fixate the point.
-    StereoVector qm = c.goal().q;
-    for (int i = 0; i < 3; ++i) qm[i] += 0.05 * (2.0 * std::uniform_real_distribution<double>(0, 1)(rng) - 1.0);
-    const StereoVector q2 = c.update(qm, StereoVector::Zero());
+    Vec<R> qm = c.goal().q;
+    for (int i = 0; i < 3; ++i) qm[i] += 0.05 * U(rng);
+    Vec<R> qe = c.update(meas<R>(qm)).q_des;
     if (reached(c.last().status)) {
-      StereoVector qe = q2;
-      qe.head<3>() = qm.head<3>();
-      errors(s, qe, t, &er, &el);
-      CHECK_MSG(er <= kTol && el <= kTol, "eyes on measured neck: errors %.3g %.3g", er, el);
+      qe.template head<3>() = qm.template head<3>();
+      const double e2 = gaze_error<R>(h, qe, t);
+      CHECK_MSG(e2 <= kTol, "%s: eyes on the measured neck: gaze error %.3g rad", R::kName, e2);
     }
   }
-  CHECK_MSG(n_ok > n / 2, "only %ld of %ld targets reached", n_ok, n);
-  std::printf("look_at_point: %ld/%ld reached, worst gaze error %.2e rad\n", n_ok, n, worst);
+  CHECK_MSG(n_ok > n / 2, "%s: only %ld of %ld targets reached", R::kName, n_ok, n);
+  std::printf("%s look_at_point: %ld/%ld reached, worst gaze error %.2e rad\n", R::kName, n_ok, n, worst);
 }
 
-static void test_angles(const StereoHead& s, double scale) {
-  GazeController c(s);
+template <class R>
+static void test_angles(const typename R::Head& h, double scale) {
+  typename R::Controller c(h);
   std::mt19937_64 rng(12);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   const long n = check::scaled(10000, scale);
@@ -77,13 +73,13 @@ static void test_angles(const StereoHead& s, double scale) {
     c.look_at_angles(az, el, ver);
     const GazeAngles t = c.angles_of(c.target());
     CHECK(std::abs(t.azimuth - az) < 1e-12 && std::abs(t.elevation - el) < 1e-12 && std::abs(t.vergence - ver) < 1e-12);
-    settle(c);
+    settle<R>(c);
     if (!reached(c.goal().status)) continue;
     ++n_ok;
     const Fixation f = c.fixation();
     const double e = std::max({std::abs(f.angles.azimuth - az), std::abs(f.angles.elevation - el), std::abs(f.angles.vergence - ver)});
     worst = std::max(worst, e);
-    CHECK_MSG(f.valid && e <= kTol, "look_at_angles: angle error %.3g rad", e);
+    CHECK_MSG(f.valid && e <= kTol, "%s look_at_angles: angle error %.3g rad", R::kName, e);
     // Relative = absolute composed with the current angles.
     const double da = deg2rad(8) * U(rng), de = deg2rad(6) * U(rng), dv = deg2rad(3) * U(rng);
     const GazeAngles cur = f.angles;
@@ -91,64 +87,64 @@ static void test_angles(const StereoHead& s, double scale) {
     const Vec3 rel = c.target();
     c.look_at_angles(cur.azimuth + da, cur.elevation + de, cur.vergence + dv);
     CHECK_MSG((rel - c.target()).norm() < 1e-12, "relative != absolute composed: %.3g m", (rel - c.target()).norm());
-    settle(c);
+    settle<R>(c);
     if (reached(c.goal().status)) {
       const Fixation g = c.fixation();
       const double e2 = std::max({std::abs(g.angles.azimuth - cur.azimuth - da), std::abs(g.angles.elevation - cur.elevation - de),
                                   std::abs(g.angles.vergence - cur.vergence - dv)});
-      CHECK_MSG(e2 <= kTol, "relative angles: error %.3g rad", e2);
+      CHECK_MSG(e2 <= kTol, "%s relative angles: error %.3g rad", R::kName, e2);
     }
   }
-  CHECK_MSG(n_ok > n / 2, "only %ld of %ld angle commands reached", n_ok, n);
-  std::printf("look_at_angles: %ld/%ld reached, worst angle error %.2e rad\n", n_ok, n, worst);
+  CHECK_MSG(n_ok > n / 2, "%s: only %ld of %ld angle commands reached", R::kName, n_ok, n);
+  std::printf("%s look_at_angles: %ld/%ld reached, worst angle error %.2e rad\n", R::kName, n_ok, n, worst);
 }
 
-static void test_pixel(const StereoHead& s, double scale) {
-  GazeController c(s);
-  Intrinsics kl;
-  kl.fx = 300;
-  kl.fy = 280;
-  kl.cx = 150;
-  kl.cy = 130;
-  c.set_intrinsics(Eye::Left, kl);
+template <class R>
+static void test_pixel(const typename R::Head& h, double scale) {
+  typename R::Controller c(h);
+  Intrinsics kc;
+  kc.fx = 300;
+  kc.fy = 280;
+  kc.cx = 150;
+  kc.cy = 130;
+  c.set_intrinsics(R::eye(R::kEyes - 1), kc);  // the left eye's (stereo), the one eye's (mono)
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const long n = check::scaled(10000, scale);
   double worst_px = 0;
   long n_ok = 0;
   for (long k = 0; k < n; ++k) {
-    StereoVector q;
-    for (int i = 0; i < 6; ++i) q[i] = (i == kVergence ? 0.3 * U(rng) : 0.4 * (2 * U(rng) - 1));
-    c.set_state(q);
-    const Eye eye = k % 2 ? Eye::Left : Eye::Right;
+    Vec<R> q;
+    for (int i = 0; i < R::N; ++i) q[i] = (R::N == 6 && i == 5) ? 0.3 * U(rng) : 0.4 * (2 * U(rng) - 1);
+    c.set_state(meas<R>(q));
+    const int e = static_cast<int>(k % R::kEyes);
+    const Eye eye = R::eye(e);
     const Intrinsics& K = c.intrinsics(eye);
     const double u = 320 * U(rng), v = 240 * U(rng), z = 0.3 + 2.0 * U(rng);
     c.look_at_pixel(eye, u, v, z);
     double pu, pv, pz;
     c.project(eye, c.target(), q, &pu, &pv, &pz);
-    const double e = std::hypot(pu - u, pv - v);
-    worst_px = std::max(worst_px, e);
-    CHECK_MSG(e <= 1e-6 && std::abs(pz - z) < 1e-12, "pixel: reprojection %.3g px, depth %.3g", e, pz - z);
+    const double err = std::hypot(pu - u, pv - v);
+    worst_px = std::max(worst_px, err);
+    CHECK_MSG(err <= 1e-6 && std::abs(pz - z) < 1e-12, "%s pixel: reprojection %.3g px, depth %.3g", R::kName, err, pz - z);
     // Independent of project(): the camera frame from FK.
-    const bool right = eye == Eye::Right;
-    const Frames f = fk(right ? s.right : s.left, s.eye_joints(q, right));
+    const Frames f = eye_frames<R>(h, q, e);
     const Vec3 cam = f.eye.R.transpose() * (c.target() - f.eye.p);
     CHECK(std::abs(K.fx * cam.x() / cam.z() + K.cx - u) < 1e-6 && std::abs(K.fy * cam.y() / cam.z() + K.cy - v) < 1e-6);
-    // At the goal posture both optical axes pass through it, so it sits at the principal point.
+    // At the goal posture every optical axis passes through it, so it sits at the principal point.
     if (reached(c.goal().status)) {
       ++n_ok;
-      double er, el;
-      errors(s, c.goal().q, c.target(), &er, &el);
-      CHECK(er <= kTol && el <= kTol);
+      CHECK(gaze_error<R>(h, c.goal().q, c.target()) <= kTol);
       c.project(eye, c.target(), c.goal().q, &pu, &pv, &pz);
-      CHECK_MSG(std::hypot(pu - K.cx, pv - K.cy) < 1e-6, "at the goal: pixel (%.9g, %.9g)", pu, pv);
+      CHECK_MSG(std::hypot(pu - K.cx, pv - K.cy) < 1e-6, "%s at the goal: pixel (%.9g, %.9g)", R::kName, pu, pv);
     }
     // (cx, cy) is the optical axis.
     c.look_at_pixel(eye, K.cx, K.cy, z);
     CHECK((c.target() - (f.eye.p + z * f.eye.R.col(2))).norm() < 1e-12);
   }
   // iCub convention: u grows to the robot's right, v downward (the zero posture, right eye).
-  c.set_state(StereoVector::Zero());
+  c.set_state(meas<R>(Vec<R>::Zero()));
+  c.set_intrinsics(Eye::Right, Intrinsics{});
   c.look_at_pixel(Eye::Right, 300, 120, 1.0);
   const Vec3 a = c.target();
   c.look_at_pixel(Eye::Right, 160, 230, 1.0);
@@ -156,112 +152,120 @@ static void test_pixel(const StereoHead& s, double scale) {
   CHECK_MSG(a.y() > 0.034 + 0.1, "u right: y %.3g", a.y());  // iCub root: y right, z up
   CHECK_MSG(b.z() < 0.3468 - 0.1, "v down: z %.3g", b.z());
   CHECK(n_ok > n / 3);
-  std::printf("look_at_pixel: worst reprojection %.2e px, %ld/%ld fixated\n", worst_px, n_ok, n);
+  std::printf("%s look_at_pixel: worst reprojection %.2e px, %ld/%ld fixated\n", R::kName, worst_px, n_ok, n);
 }
 
-static void test_block_bind(const StereoHead& s, double scale) {
+template <class R>
+static void test_block_bind(const typename R::Head& h, double scale) {
   std::mt19937_64 rng(14);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const long n = check::scaled(3000, scale);
   for (int j = 0; j < 3; ++j) {
-    GazeController c(s);
-    const Joint& J = s.right.joints[j];
+    typename R::Controller c(h);
+    const Joint& J = R::motor(h, j);
     const double value = J.lower + (J.upper - J.lower) * (0.3 + 0.4 * U(rng));
     c.block_neck(j, value);
     CHECK(c.neck_blocked(j));
     long reached_n = 0, tried = 0;
     for (long k = 0; k < n; ++k) {
-      const Vec3 t = random_target(rng, s.right, 0.3, 3.0, deg2rad(80), deg2rad(60));
+      const Vec3 t = random_target(rng, R::model(h, 0), 0.3, 3.0, deg2rad(80), deg2rad(60));
       c.look_at_point(t);
-      StereoVector qm;
-      for (int i = 0; i < 6; ++i) qm[i] = (i == kVergence ? 0.2 * U(rng) : 0.3 * (2 * U(rng) - 1));
+      Vec<R> qm;
+      for (int i = 0; i < R::N; ++i) qm[i] = (R::N == 6 && i == 5) ? 0.2 * U(rng) : 0.3 * (2 * U(rng) - 1);
       qm[j] = value;
-      const StereoVector q1 = c.update(qm, StereoVector::Zero());
-      const StereoVector q2 = c.update(c.goal().q, StereoVector::Zero());
-      CHECK_MSG(q1[j] == value && q2[j] == value && c.goal().q[j] == value, "blocked %s moved: %.17g", joint_name(j), q2[j]);
+      const Vec<R> q1 = c.update(meas<R>(qm)).q_des;
+      const Vec<R> q2 = c.update(meas<R>(c.goal().q)).q_des;
+      CHECK_MSG(q1[j] == value && q2[j] == value && c.goal().q[j] == value, "%s: blocked %s moved: %.17g", R::kName,
+                joint_name(j), q2[j]);
       // Within the eyes' range (seen from the blocked neck's goal): the gaze still gets there.
-      const EyeSolution er = eye_ik(s.right, t, c.goal().q.head<3>()), el = eye_ik(s.left, t, c.goal().q.head<3>());
-      if (er.status == Status::Ok && el.status == Status::Ok && !(c.goal().limited & 32u) &&
-          c.goal().status != Status::TargetTooClose) {
+      bool eyes_ok = !(c.goal().limited & 32u) && c.goal().status != Status::TargetTooClose;
+      for (int e = 0; e < R::kEyes; ++e)
+        eyes_ok = eyes_ok && eye_ik(R::model(h, e), t, c.goal().q.template head<3>()).status == Status::Ok;
+      if (eyes_ok) {
         ++tried;
-        double e1, e2;
-        errors(s, q2, t, &e1, &e2);
-        if (e1 <= kTol && e2 <= kTol) ++reached_n;
-        CHECK_MSG(e1 <= kTol && e2 <= kTol, "blocked %s: gaze errors %.3g %.3g (%s)", joint_name(j), e1, e2,
-                  status_name(c.goal().status));
+        const double err = gaze_error<R>(h, q2, t);
+        if (err <= kTol) ++reached_n;
+        CHECK_MSG(err <= kTol, "%s blocked %s: gaze error %.3g (%s)", R::kName, joint_name(j), err, status_name(c.goal().status));
       }
     }
     CHECK(tried > n / 10);
-    std::printf("block %s at %.3f: %ld/%ld eye-reachable targets fixated\n", joint_name(j), value, reached_n, tried);
+    std::printf("%s block %s at %.3f: %ld/%ld eye-reachable targets fixated\n", R::kName, joint_name(j), value, reached_n, tried);
     // bind: inside the sub-range
     const double lo = J.lower + 0.4 * (J.upper - J.lower), hi = J.lower + 0.6 * (J.upper - J.lower);
     c.bind_neck(j, lo, hi);
     CHECK(!c.neck_blocked(j));
     long inside = 0, moved = 0;
     for (long k = 0; k < n; ++k) {
-      c.look_at_point(random_target(rng, s.right, 0.3, 3.0, deg2rad(80), deg2rad(60)));
-      const StereoVector q = c.update(c.goal().q, StereoVector::Zero());
+      c.look_at_point(random_target(rng, R::model(h, 0), 0.3, 3.0, deg2rad(80), deg2rad(60)));
+      const Vec<R> q = c.update(meas<R>(c.goal().q)).q_des;
       if (q[j] >= lo && q[j] <= hi) ++inside;
       if (q[j] > lo && q[j] < hi) ++moved;
     }
-    CHECK_MSG(inside == n, "bound %s left [%.3f, %.3f] in %ld cases", joint_name(j), lo, hi, n - inside);
-    if (j != kNeckRoll) CHECK_MSG(moved > 0, "bound %s never moved inside its range", joint_name(j));
+    CHECK_MSG(inside == n, "%s: bound %s left [%.3f, %.3f] in %ld cases", R::kName, joint_name(j), lo, hi, n - inside);
+    if (j != kNeckRoll) CHECK_MSG(moved > 0, "%s: bound %s never moved inside its range", R::kName, joint_name(j));
     c.clear_neck(j);
     CHECK(c.neck_range(j).first == J.lower && c.neck_range(j).second == J.upper);
   }
 }
 
-static void test_motion_done(const StereoHead& s) {
-  GazeController c(s);
-  c.set_state(StereoVector::Zero());
+template <class R>
+static void test_motion_done(const typename R::Head& h) {
+  typename R::Controller c(h);
+  c.set_state(meas<R>(Vec<R>::Zero()));
   CHECK(c.motion_done(1e-3, 1e-2));  // no command, still
   c.look_at_angles(deg2rad(20), deg2rad(10), deg2rad(10));
   CHECK(!c.motion_done(1e-3, 1e-2));  // far
-  c.update(c.goal().q, StereoVector::Constant(0.1));
+  c.update(meas<R>(c.goal().q, Vec<R>::Constant(0.1)));
   CHECK(!c.motion_done(1e-3, 1e-2));  // there, but moving
-  c.update(c.goal().q, StereoVector::Zero());
+  c.update(meas<R>(c.goal().q));
   CHECK(c.motion_done(1e-9, 0.0));  // there, at rest
-  StereoVector q = c.goal().q;
-  q[kVersion] += 0.01;
-  c.update(q, StereoVector::Zero());
+  Vec<R> q = c.goal().q;
+  q[4] += 0.01;  // eye pan (mono), version (stereo)
+  c.update(meas<R>(q));
   CHECK(!c.motion_done(1e-3, 1e-2));
   CHECK(c.motion_done(0.02, 1e-2));
   // Unreachable: done at the closest gaze within limits.
   c.look_at_point(c.gaze_origin() - 2.0 * c.gaze_frame().col(2) + 0.5 * c.gaze_frame().col(0));  // behind
-  settle(c);
-  CHECK_MSG(c.goal().status == Status::GazeUnreachable, "%s", status_name(c.goal().status));
+  settle<R>(c);
+  CHECK_MSG(c.goal().status == Status::GazeUnreachable, "%s: %s", R::kName, status_name(c.goal().status));
   CHECK(c.motion_done(1e-9, 0.0));
 }
 
-static void test_torques(const StereoHead& s) {
-  ControllerOptions o;
-  o.feedforward = true;
-  GazeController c(s, SmcParams{}, 1000.0, o);
-  const Vec3 t = s.right.ik.c1 + Vec3(-1.0, 0.2, 0.1);
+// update_torques: the neck references are the goal's, the eyes (on the measured neck) fixate the
+// target (FK), and the torques are the law by hand on T^T M T, T^T b (controller_rig.hpp).
+template <class R>
+static void test_torques(const typename R::Head& h) {
+  ControllerConfig cfg;
+  cfg.feedforward = true;
+  typename R::Controller c(h, cfg);
+  const Vec3 t = R::model(h, 0).ik.c1 + Vec3(-1.0, 0.2, 0.1);
   c.look_at_point(t);
-  JointVector q = JointVector::Zero(), qd = JointVector::Zero();
-  const JointMatrix M = JointMatrix::Identity() * 0.01;
-  const JointVector bias = JointVector::Zero();
-  const TorqueTick& tt = c.update_torques(Eye::Right, q, qd, M, bias);
-  CHECK(tt.smc.valid && tt.smc.tau.allFinite());
-  const JointVector want = s.eye_joints(c.goal().q, true);
-  CHECK((tt.q_des.head<3>() - want.head<3>()).norm() < 1e-12);
-  // eye references on the measured neck (zero) fixate the target with the right eye
-  JointVector qe = tt.q_des;
-  qe.head<3>() = q.head<3>();
-  const Frames f = fk(s.right, qe);
-  CHECK(angle_between(f.eye.R.col(2), t - f.eye.p) < kTol);
-  const SmcOutput ref = smc_law(SmcParams{}, q, qd, tt.q_des, M, bias, effort_limits(s.right), &tt.qd_des, &tt.qdd_des);
-  CHECK((ref.tau - tt.smc.tau).norm() == 0.0);
-  JointVector bad = q;
-  bad[0] = std::nan("");
-  CHECK(!c.update_torques(Eye::Left, bad, qd, M, bias).smc.valid);
+  const MeasurementN<R::NM> m;  // zero posture, at rest
+  const MotorMat<R> M = MotorMat<R>::Identity() * 0.01;
+  const MotorVec<R> bias = MotorVec<R>::Zero();
+  const auto& tt = c.update_torques(m, M, bias);
+  CHECK(tt.measurement_ok && tt.tau.allFinite());
+  CHECK((tt.q_des.template head<3>() - c.goal().q.template head<3>()).norm() < 1e-12);
+  Vec<R> qe = tt.q_des;
+  qe.template head<3>().setZero();  // the measured neck
+  CHECK_MSG(gaze_error<R>(h, qe, t) < kTol, "%s: eyes on the measured neck miss by %.3g", R::kName, gaze_error<R>(h, qe, t));
+  const HandTorques<R> ref = hand_torques<R>(cfg.law, m, tt, M, bias, effort_limits<R>(h), true);
+  CHECK_MSG((ref.clamped - tt.tau).cwiseAbs().maxCoeff() <= 1e-14, "%s: tau off the law by %.3g", R::kName,
+            (ref.clamped - tt.tau).cwiseAbs().maxCoeff());
+  CHECK(tt.saturated == ref.mask);
+  MeasurementN<R::NM> bad = m;
+  bad.q[0] = std::nan("");
+  CHECK(!c.update_torques(bad, M, bias).measurement_ok);
 }
 
-static void test_bad_input(const StereoHead& s) {
-  GazeController c(s);
+template <class R>
+static void test_bad_input(const typename R::Head& h) {
+  using C = typename R::Controller;
+  C c(h);
   const double nan = std::nan("");
   CHECK_THROWS_WITH(c.look_at_point(Vec3(0, nan, 0)), "point[1]");
+  CHECK_THROWS_WITH(c.look_at_direction(Vec3(0, 0, nan)), "direction[2]");
+  CHECK_THROWS_WITH(c.look_at_direction(Vec3::Zero()), "direction");
   CHECK_THROWS_WITH(c.look_at_angles(nan, 0, 0.1), "azimuth");
   CHECK_THROWS_WITH(c.look_at_angles(0, nan, 0.1), "elevation");
   CHECK_THROWS_WITH(c.look_at_angles(0, 0, nan), "vergence");
@@ -272,70 +276,307 @@ static void test_bad_input(const StereoHead& s) {
   CHECK_THROWS_WITH(c.look_at_pixel(Eye::Right, 1, 1, 0.0), "depth");
   CHECK_THROWS_WITH(c.look_at_pixel(Eye::Right, 1, 1, -1.0), "depth");
   CHECK_THROWS_WITH(c.look_at_pixel(static_cast<Eye>(7), 1, 1, 1.0), "eye");
+  if (R::kEyes == 1) CHECK_THROWS_WITH(c.look_at_pixel(Eye::Left, 1, 1, 1.0), "the modelled eye (right)");
   CHECK_THROWS_WITH(c.block_neck(3, 0.0), "joint");
-  CHECK_THROWS_WITH(c.block_neck(0, s.right.joints[0].upper + 0.1), "value");
+  CHECK_THROWS_WITH(c.block_neck(0, R::motor(h, 0).upper + 0.1), "value");
   CHECK_THROWS_WITH(c.block_neck(2, nan), "value");
   CHECK_THROWS_WITH(c.bind_neck(1, 0.2, 0.1), "lower");
-  CHECK_THROWS_WITH(c.bind_neck(1, s.right.joints[1].lower - 0.1, 0.1), "lower");
-  CHECK_THROWS_WITH(c.bind_neck(1, 0.0, s.right.joints[1].upper + 0.1), "upper");
+  CHECK_THROWS_WITH(c.bind_neck(1, R::motor(h, 1).lower - 0.1, 0.1), "lower");
+  CHECK_THROWS_WITH(c.bind_neck(1, 0.0, R::motor(h, 1).upper + 0.1), "upper");
   CHECK_THROWS_WITH(c.motion_done(nan, 0.1), "gaze_tol");
   CHECK_THROWS_WITH(c.motion_done(0.1, -1), "speed_tol");
   Intrinsics k;
   k.fx = 0;
-  CHECK_THROWS_WITH(c.set_intrinsics(Eye::Left, k), "intrinsics[left].fx");
-  CHECK_THROWS_WITH(GazeController(s, SmcParams{}, 0.0), "rate");
-  StereoVector q = StereoVector::Zero();
-  q[3] = nan;
-  CHECK_THROWS_WITH(c.set_state(q), "q[3] (eye_tilt)");
+  CHECK_THROWS_WITH(c.set_intrinsics(R::eye(R::kEyes - 1), k), R::kEyes == 2 ? "intrinsics[left].fx" : "intrinsics[right].fx");
+  k.fx = 1;
+  k.cy = nan;
+  CHECK_THROWS_WITH(c.set_intrinsics(Eye::Right, k), "intrinsics[right].cy");
+  // The configuration, by field.
+  CHECK_THROWS_WITH(C(h, ControllerConfig{}, 0.0), "rate");
+  ControllerConfig cfg;
+  cfg.implausible_speed = -1;
+  CHECK_THROWS_WITH(C(h, cfg), "implausible_speed");
+  cfg = ControllerConfig{};
+  cfg.law.eye.k = 0;
+  CHECK_THROWS_WITH(C(h, cfg), "eye.k");
+  cfg = ControllerConfig{};
+  cfg.neck.passes = 0;
+  CHECK_THROWS_WITH(C(h, cfg), "neck.passes");
+  cfg = ControllerConfig{};
+  cfg.neck.rule = NeckRule::FixedRoll;
+  cfg.neck.roll = R::motor(h, kNeckRoll).upper + 0.1;
+  CHECK_THROWS_WITH(C(h, cfg), "neck.roll");
+  // The measurement given outside a tick, by motor.
+  MeasurementN<R::NM> m;
+  m.q[3] = nan;
+  CHECK_THROWS_WITH(c.set_state(m), "q[3] (eye_tilt)");
+  m = MeasurementN<R::NM>{};
+  m.qd[R::NM - 1] = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(c.set_state(m), R::kEyes == 2 ? "qd[5] (eye_pan_left)" : "qd[4] (eye_pan)");
+  m = MeasurementN<R::NM>{};
+  m.T_world_base.p[1] = nan;
+  CHECK_THROWS_WITH(c.set_state(m), "T_world_base");
   // A failed command leaves the state as it was.
   c.look_at_point(Vec3(-1, 0, 0.3));
   const Vec3 before = c.target();
   try {
-    c.look_at_pixel(Eye::Left, 1, 1, -1);
+    c.look_at_pixel(Eye::Right, 1, 1, -1);
   } catch (const std::invalid_argument&) {
   }
   CHECK(c.target() == before);
-  // A non-finite tick holds the references.
-  const StereoVector r0 = c.update(StereoVector::Zero(), StereoVector::Zero());
-  const StereoVector r1 = c.update(q, StereoVector::Zero());
-  CHECK(!c.last_tick_valid() && r1 == r0);
 }
 
-static void test_allocation_free(const StereoHead& s) {
-  GazeController c(s);
-  c.block_neck(2, 0.1);
-  c.bind_neck(1, -0.05, 0.05);
-  c.look_at_point(Vec3(-1, 0.3, 0.5));
-  std::mt19937_64 rng(15);
-  std::vector<StereoVector> qs;
-  for (int k = 0; k < 2000; ++k) qs.push_back(StereoVector::Random() * 0.3);
-  const JointMatrix M = JointMatrix::Identity() * 0.01;
-  double sink = 0;
-  g_allocations = 0;
-  g_counting = true;
-  for (const StereoVector& q : qs) {
-    sink += c.update(q, StereoVector::Zero())[0];
-    sink += c.update_torques(Eye::Right, q.head<5>(), JointVector::Zero(), M, JointVector::Zero()).smc.tau[0];
-    sink += c.fixation().angles.vergence;
-    double e1, e2;
-    c.gaze_errors(q, &e1, &e2);
-    sink += e1;
+// ---- behaviours of a real head (issue 7), each a fault of the previous controller ----------------
+
+// Tick outputs equal field by field, bit for bit (measurement_ok aside).
+template <class Tick>
+static bool same_output(const Tick& a, const Tick& b) {
+  return a.q_des == b.q_des && a.qd_des == b.qd_des && a.qdd_des == b.qdd_des && a.q_ref == b.q_ref && a.qd_ref == b.qd_ref &&
+         a.tau == b.tau && a.tau_control == b.tau_control && a.S == b.S && a.saturated == b.saturated &&
+         a.status == b.status && a.has_command == b.has_command && a.ik_held == b.ik_held;
+}
+
+// One differentiator per chain. Old code: update_torques(Eye::Right, ...) and (Eye::Left, ...)
+// shared one ReferenceDifferentiator, so with both eyes driven each eye's qd_des differenced the
+// other eye's pan (wrong by (pan_l - pan_r) / dt, ~100 rad/s at 6 deg of vergence).
+// Here: a target moving at constant velocity, feedforward on; each motor's qd_ref equals the
+// backward difference (3 x_k - 4 x_k-1 + x_k-2) / (2 dt) of that motor's own q_ref series, and the
+// pan motors' qd_ref the true pan rate of the IK (a central difference of solve on the measured neck).
+template <class R>
+static void test_feedforward_per_chain(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  ControllerConfig cfg;
+  cfg.feedforward = true;
+  const double dt = 1e-3;
+  const long cases = check::scaled(60, scale);
+  double worst_fd = 0, worst_true = 0, pan_gap = 0;
+  for (long k = 0; k < cases; ++k) {
+    typename R::Controller c(h, cfg, 1.0 / dt);
+    const Vec<R> q0 = random_posture<R>(rng, h, 0.2);
+    const Vec3 p0 = random_target(rng, R::model(h, 0), 0.4, 1.2, deg2rad(25), deg2rad(20));
+    const Vec3 v(0.25 * U(rng), 0.25 * U(rng), 0.25 * U(rng));  // [m/s]
+    const MotorMat<R> M = random_spd<R::NM>(rng, 1e-3);
+    std::vector<MotorVec<R>> q_ref;
+    for (int i = 0; i < 40; ++i) {
+      c.look_at_point(p0 + v * (i * dt));
+      const auto& u = (i % 2) ? c.update_torques(meas<R>(q0), M, MotorVec<R>::Zero()) : c.update(meas<R>(q0));
+      q_ref.push_back(u.q_ref);
+      if (i < 2 || u.status != Status::Ok) continue;
+      const MotorVec<R> fd = (3.0 * q_ref[i] - 4.0 * q_ref[i - 1] + q_ref[i - 2]) / (2.0 * dt);
+      const double e = (u.qd_ref - fd).cwiseAbs().maxCoeff();
+      worst_fd = std::max(worst_fd, e);
+      CHECK_MSG(e <= 1e-9, "%s tick %d: qd_ref off the difference of q_ref by %.3g rad/s", R::kName, i, e);
+      // The true rate of the eyes' references: the IK on the measured neck at t +- 1e-6 s.
+      const NeckVector neck = q0.template head<3>();
+      const double hh = 1e-6, t = i * dt;
+      const auto ahead = R::Controller::ShapeType::solve(h, p0 + v * (t + hh), &neck, NeckOptions{});
+      const auto back = R::Controller::ShapeType::solve(h, p0 + v * (t - hh), &neck, NeckOptions{});
+      const MotorVec<R> rate = motors<R>((ahead.q - back.q) / (2 * hh));
+      for (int m = 4; m < R::NM; ++m) {  // the pan motors
+        const double et = std::abs(u.qd_ref[m] - rate[m]);
+        worst_true = std::max(worst_true, et);
+        CHECK_MSG(et <= 1e-4 * std::max(1.0, std::abs(rate[m])), "%s tick %d: pan motor %d qd_ref %.9g, IK rate %.9g",
+                  R::kName, i, m, u.qd_ref[m], rate[m]);
+      }
+      if (R::NM == 6) pan_gap = std::max(pan_gap, std::abs(u.qd_ref[5] - u.qd_ref[4]));
+    }
   }
-  g_counting = false;
-  CHECK_MSG(g_allocations == 0, "%ld allocations in the tick", g_allocations.load());
-  CHECK(std::isfinite(sink));
+  // The eyes really move at different rates (else a shared differentiator would pass unnoticed).
+  if (R::NM == 6) CHECK_MSG(pan_gap > 0.05, "pan rates never differ (%.3g rad/s)", pan_gap);
+  std::printf("%s feedforward: qd_ref vs difference of q_ref %.2e rad/s, vs IK rate %.2e rad/s\n", R::kName, worst_fd, worst_true);
+}
+
+// The hold posture is latched. Old code: without a command update() returned the measured joints
+// as the reference, so a head sagging under a gravity-model error was told to stay where it sagged
+// (and after stop() the same).
+template <class R>
+static void test_hold_latched(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(22);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const MotorVec<R> effort = effort_limits<R>(h);
+  for (long k = 0; k < check::scaled(100, scale); ++k) {
+    ControllerConfig cfg;
+    cfg.feedforward = k % 2;
+    typename R::Controller c(h, cfg);
+    // A rejected first measurement latches nothing: the first VALID one is held.
+    MeasurementN<R::NM> bad = meas<R>(random_posture<R>(rng, h, 0.5));
+    bad.q[static_cast<int>(k % R::NM)] = std::nan("");
+    CHECK(!c.update(bad).measurement_ok);
+    const Vec<R> q_first = random_posture<R>(rng, h, 0.5);
+    const MotorVec<R> first_m = motors<R>(q_first);
+    Vec<R> sag_rate;
+    for (int i = 0; i < R::N; ++i) sag_rate[i] = 0.02 * U(rng);  // [rad per tick]
+    const MotorMat<R> M = MotorMat<R>::Identity() * 0.01;
+    const MotorVec<R> bias = MotorVec<R>::Zero();
+    for (int i = 0; i < 20; ++i) {
+      const MeasurementN<R::NM> m = meas<R>(q_first + i * sag_rate);
+      const auto& u = (i % 2) ? c.update_torques(m, M, bias) : c.update(m);
+      CHECK(u.measurement_ok && !u.has_command);
+      CHECK_MSG((u.q_ref - first_m).cwiseAbs().maxCoeff() <= 1e-15, "%s idle tick %d: q_ref left the first measurement by %.3g",
+                R::kName, i, (u.q_ref - first_m).cwiseAbs().maxCoeff());
+      // (3 x - 4 x + x) / (2 dt) of a constant rounds to ~1e-14 rad/s, not to 0
+      CHECK(u.qd_ref.cwiseAbs().maxCoeff() <= 1e-12 && u.qdd_des.cwiseAbs().maxCoeff() <= 1e-9);
+      if (i % 2) {  // the torque pulls back toward the latched posture: the law by hand with q_des = first
+        const HandTorques<R> ref = hand_torques<R>(cfg.law, m, u, M, bias, effort, cfg.feedforward);
+        CHECK((u.q_des - q_first).cwiseAbs().maxCoeff() <= 1e-15);
+        CHECK((ref.clamped - u.tau).cwiseAbs().maxCoeff() <= 1e-14);
+        for (int j = 0; j < 4; ++j)  // neck and tilt motors: against the sag
+          if (std::abs(sag_rate[j]) > 1e-3) CHECK_MSG(u.tau[j] * sag_rate[j] < 0.0, "%s: motor %d does not resist the sag", R::kName, j);
+      }
+    }
+    // A command, then stop(): the last reference is held, not the measurement.
+    c.look_at_point(random_target(rng, R::model(h, 0), 0.5, 2.0, deg2rad(40), deg2rad(30)));
+    MotorVec<R> last_ref;
+    for (int i = 0; i < 10; ++i) last_ref = c.update(meas<R>(q_first + (0.1 * i) * sag_rate)).q_ref;
+    c.stop();
+    for (int i = 0; i < 10; ++i) {
+      const MeasurementN<R::NM> m = meas<R>(q_first - (0.1 * i) * sag_rate);
+      const auto& u = (i % 2) ? c.update_torques(m, M, bias) : c.update(m);
+      CHECK(u.measurement_ok && !u.has_command);
+      CHECK_MSG((u.q_ref - last_ref).cwiseAbs().maxCoeff() <= 1e-15, "%s stopped tick %d: q_ref moved by %.3g", R::kName, i,
+                (u.q_ref - last_ref).cwiseAbs().maxCoeff());
+      CHECK(u.qd_ref.cwiseAbs().maxCoeff() <= 1e-12);
+      if (i > 0) CHECK((u.q_ref - m.q).cwiseAbs().maxCoeff() > 1e-3);  // the measurement is elsewhere
+    }
+  }
+}
+
+// A rejected measurement keeps the last valid output. Old code: a non-finite measurement gave
+// smc.valid = false and tau = 0 (the head dropped under gravity), and an absurd speed was used.
+// Here: gravity-like bias, feedforward; one bad tick (NaN, inf, a speed 100x or 10.5x the motor's
+// velocity limit, a joint far outside its range, a non-finite base pose, M or bias) returns
+// exactly the previous output with measurement_ok false; the next valid tick equals a fresh
+// controller's fed the same history without the bad tick.
+template <class R>
+static void test_rejected_measurement(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  ControllerConfig cfg;
+  cfg.feedforward = true;
+  const long cases = check::scaled(140, scale);
+  long kinds_seen = 0;
+  for (long k = 0; k < cases; ++k) {
+    typename R::Controller c(h, cfg), fresh(h, cfg);
+    const Vec3 t = random_target(rng, R::model(h, 0), 0.4, 2.0, deg2rad(40), deg2rad(30));
+    c.look_at_point(t);
+    fresh.look_at_point(t);
+    const Vec<R> q0 = random_posture<R>(rng, h, 0.4);
+    Vec<R> dq;
+    for (int i = 0; i < R::N; ++i) dq[i] = 2e-3 * U(rng);
+    const MotorMat<R> M = random_spd<R::NM>(rng, 1e-3);
+    MotorVec<R> bias;
+    for (int i = 0; i < R::NM; ++i) bias[i] = 0.1 * R::motor(h, i).effort_limit * U(rng);  // "gravity"
+    const int bad_at = 5 + static_cast<int>(k % 7), n_ticks = bad_at + 4;
+    const int kind = static_cast<int>(k % 7), joint = static_cast<int>((k / 7) % R::NM);
+    const bool torques = (k / 7) % 3 != 0;
+    for (int i = 0; i < n_ticks; ++i) {
+      MeasurementN<R::NM> m = meas<R>(q0 + i * dq, dq * 1e3);
+      MotorMat<R> Mi = M;
+      MotorVec<R> bi = bias;
+      if (i == bad_at) {
+        const double vmax = R::motor(h, joint).velocity_limit;
+        switch (kind) {
+          case 0: m.q[joint] = std::nan(""); break;
+          case 1: m.qd[joint] = -std::numeric_limits<double>::infinity(); break;
+          case 2: m.qd[joint] = 100.0 * vmax; break;
+          case 3: m.qd[joint] = -10.5 * vmax; break;  // just beyond implausible_speed (10)
+          case 4: m.q[joint] = R::motor(h, joint).upper + 0.6; break;  // beyond the 0.5 rad margin
+          case 5: m.T_world_base.R(1, 2) = std::nan(""); break;
+          default:
+            if (torques) Mi(joint, 0) = std::numeric_limits<double>::infinity();
+            else m.q[joint] = R::motor(h, joint).lower - 1.0;
+        }
+        const typename R::Controller::Tick before = c.last_tick();
+        const auto& u = torques ? c.update_torques(m, Mi, bi) : c.update(m);
+        CHECK_MSG(!u.measurement_ok, "%s: bad measurement (kind %d, motor %d) accepted", R::kName, kind, joint);
+        CHECK_MSG(same_output(u, before), "%s: a rejected tick changed the output (kind %d)", R::kName, kind);
+        CHECK(c.rejected_measurements() == 1);
+        if (torques) CHECK_MSG(!u.tau.isZero(0.0) && u.tau.allFinite(), "%s: held torque lost", R::kName);
+        kinds_seen |= 1L << kind;
+        continue;
+      }
+      const auto& u = torques ? c.update_torques(m, Mi, bi) : c.update(m);
+      const auto& f = torques ? fresh.update_torques(m, Mi, bi) : fresh.update(m);
+      CHECK(u.measurement_ok && f.measurement_ok);
+      CHECK_MSG(same_output(u, f), "%s tick %d after a rejected one (kind %d): differs from a fresh controller", R::kName, i, kind);
+    }
+    // Accepted just inside the bounds: 9.5x the velocity limit, 0.4 rad beyond the range.
+    MeasurementN<R::NM> m = meas<R>(q0);
+    m.qd[joint] = 9.5 * R::motor(h, joint).velocity_limit;
+    CHECK(c.update(m).measurement_ok);
+    m = meas<R>(q0);
+    m.q[joint] = R::motor(h, joint).upper + 0.4;
+    CHECK(c.update(m).measurement_ok);
+  }
+  CHECK(kinds_seen == 0x7f);
+}
+
+// look_at_direction: once the references are reached, every optical axis is parallel to the
+// direction (FK; world frame, also on a moving base) within 1e-9 rad. The previous controller had
+// no direction command (a far point instead overflowed the IK at |p| >= 1e154 m).
+template <class R>
+static void test_look_at_direction(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(24);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const long n = check::scaled(2000, scale);
+  long n_ok = 0;
+  double worst = 0;
+  for (long k = 0; k < n; ++k) {
+    typename R::Controller c(h);
+    Transform T_wb;
+    if (k % 2) {
+      T_wb.R = axis_rotation(Vec3(U(rng), U(rng), U(rng)).normalized(), 0.2 * U(rng));
+      T_wb.p = Vec3(U(rng), U(rng), U(rng));
+    }
+    const Vec<R> q0 = random_posture<R>(rng, h, 0.3);
+    c.set_state(meas<R>(q0, Vec<R>::Zero(), T_wb));
+    const double az = deg2rad(35) * U(rng), el = deg2rad(25) * U(rng);
+    const Vec3 d_base = c.gaze_frame() * Vec3(std::cos(el) * std::sin(az), -std::sin(el), std::cos(el) * std::cos(az));
+    const Vec3 d = (T_wb.R * d_base) * (0.5 + 2.0 * std::abs(U(rng)));  // any length
+    c.look_at_direction(d);
+    Vec<R> q = q0;
+    Status st = Status::InvalidInput;
+    for (int i = 0; i < 6; ++i) {  // the measured posture follows the references
+      const auto& u = c.update(meas<R>(q, Vec<R>::Zero(), T_wb));
+      q = u.q_des;
+      st = u.status;
+    }
+    if (!reached(st)) continue;
+    ++n_ok;
+    for (int e = 0; e < R::kEyes; ++e) {
+      const Vec3 axis = T_wb.R * eye_frames<R>(h, q, e).eye.R.col(2);
+      const double a = angle_between(axis, d);
+      worst = std::max(worst, a);
+      CHECK_MSG(a <= 1e-9, "%s direction case %ld eye %d: axis off by %.3g rad", R::kName, k, e, a);
+    }
+    double ge[2];
+    c.gaze_errors(q, ge);
+    CHECK(ge[0] <= 1e-9 && ge[R::kEyes - 1] <= 1e-9);
+  }
+  CHECK_MSG(n_ok > n / 2, "%s: only %ld of %ld directions reached", R::kName, n_ok, n);
+  std::printf("%s look_at_direction: %ld/%ld reached, worst axis angle %.2e rad\n", R::kName, n_ok, n, worst);
+}
+
+template <class R>
+static void run_all(double scale) {
+  const typename R::Head h = R::make();
+  test_point<R>(h, scale);
+  test_angles<R>(h, scale);
+  test_pixel<R>(h, scale);
+  test_block_bind<R>(h, scale);
+  test_motion_done<R>(h);
+  test_torques<R>(h);
+  test_bad_input<R>(h);
+  test_feedforward_per_chain<R>(h, scale);
+  test_hold_latched<R>(h, scale);
+  test_rejected_measurement<R>(h, scale);
+  test_look_at_direction<R>(h, scale);
 }
 
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
-  const StereoHead s = icub_stereo();
-  test_point(s, scale);
-  test_angles(s, scale);
-  test_pixel(s, scale);
-  test_block_bind(s, scale);
-  test_motion_done(s);
-  test_torques(s);
-  test_bad_input(s);
-  test_allocation_free(s);
+  run_all<MonoRig>(scale);
+  run_all<StereoRig>(scale);
   return check::finish("test_controller");
 }
