@@ -1,35 +1,39 @@
-// One tick of a robot's gaze loop: Neck_IK from the target, Eye_IK from the measured neck, then
-// the sliding-mode law fed with the mass matrix and bias from the robot's own dynamics library
-// (here: a stand-in diagonal inertia and gravity-free bias, to keep the example self-contained).
+// One tick of a robot's gaze loop with the controller: Neck_IK from the target, Eye_IK from the
+// measured neck, then the sliding-mode law fed with the mass matrix and bias from the robot's own
+// dynamics library (here: a stand-in diagonal inertia and no bias, to keep the example
+// self-contained). For both eyes: gazectl::GazeController c(gazectl::icub_stereo()), 6 motors.
 #include <cstdio>
 
 #include "gazectl/gazectl.hpp"
 
 int main() {
   const gazectl::HeadModel head = gazectl::icub();
-  gazectl::SmcParams law;                      // the paper's gains, boundary layer sat(S/eps)
-  gazectl::validate(law);                      // throws std::invalid_argument naming a bad gain
-  gazectl::JointVector effort;
-  for (int i = 0; i < gazectl::kJoints; ++i) effort[i] = head.joints[i].effort_limit;
+  gazectl::ControllerConfig config;                 // the paper's gains, boundary layer sat(S/eps)
+  gazectl::MonoGazeController c(head, config, 1000.0);  // throws std::invalid_argument naming a bad field
+  const gazectl::Vec3 target(-1.0, 0.3, 0.45);      // from vision [m, root frame]
+  c.look_at_point(target);                          // any time; validates
 
-  // Measured state (encoders) and a target from vision [m, root frame].
-  gazectl::JointVector q, qd = gazectl::JointVector::Zero();
-  q << 0.05, 0.0, -0.10, 0.02, 0.01;
-  const gazectl::NeckVector neck = q.head<3>();
-  const gazectl::Vec3 target(-1.0, 0.3, 0.45);
-
-  // The real-time part: noexcept, no heap allocation.
-  const gazectl::GazeResult ik = gazectl::solve(head, target, &neck);
+  // The measured state (encoders) of the 5 motors: neck pitch, roll, yaw, eye tilt, eye pan.
+  gazectl::MonoGazeController::Measurement m;
+  m.q << 0.05, 0.0, -0.10, 0.02, 0.01;  // [rad]
+  m.qd.setZero();                       // [rad/s]
   gazectl::JointMatrix M = gazectl::JointMatrix::Zero();  // from your dynamics library
   M.diagonal() << 0.02, 0.015, 0.008, 2e-5, 1e-5;
   const gazectl::JointVector bias = gazectl::JointVector::Zero();  // C(q, qd) qd + G(q)
-  const gazectl::SmcOutput u = gazectl::smc_law(law, q, qd, ik.q, M, bias, effort);
 
-  std::printf("IK %s, q_des [rad] = %.4f %.4f %.4f %.4f %.4f\n", gazectl::status_name(ik.status), ik.q[0], ik.q[1],
-              ik.q[2], ik.q[3], ik.q[4]);
+  // The real-time part: noexcept, no heap allocation.
+  const auto& u = c.update_torques(m, M, bias);
+
+  std::printf("IK %s, q_des [rad] = %.4f %.4f %.4f %.4f %.4f\n", gazectl::status_name(u.status), u.q_des[0], u.q_des[1],
+              u.q_des[2], u.q_des[3], u.q_des[4]);
   std::printf("tau [N m] = %.4g %.4g %.4g %.4g %.4g (saturated mask %u)\n", u.tau[0], u.tau[1], u.tau[2], u.tau[3],
               u.tau[4], static_cast<unsigned>(u.saturated));
   // The eyes (from the measured neck) are on target this tick; the torques point toward q_des.
-  const bool toward = (u.tau.array() * (ik.q - q).array() >= 0.0).all();
-  return (ik.status == gazectl::Status::Ok && ik.gaze_error < 1e-9 && u.valid && toward) ? 0 : 1;
+  gazectl::JointVector eyes_now = u.q_des;
+  eyes_now.head<3>() = m.q.head<3>();
+  const gazectl::Frames f = gazectl::fk(head, eyes_now);
+  const double miss = gazectl::angle_between(f.eye.R.col(2), target - f.eye.p);
+  std::printf("gaze error of the eye references on the measured neck: %.2e rad\n", miss);
+  const bool toward = (u.tau.array() * (u.q_des - m.q).array() >= 0.0).all();
+  return (u.status == gazectl::Status::Ok && u.measurement_ok && miss < 1e-9 && toward) ? 0 : 1;
 }
