@@ -462,10 +462,10 @@ class BasicGazeController {
     return camera_[Shape::eye_index(nominal_, eye)];
   }
 
-  // Forget the command: the head holds the last reference (latched).
+  // Forget the command: the head holds the last reference (latched); before any tick, the
+  // measured posture (set_state's, or else the first valid measurement's).
   void stop() noexcept {
-    if (has_target_) hold_ = tick_.q_des;
-    latched_ = true;
+    if (has_target_ && referenced_) hold_ = tick_.q_des;
     has_target_ = false;
     direction_ = false;
     diff_.reset();
@@ -736,6 +736,7 @@ class BasicGazeController {
 
   // Step 2 and 3 of the tick (the measurement already accepted).
   void references() noexcept {
+    referenced_ = true;
     tick_.measurement_ok = true;
     tick_.has_command = has_target_;
     if (has_target_) {
@@ -825,6 +826,7 @@ class BasicGazeController {
   Vec3 world_up_ = Vec3::UnitZ();
   bool roll_narrowed_ = false;
   bool has_target_ = false, direction_ = false, latched_ = false;
+  bool referenced_ = false;  // a tick has computed references (tick_.q_des is more than the initial posture)
   Vec3 target_w_ = Vec3::Zero(), target_b_ = Vec3::Zero(), dir_w_ = Vec3::UnitX(), dir_b_ = Vec3::UnitX();
   Transform base_pose_;
   Result goal_, last_;

@@ -442,6 +442,28 @@ static void test_hold_latched(const typename R::Head& h, double scale) {
   }
 }
 
+// stop() before the first tick (a robot loop that stops the head at start-up): the head holds
+// where it stands, the first valid measurement (or set_state's), not the controller's initial
+// zero posture. Found while writing these tests: stop() latched the zero posture (up to 0.8 rad
+// away in these cases), so the first tick pulled the head there.
+template <class R>
+static void test_stop_before_first_tick(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(25);
+  for (long k = 0; k < check::scaled(60, scale); ++k) {
+    const Vec<R> q = random_posture<R>(rng, h, 0.6);
+    const int variant = static_cast<int>(k % 3);  // stop alone; after a command; after set_state and a command
+    typename R::Controller c(h);
+    if (variant == 2) c.set_state(meas<R>(q));
+    if (variant >= 1) c.look_at_point(random_target(rng, R::model(h, 0), 0.5, 2.0, deg2rad(40), deg2rad(30)));
+    c.stop();
+    for (int i = 0; i < 3; ++i) {
+      const auto& u = c.update(meas<R>(q + Vec<R>::Constant(0.01 * i)));  // then it sags
+      CHECK_MSG((u.q_ref - motors<R>(q)).cwiseAbs().maxCoeff() <= 1e-15, "%s stop before a tick (variant %d), tick %d: holds %.3g rad away from the measurement",
+                R::kName, variant, i, (u.q_ref - motors<R>(q)).cwiseAbs().maxCoeff());
+    }
+  }
+}
+
 // A rejected measurement keeps the last valid output. Old code: a non-finite measurement gave
 // smc.valid = false and tau = 0 (the head dropped under gravity), and an absurd speed was used.
 // Here: gravity-like bias, feedforward; one bad tick (NaN, inf, a speed 100x or 10.5x the motor's
@@ -570,6 +592,7 @@ static void run_all(double scale) {
   test_bad_input<R>(h);
   test_feedforward_per_chain<R>(h, scale);
   test_hold_latched<R>(h, scale);
+  test_stop_before_first_tick<R>(h, scale);
   test_rejected_measurement<R>(h, scale);
   test_look_at_direction<R>(h, scale);
 }
