@@ -59,6 +59,8 @@ static void test_torque_limits_per_motor(const typename R::Head& h, double scale
     cfg.law.neck.k *= gain;
     cfg.law.eye.k *= gain;
     typename R::Controller c(h, cfg);
+    // The limits it reports are each motor's own (+inf without torque limits).
+    CHECK(c.effort_limits() == (cfg.torque_limits ? effort : MotorVec<R>::Constant(std::numeric_limits<double>::infinity())));
     c.look_at_point(testing_util::random_target(rng, R::model(h, 0), 0.3, 2.0, deg2rad(60), deg2rad(40)));
     const MotorMat<R> M = rig::random_spd<R::NM>(rng, gain > 1.0 ? 1e-4 : std::pow(10.0, -4.0 + 5.0 * std::abs(U(rng))));
     MotorVec<R> bias;
