@@ -333,3 +333,25 @@ def test_nan_targets_keep_the_last_command(stereo):
     kinds = [e["kind"] for e in r.events]
     assert "nan_target" in kinds and "target_restored" in kinds
     assert np.all(np.isfinite(r.tau)) and math.degrees(r.gaze_error_right[-1]) < 0.01
+
+
+def test_a_run_never_touches_the_python_controller_while_it_works(stereo):
+    """The loop releases the GIL and works on a copy of the controller, so Python reading (or
+    commanding) the object meanwhile sees it unchanged; the end state is assigned back after the
+    run (the earlier loop mutated the Python-owned object with the GIL released)."""
+    import threading
+    import time
+
+    c = GazeController(stereo, ControllerConfig.tuned())
+    c.look_at_point([-0.8, 0.2, 0.45])
+    before = c.reference.copy()
+    seen = []
+    th = threading.Thread(target=lambda: simulate(None, np.array([-0.8, 0.2, 0.45]), c, SimConfig(duration=3.0)))
+    th.start()
+    while th.is_alive():
+        seen.append(c.reference.copy())
+        time.sleep(0.0005)
+    th.join()
+    assert len(seen) > 3  # Python really ran during the loop
+    assert all(np.array_equal(s, before) for s in seen)
+    assert not np.array_equal(c.reference, before)  # the run's end state, assigned back
