@@ -2,7 +2,6 @@
 
     gazectl ik X,Y,Z [X,Y,Z ...] [--targets FILE.csv|FILE.npy] [--model icub|paper|FILE] [--out FILE]
     gazectl info [--model ...]
-    gazectl bench ik [--n N] [--out FILE.json]
     gazectl simulate SCENARIO [--model ...] [--profile paper|tuned] [--gains k=v,...] [--rate HZ]
                      [--duration S] [--out DIR]
     gazectl paper [--out DIR] [--model paper|icub]
@@ -29,6 +28,51 @@ from .model import DEFAULT_NECK_PASSES, JOINT_NAMES, BatchResult, HeadModel, Nec
 
 class CliError(Exception):
     """A user error: printed without a traceback, exit status 2."""
+
+
+#: One number as the command line takes it: decimal or exponent form, inf or nan, optional sign.
+_NUMBER = r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf(?:inity)?|nan)"
+#: A number or a comma (or semicolon) list of numbers: '-1.0,0.2,0.5', '-1e-3;0;.5', '-0.5'.
+NUMBER_LIST = re.compile(rf"^\s*{_NUMBER}(?:\s*[,;]\s*{_NUMBER})*\s*$", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` that reads any token matching :data:`NUMBER_LIST` as a value, never as
+    an option: on iCub "ahead" is -x, so most targets start with a minus ('-1.0,0.2,0.5'), as
+    positionals and as option values ('--neck -0.1,0,0.2'). argparse itself only takes plain
+    negative numbers ('-1', '-0.5') as values, through the same ``_negative_number_matcher``
+    hook, and only while no option looks like a number; none of gazectl's options does (a test
+    checks it). Subparsers inherit the class."""
+
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NUMBER_LIST
+
+
+def _add_points(sp: argparse.ArgumentParser, what: str) -> None:
+    """The bare point arguments of a subcommand (dest ``points``); :func:`main` also collects the
+    ones argparse leaves over when they come after an option."""
+    sp.add_argument("points", nargs="*", default=[], metavar="X,Y,Z", help=what)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return v
+
+
+def _add_jobs(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--jobs", "-j", type=_positive_int, default=None,
+                    help="worker processes writing the figures and time series (default: every CPU; 1: none)")
+
+
+def _looks_like_point(token: str) -> bool:
+    """A token meant as a point but malformed ('-1,0,abc', '1,,2'): not an option name."""
+    return ("," in token or ";" in token or bool(re.match(r"^[-+]?\.?\d", token))) and not token.startswith("--")
 
 
 def _model(spec: str, eye: str) -> HeadModel:
@@ -108,7 +152,7 @@ def _rows(targets: np.ndarray, res: BatchResult, degrees: bool) -> List[list]:
 
 def cmd_ik(args: argparse.Namespace) -> int:
     model = _model(args.model, args.eye)
-    pts = [_parse_point(t, "target") for t in args.target]
+    pts = [_parse_point(t, "target") for t in [*args.points, *args.target]]
     targets = np.array(pts, dtype=np.float64).reshape(-1, 3)
     if args.targets:
         targets = np.vstack([targets, _read_targets(Path(args.targets))])
@@ -173,20 +217,6 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_bench_ik(args: argparse.Namespace) -> int:
-    from . import bench
-
-    baselines = tuple(b for b in args.baselines.split(",") if b) if args.baselines else ()
-    result = bench.run_ik(
-        n=args.n, seed=args.seed, baselines=baselines, baseline_n=args.baseline_n, out=args.out,
-        batch_n=args.batch_n,
-    )
-    print(bench.format_table(result))
-    if args.out:
-        print(f"wrote {args.out}")
-    return 0
-
-
 def _parse_gains(text: Optional[str]) -> Dict[str, str]:
     """'neck_lambda=3.5,neck_k=15' -> {'neck_lambda': '3.5', 'neck_k': '15'} (typed later)."""
     out: Dict[str, str] = {}
@@ -201,7 +231,7 @@ def _parse_gains(text: Optional[str]) -> Dict[str, str]:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from . import paper
+    from .report import paper
     from .scenarios import get_scenario
 
     from .scenarios import torso_scenario, torso_scenario_names
@@ -227,7 +257,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         sc = stereo_scenario(args.scenario, stereo)
         out = Path(args.out) if args.out else Path("out") / f"{sc.name}-{args.profile}"
         run = paper.run_stereo_scenario(sc, stereo, controller, profile=args.profile, rate=args.rate,
-                                        duration=args.duration, out_dir=out, figures=not args.no_figures)
+                                        duration=args.duration, out_dir=out, figures=not args.no_figures,
+                                        jobs=args.jobs)
         print(paper.format_stereo_run(run, out))
         return 0
 
@@ -254,17 +285,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise CliError("--no-compensation and --level apply to the moving-torso scenarios only")
     run = paper.run_scenario(scenario, model, controller, profile=args.profile, rate=args.rate,
                              duration=args.duration, out_dir=out, figures=not args.no_figures, torso=torso,
-                             compensate=not args.no_compensation, level=args.level)
+                             compensate=not args.no_compensation, level=args.level, jobs=args.jobs)
     print(paper.format_run(run, out))
     return 0
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
-    from . import paper
+    from .report import paper
 
     try:
         summary = paper.run_paper(Path(args.out), model=_model(args.model, "right"), rate=args.rate,
-                                  figures=not args.no_figures, progress=not args.no_progress)
+                                  figures=not args.no_figures, progress=not args.no_progress, jobs=args.jobs)
     except RuntimeError as e:
         raise CliError(str(e)) from None
     print(paper.summary_markdown(summary))
@@ -273,7 +304,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="gazectl", description="Algebraic gaze control for humanoid robot heads.")
+    p = _Parser(prog="gazectl", description="Algebraic gaze control for humanoid robot heads.")
     sub = p.add_subparsers(dest="command", required=True)
 
     def model_args(sp: argparse.ArgumentParser) -> None:
@@ -281,9 +312,10 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--eye", default="right", choices=["right", "left"], help="which eye (built-in models)")
 
     ik = sub.add_parser("ik", help="solve the gaze IK for targets; writes angles, statuses and errors")
+    _add_points(ik, "target points [m], base frame, e.g. -1.0,0.2,0.5 (on iCub ahead is -x)")
     ik.add_argument(
         "--target", "-t", action="append", default=[], metavar="X,Y,Z",
-        help="a target point [m], base frame; repeatable. Bare 'x,y,z' arguments are taken as targets too",
+        help="one more target point [m], base frame; repeatable (solved after the bare points)",
     )
     ik.add_argument("--targets", help="more targets: a CSV (x,y,z per line, optional header) or .npy (N, 3) [m]")
     model_args(ik)
@@ -303,17 +335,6 @@ def build_parser() -> argparse.ArgumentParser:
     model_args(info)
     info.set_defaults(func=cmd_info)
 
-    bench = sub.add_parser("bench", help="benchmarks (see 'gazectl bench ik')")
-    bsub = bench.add_subparsers(dest="bench", required=True)
-    bik = bsub.add_parser("ik", help="gaze IK latency and throughput against numerical solvers")
-    bik.add_argument("--n", type=int, default=2000, help="targets for the per-call latency (default 2000)")
-    bik.add_argument("--batch-n", type=int, default=1_000_000, help="targets for the batch throughput")
-    bik.add_argument("--baseline-n", type=int, default=300, help="targets for each numerical baseline")
-    bik.add_argument("--baselines", default="ipopt,lm,trf", help="comma list of ipopt, lm, trf (empty: none)")
-    bik.add_argument("--seed", type=int, default=0)
-    bik.add_argument("--out", help="write the results as JSON")
-    bik.set_defaults(func=cmd_bench_ik)
-
     sim = sub.add_parser("simulate", help="closed-loop run of a scenario: time series, metrics and figures")
     sim.add_argument("scenario",
                      help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, a moving-torso scenario "
@@ -327,6 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     sim.add_argument("--out", help="output folder (default out/<scenario>-<profile>)")
     sim.add_argument("--no-figures", action="store_true", help="skip the figures")
+    _add_jobs(sim)
     sim.add_argument("--no-compensation", action="store_true",
                      help="moving-torso scenarios: the IK ignores the base motion (the plant still moves)")
     sim.add_argument("--level", default="gravity", choices=["gravity", "torso"],
@@ -340,28 +362,16 @@ def build_parser() -> argparse.ArgumentParser:
     pap.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     pap.add_argument("--no-figures", action="store_true", help="skip the figures")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    _add_jobs(pap)
     pap.set_defaults(func=cmd_paper)
     return p
 
 
-_POINT = re.compile(r"^\s*[-+0-9.eEnaifNAIF]+\s*(,\s*[-+0-9.eEnaifNAIF]+\s*){2}$")
-
-
-def _points_as_options(argv: Sequence[str]) -> List[str]:
-    """Bare 'x,y,z' arguments become '--target=x,y,z' (so '-0.8,0.1,0.4' is not read as an option)."""
-    flags = {"--degrees", "--degrees-in", "-h", "--help"}
-    out: List[str] = []
-    for i, a in enumerate(argv):
-        prev = argv[i - 1] if i > 0 else ""
-        takes_value = prev.startswith("-") and "=" not in prev and prev not in flags and not _POINT.match(prev)
-        out.append(f"--target={a}" if _POINT.match(a) and not takes_value else a)
-    return out
-
-
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_points_as_options(sys.argv[1:] if argv is None else list(argv)))
+    args, extra = parser.parse_known_args(sys.argv[1:] if argv is None else list(argv))
     try:
+        _collect_points(args, extra, parser)
         return int(args.func(args))
     except CliError as e:
         print(f"gazectl: error: {e}", file=sys.stderr)
@@ -369,6 +379,24 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ValueError as e:  # validation errors from the model layer
         print(f"gazectl: error: {e}", file=sys.stderr)
         return 2
+
+
+def _collect_points(args: argparse.Namespace, extra: List[str], parser: argparse.ArgumentParser) -> None:
+    """Bare points that argparse left over (after an option, ``ik --model paper -1,0,0.4``) join
+    ``args.points`` in their order; anything else left over is an error naming the token."""
+    takes_points = hasattr(args, "points")
+    rest = []
+    for tok in extra:
+        if takes_points and NUMBER_LIST.match(tok):
+            args.points = [*args.points, tok]
+        else:
+            rest.append(tok)
+    bad = [t for t in rest if _looks_like_point(t)]
+    if bad:
+        raise CliError(f"{bad[0]!r} is neither an option nor a point: a point is three numbers 'x,y,z' [m], "
+                       f"e.g. -1.0,0.2,0.5" + ("" if takes_points else f"; 'gazectl {args.command}' takes no points"))
+    if rest:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
 
 
 if __name__ == "__main__":  # pragma: no cover

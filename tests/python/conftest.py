@@ -1,6 +1,18 @@
-"""Shared pytest options. Raise the random case counts with ``--cases-scale`` (e.g. 10)."""
+"""Shared pytest options. Raise the random case counts with ``--cases-scale`` (e.g. 10).
+
+The numerical baselines (``benchmarks/baselines.py``) and the benchmark drivers are not part of the
+installed package: the repository's ``benchmarks/`` folder is put on ``sys.path`` here, so tests
+import them as top-level modules (``import baselines``, ``import bench_ik``).
+"""
+
+import sys
+from pathlib import Path
 
 import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+if str(BENCHMARKS) not in sys.path:
+    sys.path.insert(0, str(BENCHMARKS))
 
 
 def pytest_addoption(parser):

@@ -10,7 +10,7 @@ import pytest
 
 import gazectl
 from gazectl import Status
-from gazectl import baselines as B
+import baselines as B  # benchmarks/baselines.py (conftest.py puts benchmarks/ on sys.path)
 
 pytest.importorskip("scipy")
 
@@ -207,7 +207,7 @@ def test_rtb_is_labelled_relaxed(model):
 
 
 def test_run_ik_smoke(tmp_path):
-    from gazectl import bench
+    import bench_ik as bench
 
     out = tmp_path / "b.json"
     res = bench.run_ik(n=100, baselines=("lm",), baseline_n=5, out=str(out), build_cpp=False,

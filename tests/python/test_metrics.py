@@ -93,7 +93,7 @@ def test_saccade_end_and_the_gaze_held_after_it():
     (row,) = jsonable(M.time_to_gaze(r))
     assert row["saccade_end"] == pytest.approx(0.4) and row["saccade_end_error_deg"] == pytest.approx(2.0)
     assert row["below_near"] == pytest.approx(0.4 * 30 / 38, abs=1e-3)
-    (v,) = jsonable(M.vor(r))
+    (v,) = jsonable(M.vor(r, settle=0.0))
     assert v["saccade_end"] == pytest.approx(0.4)
     assert v["after_saccade_max_error_deg"] == pytest.approx(4.0)
     assert v["after_saccade_neck_moving_time"] == pytest.approx(0.8, abs=2e-3)
@@ -253,11 +253,15 @@ def test_vor():
         out[:, 2] = np.where(t < 1.0, 0.5, 0.01)  # the neck turns at 0.5 rad/s until 1 s, then drifts
         return out
 
-    (row,) = jsonable(M.vor(run(gaze_error=err, qd=qd)))
+    (row,) = jsonable(M.vor(run(gaze_error=err, qd=qd), settle=0.0))
     assert row["applicable"] and row["gaze_on_target"] == pytest.approx(0.3)
     assert row["max_error_deg"] == pytest.approx(0.8)
     assert row["neck_moving_time"] == pytest.approx(0.7, abs=2e-3)
     assert row["neck_travel_rad"] == pytest.approx(0.35, abs=2e-3)
+    # the default window opens VOR_SETTLE_DEFAULT later (no eye_lambda in this run)
+    (late,) = jsonable(M.vor(run(gaze_error=err, qd=qd)))
+    assert late["window_start"] == pytest.approx(0.3 + M.VOR_SETTLE_DEFAULT)
+    assert late["neck_moving_time"] == pytest.approx(0.7 - M.VOR_SETTLE_DEFAULT, abs=2e-3)
     # moving phases: not applicable; never on target: None
     (mv,) = M.vor(run(qd=qd), [Phase("m", "linear", 0.0, 2.0)])
     assert mv == {"phase": "m", "neck_moving_rad_s": M.NECK_MOVING, "applicable": False}
@@ -301,7 +305,7 @@ def test_evaluate_is_json_and_nan_free():
 
 def test_figures_render_from_a_synthetic_run(tmp_path):
     """The figures draw from any SimResult-like run (a smooth, made-up joint motion here)."""
-    from gazectl.plots import FIGURES, save_figures
+    from gazectl.report.plots import FIGURES, save_figures
 
     m = gazectl.paper_head()
     s = builtin("paper-step", m)

@@ -22,7 +22,8 @@ if importlib.util.find_spec("gazectl.simulate") is None:
                 "need closed-loop runs", allow_module_level=True)
 
 import gazectl  # noqa: E402
-from gazectl import Status, paper  # noqa: E402
+from gazectl import Status  # noqa: E402
+from gazectl.report import paper  # noqa: E402
 from gazectl.scenarios import PAPER_STEP_TARGETS_MM, builtin  # noqa: E402
 
 DEG = math.pi / 180.0

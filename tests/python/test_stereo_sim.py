@@ -236,7 +236,7 @@ def test_approach_reports_too_close_at_the_vergence_limit(stereo):
 
 
 def test_depths_scenario_metrics_and_files(stereo, tmp_path):
-    from gazectl import paper
+    from gazectl.report import paper
     from gazectl.scenarios import STEREO_DEPTHS, stereo_scenario
 
     sc = stereo_scenario("stereo-depths", stereo)

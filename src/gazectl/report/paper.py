@@ -26,9 +26,10 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, TextIO, Tuple
 
 import numpy as np
 
-from . import metrics as M
-from .model import JOINT_NAMES, HeadModel, paper_head
-from .scenarios import PAPER_STEP_TARGETS_MM, Scenario, builtin
+from .. import metrics as M
+from ..model import JOINT_NAMES, HeadModel, paper_head
+from ..scenarios import PAPER_STEP_TARGETS_MM, Scenario, builtin
+from ._pool import Job, run_jobs
 
 __all__ = ["simulator", "controller_for", "run_scenario", "RunOutput", "format_run", "run_paper", "summary_markdown",
            "Progress", "PAPER_RUNS"]
@@ -131,7 +132,8 @@ class RunOutput:
 def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profile: str = "custom",
                  rate: float = 1000.0, duration: Optional[float] = None, out_dir: Optional[Path] = None,
                  figures: bool = True, progress: Optional["Progress"] = None, torso: Any = None,
-                 compensate: bool = True, level: str = "gravity") -> RunOutput:
+                 compensate: bool = True, level: str = "gravity", jobs: Optional[int] = None,
+                 deferred: Optional[List[Job]] = None) -> RunOutput:
     """Simulate ``scenario`` and, with ``out_dir``, write ``timeseries.csv``, ``metrics.json`` and the
     figures (``figures/*.png|svg``).
 
@@ -139,6 +141,10 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
         rate: control rate [Hz]. duration: simulated time [s] (default: the scenario's).
         torso: a :class:`gazectl.torso.TorsoMotion` moving the head's base (None: fixed base);
             compensate: the IK uses the measured base pose; level: "gravity" or "torso".
+        jobs: worker processes for the time series and the figures (None: every CPU; 1: here).
+        deferred: if given, the time-series and figure jobs are appended to it instead of run
+            (the caller runs them, e.g. with other runs' jobs in one pool); ``files`` then lists
+            metrics.json only.
     """
     sim = simulator()
     d = scenario.duration if duration is None else float(duration)
@@ -168,16 +174,37 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        result.to_csv(out / "timeseries.csv")
         (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
-        files += [out / "timeseries.csv", out / "metrics.json"]
+        files.append(out / "metrics.json")
+        work = [_csv_job(result, out / "timeseries.csv")]
         if figures:
-            if progress:
-                progress.step(f"{scenario.name} ({profile}): figures")
-            from .plots import save_figures
+            from .plots import figure_jobs
 
-            files += save_figures(result, model, out / "figures", scenario)
+            work += figure_jobs(result, model, out / "figures", scenario)
+        files += _run_or_defer(work, jobs, deferred, progress, f"{scenario.name} ({profile}): files and figures")
     return RunOutput(scenario, model, result, met, files, profile)
+
+
+def _csv_job(result: Any, path: Path) -> Job:
+    def run() -> List[Path]:
+        result.to_csv(path)
+        return [path]
+    return run
+
+
+def _run_or_defer(work: List[Job], jobs: Optional[int], deferred: Optional[List[Job]],
+                  progress: Optional["Progress"], label: str) -> List[Path]:
+    """Run the file jobs now, on ``jobs`` processes, or append them to ``deferred``."""
+    if deferred is not None:
+        deferred.extend(work)
+        return []
+    if len(work) > 1:
+        from .plots import _plt
+
+        _plt()  # import matplotlib once, before the workers are forked
+    if progress:
+        progress.step(label)
+    return [f for fs in run_jobs(work, jobs) for f in fs]
 
 
 def format_run(run: RunOutput, out_dir: Optional[Path] = None) -> str:
@@ -279,21 +306,35 @@ def ik_check(model: HeadModel, scenario: Scenario) -> List[Dict[str, Any]]:
 
 def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None, rate: float = 1000.0,
               figures: bool = True, progress: bool = True, runs: Sequence[Tuple[str, str, str]] = PAPER_RUNS,
-              stream: Optional[TextIO] = None) -> Dict[str, Any]:
+              stream: Optional[TextIO] = None, jobs: Optional[int] = None) -> Dict[str, Any]:
     """Run :data:`PAPER_RUNS` on ``model`` (default ``paper_head()``) and build the summary. With
     ``out_dir``, each run goes to ``out_dir/<key>/`` and the summary to ``out_dir/summary.md`` and
-    ``summary.json``."""
+    ``summary.json``. The simulations run here, one after the other; then every run's time series
+    and figures are written by ``jobs`` worker processes at once (None: every CPU; 1: here)."""
     model = paper_head() if model is None else model
-    steps_per_run = 3 if (figures and out_dir is not None) else 2
-    bar = Progress(len(runs) * steps_per_run, stream=stream, enabled=progress)
+    deferred: List[Job] = []
     outputs: Dict[str, RunOutput] = {}
+    writing = out_dir is not None
+    if writing and figures:
+        from .plots import _plt
+
+        _plt()  # import matplotlib once, before the workers are forked
+    bar = Progress(len(runs) * 2 + (len(runs) * 7 if writing else 0), stream=stream, enabled=progress)
+    spans: Dict[str, Tuple[int, int]] = {}
     try:
         for key, scen_name, profile in runs:
             scen = builtin(scen_name, model)
             ctrl = controller_for(profile)
+            first = len(deferred)
             outputs[key] = run_scenario(scen, model, ctrl, profile=profile, rate=rate,
                                         out_dir=None if out_dir is None else Path(out_dir) / key,
-                                        figures=figures, progress=bar)
+                                        figures=figures, progress=bar, deferred=deferred)
+            spans[key] = (first, len(deferred))
+        if deferred:
+            bar.total = bar.done + len(deferred)
+            written = run_jobs(deferred, jobs, on_done=lambda i: bar.step(f"files and figures ({i + 1}/{len(deferred)})"))
+            for key, (a, b) in spans.items():
+                outputs[key].files += [f for fs in written[a:b] for f in fs]
     finally:
         bar.close()
     summary = build_summary(outputs, model)
@@ -337,11 +378,21 @@ def _vor_text(vor: Mapping[str, Any], prefix: str) -> str:
     start = vor.get("gaze_on_target" if not prefix else "saccade_end")
     if start is None:
         return "gaze never on target" if not prefix else "no gaze shift"
+    lead = "" if prefix else f"from {vor['settle_s']:.3g} s after < 0.5° (at {start:.3g} s): "
     if not vor.get(f"{prefix}neck_moving_time"):
-        return "the neck had stopped by then"
+        return lead + "the neck had stopped by then"
     travel = math.degrees(vor.get(f"{prefix}neck_travel_rad") or 0.0)
-    return (f"max {_deg(vor.get(f'{prefix}max_error_deg'), 3)} over {vor[f'{prefix}neck_moving_time']:.2f} s "
+    text = (f"{lead}max {_deg(vor.get(f'{prefix}max_error_deg'), 3)} over {vor[f'{prefix}neck_moving_time']:.2f} s "
             f"while the neck turned {travel:.1f}°")
+    if not prefix and vor.get("vor_gain") is not None:
+        text += f"; VOR gain {vor['vor_gain']:.3f} (exact for this target: {vor['vor_gain_required']:.3f})"
+    return text
+
+
+def _vor_value(vor: Mapping[str, Any]) -> Dict[str, Any]:
+    keys = ("gaze_on_target", "settle_s", "settle_rule", "window_start", "max_error_deg", "rms_error_deg",
+            "neck_moving_time", "neck_travel_rad", "vor_gain", "vor_gain_required", "from_acquisition_max_error_deg")
+    return {k: vor.get(k) for k in keys}
 
 
 def _step_rows(met: Dict[str, Any]) -> Dict[str, Tuple[str, Any]]:
@@ -369,7 +420,7 @@ def _step_rows(met: Dict[str, Any]) -> Dict[str, Tuple[str, Any]]:
         out[f"{tag}_face_end"] = (_deg(ss.get("face_error_end_deg")), ss.get("face_error_end_deg"))
         out[f"{tag}_neck_settled"] = (_s(se.get("neck_settled")), se.get("neck_settled"))
         out[f"{tag}_eyes_settled"] = (_s(se.get("eyes_settled")), se.get("eyes_settled"))
-        out[f"{tag}_vor"] = (_vor_text(vor, ""), vor.get("max_error_deg"))
+        out[f"{tag}_vor"] = (_vor_text(vor, ""), _vor_value(vor))
         out[f"{tag}_vor_saccade"] = (_vor_text(vor, "after_saccade_"), vor.get("after_saccade_max_error_deg"))
     tq = met["peaks"]
     out["peak_tau"] = (", ".join(f"{n.split('_')[-1]} {tq[n]['torque']:.3g}" for n in JOINT_NAMES
@@ -405,7 +456,8 @@ STEP_CLAIMS: Tuple[Tuple[str, str, str], ...] = (
     ("t1_face_end", "Target 1: face error at 2 s", "non-zero (neck at its limits)"),
     ("t1_neck_settled", "Target 1: neck settled (±0.5°)", "dynamics > 1 s (abstract)"),
     ("t1_vor_saccade", "Target 1: gaze error after the shift, neck still moving", "stabilised (VOR-like)"),
-    ("t1_vor", "Target 1: gaze error once < 0.5°, neck still moving", "stabilised (VOR-like)"),
+    ("t1_vor", "Target 1: VOR: gaze error from 3 eye time constants after < 0.5°, neck still moving; "
+             "VOR gain", "stabilised (VOR-like)"),
     ("t2_gaze_on", "Target 2: time to gaze from the switch (< 0.5°)", "—"),
     ("t2_saccade", "Target 2: end of the gaze shift, from the switch", "—"),
     ("t2_gaze_first", "Target 2: first below 0.5° from the switch", "—"),
@@ -416,7 +468,8 @@ STEP_CLAIMS: Tuple[Tuple[str, str, str], ...] = (
     ("t2_face_end", "Target 2: face error at 4 s", "≈ 0 (face reached)"),
     ("t2_gaze_end", "Target 2: gaze error at 4 s", "≈ 0"),
     ("t2_vor_saccade", "Target 2: gaze error after the shift, neck still moving", "stabilised (VOR-like)"),
-    ("t2_vor", "Target 2: gaze error once < 0.5°, neck still moving", "stabilised (VOR-like)"),
+    ("t2_vor", "Target 2: VOR: gaze error from 3 eye time constants after < 0.5°, neck still moving; "
+             "VOR gain", "stabilised (VOR-like)"),
     ("peak_tau", "Step: peak torque magnitude per joint", "—"),
     ("tv", "Step: torque total variation per second", "—"),
     ("tau_sat", "Step: joints at the torque limit", "—"),
@@ -477,7 +530,9 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     lines += ["", "Times from the start of the run unless marked 'from the switch' (t = 2 s). 'At a position "
               "limit': within 0.5° of it at the phase's steady state (the last 10%); the simulator's "
               "at_limit flag in brackets. Paper profile: paper_head() limits, the paper's law and gains, "
-              "no feedforward.", ""]
+              "no feedforward. VOR gain: the eyes' counter-rotation in the head over the head's rotation in space, "
+              "both normal to the gaze (1: exact for a target at infinity; the target's own value in brackets); "
+              "see gazectl.metrics.vor_gain.", ""]
     return "\n".join(lines)
 
 
@@ -486,12 +541,13 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
 
 def run_stereo_scenario(scenario: Any, stereo: Any, controller: Any, *, profile: str = "custom",
                         rate: float = 1000.0, duration: Optional[float] = None, out_dir: Optional[Path] = None,
-                        figures: bool = True) -> RunOutput:
+                        figures: bool = True, jobs: Optional[int] = None) -> RunOutput:
     """Simulate a :class:`gazectl.scenarios.StereoScenario` on the 6-joint stereo head
     (:func:`gazectl.simulate.simulate_stereo`) and, with ``out_dir``, write ``timeseries.csv``,
-    ``metrics.json`` (:func:`gazectl.metrics.evaluate_stereo`) and ``figures/stereo_*.png|svg``."""
+    ``metrics.json`` (:func:`gazectl.metrics.evaluate_stereo`) and ``figures/stereo_*.png|svg``
+    (on ``jobs`` worker processes; None: every CPU)."""
     sim = simulator()
-    from .metrics import evaluate_stereo
+    from ..metrics import evaluate_stereo
 
     d = scenario.duration if duration is None else float(duration)
     config = sim.SimConfig(rate=float(rate), duration=d, q0=scenario.q0.copy(), qd0=scenario.qd0.copy())
@@ -513,13 +569,14 @@ def run_stereo_scenario(scenario: Any, stereo: Any, controller: Any, *, profile:
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        result.to_csv(out / "timeseries.csv")
         (out / "metrics.json").write_text(json.dumps(_jsonable(doc), indent=2, allow_nan=False) + "\n")
-        files += [out / "timeseries.csv", out / "metrics.json"]
+        files.append(out / "metrics.json")
+        work = [_csv_job(result, out / "timeseries.csv")]
         if figures:
-            from .plots import save_stereo_figures
+            from .plots import stereo_figure_jobs
 
-            files += save_stereo_figures(result, out / "figures", scenario)
+            work += stereo_figure_jobs(result, out / "figures", scenario)
+        files += _run_or_defer(work, jobs, None, None, "")
     return RunOutput(scenario, stereo.right, result, met, files, profile)
 
 

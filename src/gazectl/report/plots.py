@@ -18,7 +18,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .model import HeadModel
+from ..model import HeadModel
 
 __all__ = ["Display", "gaze_angles", "fig_3d", "fig_joints", "fig_gaze_point", "fig_gaze_point_error",
            "fig_spherical", "fig_torques", "save_figures", "FIGURES"]
@@ -35,6 +35,90 @@ def _plt() -> Any:
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _tight(fig: Any) -> None:
+    """``tight_layout`` once, then no layout engine: matplotlib leaves a placeholder engine behind,
+    and with any engine set every ``savefig`` draws the whole figure once more before drawing it."""
+    fig.tight_layout()
+    fig.set_layout_engine(None)
+
+
+#: Lines are decimated to within this distance of the full data [pixels of the saved PNG].
+DECIMATE_TOL_PX: float = 0.1
+#: Lines with fewer points are drawn as they are.
+DECIMATE_MIN_POINTS: int = 200
+
+
+def _rdp_keep(P: np.ndarray, tol: float) -> np.ndarray:
+    """Ramer-Douglas-Peucker on a finite polyline P (n, 2): a mask of the points to keep such that
+    every dropped point lies within ``tol`` of the kept polyline's segment spanning it."""
+    n = P.shape[0]
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, n - 1]] = True
+    stack = [(0, n - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        seg = P[b] - P[a]
+        L2 = float(seg @ seg)
+        Q = P[a + 1:b] - P[a]
+        if L2 > 0.0:
+            u = np.clip((Q @ seg) / L2, 0.0, 1.0)
+            Q = Q - u[:, None] * seg
+        d2 = np.einsum("ij,ij->i", Q, Q)
+        i = int(np.argmax(d2))
+        if d2[i] > tol * tol:
+            m = a + 1 + i
+            keep[m] = True
+            stack += [(a, m), (m, b)]
+    return keep
+
+
+def decimate_indices(xy_px: np.ndarray, tol_px: float) -> np.ndarray:
+    """Indices of the points of a drawn line, in display coordinates (n, 2) [px], to keep so that
+    the line stays within ``tol_px`` of the full one: Ramer-Douglas-Peucker on each finite run,
+    non-finite points (line breaks) always kept."""
+    xy = np.asarray(xy_px, dtype=np.float64)
+    fin = np.all(np.isfinite(xy), axis=1)
+    keep = ~fin
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], fin.view(np.int8), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        keep[a:b] = _rdp_keep(xy[a:b], tol_px)
+    return np.flatnonzero(keep)
+
+
+def _decimate_lines(fig: Any, dpi: float, tol_px: float = DECIMATE_TOL_PX) -> None:
+    """Replace every long, solid, marker-less line of ``fig`` by its decimation to within ``tol_px``
+    pixels at ``dpi`` (after the layout: the axes' final size and limits), 2-D and 3-D axes.
+
+    matplotlib already simplifies long 2-D paths when it draws them (``path.simplify``, 1/9 px);
+    this bounds the deviation explicitly, applies to the 3-D view too (not simplified by
+    matplotlib) and saves transforming the dropped points on every draw."""
+    tol = tol_px * fig.dpi / dpi  # display units are pixels at the figure's own dpi
+    for ax in fig.axes:
+        three_d = hasattr(ax, "get_proj")
+        for line in ax.get_lines():
+            # markers sit on the vertices; a dash pattern runs along the length, which a decimated
+            # zig-zag shortens (the dashes would move): such lines are drawn in full
+            if line.get_marker() not in (None, "None", "", " ") or line.get_linestyle() not in ("-", "solid"):
+                continue
+            if three_d:
+                from mpl_toolkits.mplot3d import proj3d
+
+                x, y, z = (np.asarray(v, dtype=np.float64) for v in line.get_data_3d())
+                if x.size < DECIMATE_MIN_POINTS:
+                    continue
+                px, py, _ = proj3d.proj_transform(x, y, z, ax.get_proj())
+                keep = decimate_indices(ax.transData.transform(np.column_stack([px, py])), tol)
+                line.set_data_3d(x[keep], y[keep], z[keep])
+            else:
+                x, y = (np.asarray(v, dtype=np.float64) for v in line.get_data())
+                if x.size < DECIMATE_MIN_POINTS or x.shape != y.shape:
+                    continue
+                keep = decimate_indices(line.get_transform().transform(np.column_stack([x, y])), tol)
+                line.set_data(x[keep], y[keep])
 
 
 class Display:
@@ -190,7 +274,7 @@ def fig_3d(result: Any, model: HeadModel, scenario: Any = None, snapshots: Optio
         a.set_title(title, fontsize=9)
         a.legend(loc="upper left", fontsize=7)
     _title(fig, "3D view", result, scenario)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -214,7 +298,7 @@ def fig_joints(result: Any, model: HeadModel, scenario: Any = None) -> Any:
     axes[0].legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1].set_xlabel("t [s]")
     _title(fig, "Joint angles", result, scenario)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -235,7 +319,7 @@ def fig_gaze_point(result: Any, scenario: Any = None) -> Any:
     axes[0].legend(loc="best", fontsize=7)
     axes[-1].set_xlabel("t [s]")
     _title(fig, f"Gaze point and target ({disp.frame})", result, scenario)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -267,7 +351,7 @@ def fig_gaze_point_error(result: Any, scenario: Any = None) -> Any:
     for ax in (a1, a2):
         _phase_lines(ax, scenario)
     _title(fig, "Gaze error", result, scenario)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -293,7 +377,7 @@ def fig_spherical(result: Any, model: HeadModel, scenario: Any = None) -> Any:
             ax_.grid(alpha=0.3)
             _phase_lines(ax_, scenario)
     _title(fig, "Gaze direction (azimuth: + to the robot's left; elevation: + up)", result, scenario)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -325,7 +409,7 @@ def fig_torques(result: Any, model: HeadModel, scenario: Any = None) -> Any:
             axes[r, col].grid(alpha=0.3)
             _phase_lines(axes[r, col], scenario)
     _title(fig, "Torques and sliding variables", result, scenario)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -340,29 +424,55 @@ FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
 }
 
 
-def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = None,
-                 formats: Sequence[str] = ("png", "svg"), names: Optional[Sequence[str]] = None,
-                 dpi: int = 110) -> List[Path]:
-    """Draw the figures (default: all of :data:`FIGURES`) into ``out_dir`` as ``<name>.<format>``.
-    Returns the files written."""
+def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> List[Path]:
+    """Decimate, save ``fig`` as ``out/name.<format>`` for each format, close it; the files."""
+    import matplotlib
+
     plt = _plt()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    try:
+        _decimate_lines(fig, dpi)
+        for fmt in formats:
+            p = out / f"{name}.{fmt}"
+            # a fixed salt: the SVG's element ids, hence the files, are the same on every rerun
+            with matplotlib.rc_context({"svg.hashsalt": f"gazectl-{name}"}):
+                fig.savefig(p, dpi=dpi, metadata=_metadata(fmt))
+            written.append(p)
+    finally:
+        plt.close(fig)
+    return written
+
+
+def figure_jobs(result: Any, model: HeadModel, out_dir: Path, scenario: Any = None,
+                formats: Sequence[str] = ("png", "svg"), names: Optional[Sequence[str]] = None,
+                dpi: int = 110) -> List[Callable[[], List[Path]]]:
+    """One job per figure (default: all of :data:`FIGURES`): a callable that draws it into
+    ``out_dir`` as ``<name>.<format>`` and returns the files written."""
     chosen = list(FIGURES) if names is None else list(names)
     unknown = [n for n in chosen if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
-    written = []
-    for name in chosen:
-        fig = FIGURES[name](result, model, scenario)
-        try:
-            for fmt in formats:
-                p = out / f"{name}.{fmt}"
-                fig.savefig(p, dpi=dpi, metadata=_metadata(fmt))
-                written.append(p)
-        finally:
-            plt.close(fig)
-    return written
+    out = Path(out_dir)
+
+    def job(name: str) -> Callable[[], List[Path]]:
+        def run() -> List[Path]:
+            out.mkdir(parents=True, exist_ok=True)
+            return _save(FIGURES[name](result, model, scenario), out, name, formats, dpi)
+        return run
+
+    return [job(n) for n in chosen]
+
+
+def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = None,
+                 formats: Sequence[str] = ("png", "svg"), names: Optional[Sequence[str]] = None,
+                 dpi: int = 110, jobs: Optional[int] = 1) -> List[Path]:
+    """Draw the figures (default: all of :data:`FIGURES`) into ``out_dir`` as ``<name>.<format>``,
+    on ``jobs`` worker processes (None: every CPU; see :mod:`gazectl.report._pool`). Returns the
+    files written."""
+    from ._pool import run_jobs
+
+    _plt()  # import matplotlib once, before any worker is forked
+    return [f for fs in run_jobs(figure_jobs(result, model, out_dir, scenario, formats, names, dpi), jobs) for f in fs]
 
 
 def _metadata(fmt: str) -> Optional[Dict[str, Any]]:
@@ -391,7 +501,7 @@ def fig_stereo_joints(result: Any, scenario: Any = None) -> Any:
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.suptitle("Stereo joints (red: limits)")
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -408,7 +518,7 @@ def fig_stereo_gaze_errors(result: Any, scenario: Any = None) -> Any:
     ax.set_ylabel("gaze error [deg]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -425,7 +535,7 @@ def fig_stereo_vergence(result: Any, scenario: Any = None) -> Any:
     ax.set_ylabel("vergence [deg]")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -442,7 +552,7 @@ def fig_stereo_fixation_error(result: Any, scenario: Any = None) -> Any:
     ax.set_ylabel("fixation error [mm]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 
@@ -454,24 +564,29 @@ STEREO_FIGURES: Dict[str, Callable[..., Any]] = {
 }
 
 
-def save_stereo_figures(result: Any, out_dir: Path, scenario: Any = None, formats: Sequence[str] = ("png", "svg"),
-                        dpi: int = 110) -> List[Path]:
-    """Draw :data:`STEREO_FIGURES` into ``out_dir`` as ``<name>.<format>``; returns the files."""
-    plt = _plt()
+def stereo_figure_jobs(result: Any, out_dir: Path, scenario: Any = None, formats: Sequence[str] = ("png", "svg"),
+                       dpi: int = 110) -> List[Callable[[], List[Path]]]:
+    """One job per figure of :data:`STEREO_FIGURES` (see :func:`figure_jobs`)."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, f in STEREO_FIGURES.items():
-        fig = f(result, scenario)
-        try:
-            for fmt in formats:
-                p = out / f"{name}.{fmt}"
-                fig.savefig(p, dpi=dpi, metadata=_metadata(fmt))
-                written.append(p)
-        finally:
-            plt.close(fig)
-    return written
+
+    def job(name: str) -> Callable[[], List[Path]]:
+        def run() -> List[Path]:
+            out.mkdir(parents=True, exist_ok=True)
+            return _save(STEREO_FIGURES[name](result, scenario), out, name, formats, dpi)
+        return run
+
+    return [job(n) for n in STEREO_FIGURES]
 
 
-__all__ += ["STEREO_FIGURES", "save_stereo_figures", "fig_stereo_joints", "fig_stereo_gaze_errors",
+def save_stereo_figures(result: Any, out_dir: Path, scenario: Any = None, formats: Sequence[str] = ("png", "svg"),
+                        dpi: int = 110, jobs: Optional[int] = 1) -> List[Path]:
+    """Draw :data:`STEREO_FIGURES` into ``out_dir`` as ``<name>.<format>`` on ``jobs`` worker
+    processes (None: every CPU); returns the files."""
+    from ._pool import run_jobs
+
+    _plt()
+    return [f for fs in run_jobs(stereo_figure_jobs(result, out_dir, scenario, formats, dpi), jobs) for f in fs]
+
+
+__all__ += ["figure_jobs", "stereo_figure_jobs", "decimate_indices", "DECIMATE_TOL_PX", "STEREO_FIGURES", "save_stereo_figures", "fig_stereo_joints", "fig_stereo_gaze_errors",
             "fig_stereo_vergence", "fig_stereo_fixation_error"]

@@ -1,5 +1,8 @@
 """Numerical gaze-IK solvers for comparison with gazectl's algebraic IK (benchmarks and tests only).
 
+Not part of the installed package: ``benchmarks/bench_ik.py`` and the tests import it from this
+folder; its dependencies are the ``baselines`` extra (``pip install ".[baselines]"``).
+
 Every solver here solves the SAME problem as :meth:`gazectl.HeadModel.solve` with the default
 ``no_side_tilt`` rule: for a target ``t`` [m, base frame], find the five joint angles
 ``q`` = (neck pitch, roll, yaw, eye tilt, eye pan) [rad], within the model's limits, with
@@ -95,7 +98,7 @@ def sample_targets(
     forward direction (default: the face direction at q = 0; for iCub -x). With ``ok_only`` only
     targets gazectl solves with ``Status.OK`` are kept (drawn until there are n of them).
     """
-    from .model import Status
+    from gazectl import Status
 
     rng = np.random.default_rng(seed)
     T0 = model.fk(np.zeros(5))["head_center"]
