@@ -43,8 +43,8 @@ def _run(i: int) -> List[Path]:
 
 def run_jobs(jobs: Sequence[Job], workers: Optional[int] = None,
              on_done: Optional[Callable[[int], None]] = None) -> List[List[Path]]:
-    """Run ``jobs`` on ``workers`` processes (None: every CPU); returns their results in order and
-    calls ``on_done(i)`` as each result arrives (in order)."""
+    """Run ``jobs`` on ``workers`` processes (None: every CPU); returns their results in the jobs'
+    order and calls ``on_done(k)`` as the k-th result arrives."""
     global _JOBS
     n = workers_for(workers, len(jobs))
     if n <= 1 or "fork" not in mp.get_all_start_methods():
@@ -55,13 +55,16 @@ def run_jobs(jobs: Sequence[Job], workers: Optional[int] = None,
                 on_done(i)
         return out
     _JOBS = list(jobs)
+    # heavy jobs first, light ones (a job with ``light = True``, e.g. a CSV file) last: the workers
+    # then finish close together
+    order = sorted(range(len(jobs)), key=lambda i: bool(getattr(jobs[i], "light", False)))
     try:
         with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as ex:
-            out = []
-            for i, files in enumerate(ex.map(_run, range(len(jobs)))):
-                out.append(files)
+            out: List[List[Path]] = [[] for _ in jobs]
+            for k, files in enumerate(ex.map(_run, order)):
+                out[order[k]] = files
                 if on_done:
-                    on_done(i)
+                    on_done(k)
             return out
     finally:
         _JOBS = []

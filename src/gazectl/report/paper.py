@@ -147,6 +147,11 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
             metrics.json only.
     """
     sim = simulator()
+    loader = None
+    if out_dir is not None and figures and deferred is None:
+        from .plots import import_in_background
+
+        loader = import_in_background()
     d = scenario.duration if duration is None else float(duration)
     extra = {} if torso is None else dict(torso=torso, compensate=bool(compensate), level=level)
     config = sim.SimConfig(rate=float(rate), duration=d, q0=scenario.q0.copy(), qd0=scenario.qd0.copy(), **extra)
@@ -181,6 +186,8 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
             from .plots import figure_jobs
 
             work += figure_jobs(result, model, out / "figures", scenario)
+        if loader is not None:
+            loader.join()
         files += _run_or_defer(work, jobs, deferred, progress, f"{scenario.name} ({profile}): files and figures")
     return RunOutput(scenario, model, result, met, files, profile)
 
@@ -189,6 +196,7 @@ def _csv_job(result: Any, path: Path) -> Job:
     def run() -> List[Path]:
         result.to_csv(path)
         return [path]
+    run.light = True  # type: ignore[attr-defined]  # scheduled after the figures (see _pool.run_jobs)
     return run
 
 
@@ -315,10 +323,11 @@ def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None,
     deferred: List[Job] = []
     outputs: Dict[str, RunOutput] = {}
     writing = out_dir is not None
+    loader = None
     if writing and figures:
-        from .plots import _plt
+        from .plots import import_in_background
 
-        _plt()  # import matplotlib once, before the workers are forked
+        loader = import_in_background()  # while the simulations run; joined before the workers fork
     bar = Progress(len(runs) * 2 + (len(runs) * 7 if writing else 0), stream=stream, enabled=progress)
     spans: Dict[str, Tuple[int, int]] = {}
     try:
@@ -330,6 +339,8 @@ def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None,
                                         out_dir=None if out_dir is None else Path(out_dir) / key,
                                         figures=figures, progress=bar, deferred=deferred)
             spans[key] = (first, len(deferred))
+        if loader is not None:
+            loader.join()
         if deferred:
             bar.total = bar.done + len(deferred)
             written = run_jobs(deferred, jobs, on_done=lambda i: bar.step(f"files and figures ({i + 1}/{len(deferred)})"))

@@ -19,6 +19,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..model import HeadModel
+from ._pool import Job
 
 __all__ = ["Display", "gaze_angles", "fig_3d", "fig_joints", "fig_gaze_point", "fig_gaze_point_error",
            "fig_spherical", "fig_torques", "save_figures", "FIGURES"]
@@ -35,6 +36,16 @@ def _plt() -> Any:
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def import_in_background() -> Any:
+    """Start importing matplotlib (about a second) in a thread and return it (``join()`` it):
+    the simulations release the GIL, so the import overlaps with them on another core."""
+    import threading
+
+    th = threading.Thread(target=_plt, name="gazectl-import-matplotlib", daemon=True)
+    th.start()
+    return th
 
 
 def _tight(fig: Any) -> None:
@@ -443,24 +454,36 @@ def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> L
     return written
 
 
+def _jobs(makers: Dict[str, Callable[[], Any]], out_dir: Path, formats: Sequence[str], dpi: int) -> List[Job]:
+    """One job per figure maker: draw the figure into ``out_dir/<name>.<format>``; the files."""
+    out = Path(out_dir)
+
+    def job(name: str, make: Callable[[], Any]) -> Job:
+        def run() -> List[Path]:
+            out.mkdir(parents=True, exist_ok=True)
+            return _save(make(), out, name, formats, dpi)
+        return run
+
+    return [job(n, m) for n, m in makers.items()]
+
+
+def _run(jobs_list: List[Job], jobs: Optional[int]) -> List[Path]:
+    from ._pool import run_jobs
+
+    _plt()  # import matplotlib once, before any worker is forked
+    return [f for fs in run_jobs(jobs_list, jobs) for f in fs]
+
+
 def figure_jobs(result: Any, model: HeadModel, out_dir: Path, scenario: Any = None,
                 formats: Sequence[str] = ("png", "svg"), names: Optional[Sequence[str]] = None,
-                dpi: int = 110) -> List[Callable[[], List[Path]]]:
+                dpi: int = 110) -> List[Job]:
     """One job per figure (default: all of :data:`FIGURES`): a callable that draws it into
     ``out_dir`` as ``<name>.<format>`` and returns the files written."""
     chosen = list(FIGURES) if names is None else list(names)
     unknown = [n for n in chosen if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
-    out = Path(out_dir)
-
-    def job(name: str) -> Callable[[], List[Path]]:
-        def run() -> List[Path]:
-            out.mkdir(parents=True, exist_ok=True)
-            return _save(FIGURES[name](result, model, scenario), out, name, formats, dpi)
-        return run
-
-    return [job(n) for n in chosen]
+    return _jobs({n: (lambda n=n: FIGURES[n](result, model, scenario)) for n in chosen}, out_dir, formats, dpi)
 
 
 def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = None,
@@ -469,10 +492,7 @@ def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = N
     """Draw the figures (default: all of :data:`FIGURES`) into ``out_dir`` as ``<name>.<format>``,
     on ``jobs`` worker processes (None: every CPU; see :mod:`gazectl.report._pool`). Returns the
     files written."""
-    from ._pool import run_jobs
-
-    _plt()  # import matplotlib once, before any worker is forked
-    return [f for fs in run_jobs(figure_jobs(result, model, out_dir, scenario, formats, names, dpi), jobs) for f in fs]
+    return _run(figure_jobs(result, model, out_dir, scenario, formats, names, dpi), jobs)
 
 
 def _metadata(fmt: str) -> Optional[Dict[str, Any]]:
@@ -565,27 +585,16 @@ STEREO_FIGURES: Dict[str, Callable[..., Any]] = {
 
 
 def stereo_figure_jobs(result: Any, out_dir: Path, scenario: Any = None, formats: Sequence[str] = ("png", "svg"),
-                       dpi: int = 110) -> List[Callable[[], List[Path]]]:
+                       dpi: int = 110) -> List[Job]:
     """One job per figure of :data:`STEREO_FIGURES` (see :func:`figure_jobs`)."""
-    out = Path(out_dir)
-
-    def job(name: str) -> Callable[[], List[Path]]:
-        def run() -> List[Path]:
-            out.mkdir(parents=True, exist_ok=True)
-            return _save(STEREO_FIGURES[name](result, scenario), out, name, formats, dpi)
-        return run
-
-    return [job(n) for n in STEREO_FIGURES]
+    return _jobs({n: (lambda f=f: f(result, scenario)) for n, f in STEREO_FIGURES.items()}, out_dir, formats, dpi)
 
 
 def save_stereo_figures(result: Any, out_dir: Path, scenario: Any = None, formats: Sequence[str] = ("png", "svg"),
                         dpi: int = 110, jobs: Optional[int] = 1) -> List[Path]:
     """Draw :data:`STEREO_FIGURES` into ``out_dir`` as ``<name>.<format>`` on ``jobs`` worker
     processes (None: every CPU); returns the files."""
-    from ._pool import run_jobs
-
-    _plt()
-    return [f for fs in run_jobs(stereo_figure_jobs(result, out_dir, scenario, formats, dpi), jobs) for f in fs]
+    return _run(stereo_figure_jobs(result, out_dir, scenario, formats, dpi), jobs)
 
 
 __all__ += ["figure_jobs", "stereo_figure_jobs", "decimate_indices", "DECIMATE_TOL_PX", "STEREO_FIGURES", "save_stereo_figures", "fig_stereo_joints", "fig_stereo_gaze_errors",
