@@ -168,3 +168,24 @@ def test_jobs_must_be_positive(capsys):
     with pytest.raises(TypeError, match="jobs must be an int or None"):
         workers_for(1.5, 3)  # type: ignore[arg-type]
     assert workers_for(8, 3) == 3 and workers_for(None, 1) == 1
+
+
+def test_decimated_3d_line_stays_within_a_sub_pixel_tolerance(tmp_path):
+    """The 3-D view's lines (which matplotlib does not simplify): the saved SVG polyline passes
+    within half a PNG pixel of every projected data point, with fewer vertices."""
+    from mpl_toolkits.mplot3d import proj3d
+
+    plt = plots._plt()
+    s = np.linspace(0.0, 6 * np.pi, 4000)
+    x, y, z = np.cos(s), np.sin(s), 0.05 * s
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    (line,) = ax.plot(x, y, z, lw=1.0)
+    line.set_gid("probe3d")
+    plots._tight(fig)
+    (svg_path,) = plots._save(fig, tmp_path, "probe3d", ("svg",), PNG_DPI)
+    px, py, _ = proj3d.proj_transform(x, y, z, ax.M)  # the projection of the last draw (the SVG's)
+    P = ax.transData.transform(np.column_stack([px, py])) * 72.0 / fig.dpi
+    V = _svg_polyline(svg_path.read_text(), "probe3d", fig.get_figheight() * 72.0)
+    assert _seg_dist(P, V).max() < 0.5 * 72.0 / PNG_DPI
+    assert V.shape[0] < P.shape[0] / 2
