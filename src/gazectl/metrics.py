@@ -538,12 +538,14 @@ def vor(result: Any, phases: Optional[Sequence[Phase]] = None, on_target: float 
       this window exists even when the gaze only reaches 0.5 deg once the neck has stopped.
 
     Moving phases are not applicable: there the head moves to follow the target (see
-    :func:`pursuit`). On a moving base the head's rotation is the neck's (relative to the base)."""
+    :func:`pursuit`). On a moving base (``result.torso`` set) the gain is not computed (None): the
+    head's rotation in space would need the torso's, which the window does not take in yet."""
     t = _arr(result, "t", 1)
     ge = _arr(result, "gaze_error", 1)
     qd_all = _arr(result, "qd", 2)
     speed = np.linalg.norm(qd_all[:, NECK], axis=1)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    moving_base = getattr(result, "torso", None) is not None
     if settle is None:
         settle_s, rule = vor_settle(result)
     else:
@@ -579,7 +581,7 @@ def vor(result: Any, phases: Optional[Sequence[Phase]] = None, on_target: float 
         k_win = None if k_on is None else int(np.searchsorted(tt, tt[k_on] + settle_s - 1e-9))
         sel = select(k_win)
         gain = VorGain(None, None, 0)
-        if model is not None and sel.any():
+        if model is not None and sel.any() and not moving_base:
             idx = np.flatnonzero(sel) + sp.start
             good = np.all(np.isfinite(_arr(result, "q", 2)[idx]), axis=1) & np.all(np.isfinite(qd_all[idx]), axis=1)
             if good.any():

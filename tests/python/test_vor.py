@@ -224,3 +224,14 @@ def test_paper_profile_gain_is_reported(step_runs):
         assert (row["vor_gain"] is None) == (row["neck_moving_time"] == 0.0)  # no window, no gain
         if row["vor_gain"] is not None:
             assert -0.5 < row["vor_gain"] < 1.5
+
+
+def test_no_gain_on_a_moving_base(head):
+    """A moving-base run (result.torso set): the window is measured, the gain is not (None)."""
+    t, q, qd = turning_neck()
+    rec = recording(t, q, qd)
+    rec.torso = np.zeros((t.size, 3))
+    (row,) = M.vor(rec, model=head, settle=0.0)
+    assert row["neck_moving_time"] > 0.5 and row["vor_gain"] is None and row["vor_gain_samples"] == 0
+    (fixed,) = M.vor(recording(t, q, qd), model=head, settle=0.0)
+    assert fixed["vor_gain"] == pytest.approx(0.0, abs=1e-9)  # eyes still in the head: gain 0
