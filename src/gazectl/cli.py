@@ -7,6 +7,9 @@
     gazectl paper [--out DIR] [--model paper|icub]
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
+Points may start with a minus wherever they appear (on iCub "ahead" is -x): ``gazectl ik
+-1.0,0.2,0.5``, ``--neck -0.1,0,0.2``; a token that is a number or a comma list of numbers is never
+read as an option.
 """
 
 from __future__ import annotations
