@@ -1,4 +1,4 @@
-"""The sliding-mode law from Python (gazectl.simulate.smc_law over the C++ core) and the
+"""The sliding-mode law from Python (gazectl.control.smc_law over the C++ core) and the
 ControllerConfig: agreement with eq. 32 written in numpy, S' = -k sw(S) in closed loop with
 feedforward, torque saturation, and the validation messages."""
 

@@ -5,7 +5,7 @@ gains, no feedforward (``ControllerConfig.paper()``). Nothing here is tuned to m
 numbers: the thresholds state the claims ("hits its limit", "back near zero", "tracked"), and the
 measured values are printed (``pytest -s``) for the comparison in ``gazectl paper``.
 
-Needs the closed-loop simulator, ``gazectl.simulate``; skipped while it is not built.
+Needs the closed-loop simulator, ``gazectl.sim``; skipped while it is not built.
 """
 
 from __future__ import annotations
@@ -18,11 +18,12 @@ import numpy as np
 import pytest
 
 if importlib.util.find_spec("gazectl.sim") is None:
-    pytest.skip("gazectl.simulate (the closed-loop simulator) is not in this build yet; the paper's claims "
+    pytest.skip("gazectl.sim (the closed-loop simulator) is not in this build yet; the paper's claims "
                 "need closed-loop runs", allow_module_level=True)
 
 import gazectl  # noqa: E402
-from gazectl import Status, paper  # noqa: E402
+from gazectl import Status  # noqa: E402
+from gazectl.report import paper  # noqa: E402
 from gazectl.scenarios import PAPER_STEP_TARGETS_MM, builtin  # noqa: E402
 
 DEG = math.pi / 180.0
