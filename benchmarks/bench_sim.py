@@ -1,4 +1,4 @@
-"""Benchmark of the closed-loop simulator (gazectl.simulate): real-time factor and where the time goes.
+"""Benchmark of the closed-loop simulator (gazectl.sim): real-time factor and where the time goes.
 
 The scenario: the paper's step test (Alshakhs et al. 2023, Sec. III, Fig. 8), 4 s at 1 kHz, a
 target for 0-2 s then another, in gazectl's iCub frame (root: x backward, y right, z up) with a

@@ -3,7 +3,7 @@
 iCub's torso (pitch, roll, yaw: the first three links of the iKin DH table,
 ``icub_dh_table().fixed_rows``) is not commanded by gazectl; with ``SimConfig(torso=...)`` it
 follows a :class:`TorsoMotion` and the controller rejects it like a VOR (see
-:mod:`gazectl.simulate`). A motion is a sum of sinusoidal sways, one joint each,
+:mod:`gazectl.sim`). A motion is a sum of sinusoidal sways, one joint each,
 
     theta_j(t) = offset + amplitude * sin(2 pi frequency t + phase),
 

@@ -1,4 +1,4 @@
-"""The closed-loop simulator (gazectl.simulate over the C++ module gazectl._sim).
+"""The closed-loop simulator (gazectl.sim over the C++ module gazectl._sim).
 
 * the C++ Pinocchio model equals the Python one (gazectl.dynamics): data, M, bias, forward dynamics;
 * the plant conserves energy with zero torque (no gravity; and with gravity, kinetic + potential);
@@ -144,7 +144,7 @@ def test_joint_limits_are_inelastic_stops(icub):
 # ---------------------------------------------------------------------------------------------
 def reference_loop(model, targets, c: ControllerConfig, cfg: SimConfig):
     """The loop of src/sim/closed_loop.hpp re-written in Python: Dynamics (pin) for M and b,
-    pin.aba for the plant, numpy RK4, the law through gazectl.simulate.smc_law, the IK through
+    pin.aba for the plant, numpy RK4, the law through gazectl.control.smc_law, the IK through
     model.solve, the feedforward differences and the limit stops written out here."""
     dyn = Dynamics(model)
     if not cfg.gravity:

@@ -182,7 +182,7 @@ def test_rates_agree_with_differentiating_the_recording(head, seed):
 
 @pytest.fixture(scope="module")
 def step_runs(head):
-    pytest.importorskip("gazectl.simulate")
+    pytest.importorskip("gazectl._sim")
     from gazectl.report import paper
     from gazectl.scenarios import builtin
 
