@@ -72,10 +72,6 @@
 
 namespace gazectl {
 
-enum class Eye : std::uint8_t { Right = 0, Left = 1 };
-
-inline const char* eye_name(Eye e) noexcept { return e == Eye::Right ? "right" : (e == Eye::Left ? "left" : "unknown"); }
-
 // Pinhole intrinsics of one camera [px].
 struct Intrinsics {
   double fx = 257.0, fy = 257.0;  // focal lengths [px]

@@ -175,17 +175,97 @@ inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
 // asin(s), |s| <= 1, as atan2(s, sqrt(1 - s^2)) with the fast path: the side tilt is a residual.
 inline double asin_small(double s) noexcept { return atan2_small(s, std::sqrt((1.0 - s) * (1.0 + s))); }
 
-// Yaw that turns the face toward `target` given the pitch and roll (as cos, sin): eqs. 25-27.
-inline double face_yaw(const HeadModel& m, const Vec3& target, double c1, double s1, double c2, double s2) noexcept {
+// Yaw that turns the face toward `v` given the pitch and roll (as cos, sin): eqs. 25-27. `v` is the
+// target seen from O (the roll/yaw intersection, placed by the pitch), or, for a target at
+// infinity, its direction: only v's direction matters.
+inline double face_yaw(const HeadModel& m, const Vec3& v_base, double c1, double s1, double c2, double s2) noexcept {
   const IkGeometry& g = m.ik;
-  const Vec3 O = g.Oa + c1 * g.Ob + s1 * g.Oc;
-  // The target seen from O, taken back to the zero pose, where the yaw axis is w3. (The paper takes
-  // it from P = O + h a3; a3 maps to w3 here, which the projection normal to w3 below removes.)
-  const Vec3 v = rotate(g.w2, c2, -s2, rotate(g.w1, c1, -s1, target - O));
+  // v taken back to the zero pose, where the yaw axis is w3. (The paper takes it from P = O + h a3;
+  // a3 maps to w3 here, which the projection normal to w3 below removes.)
+  const Vec3 v = rotate(g.w2, c2, -s2, rotate(g.w1, c1, -s1, v_base));
   // Subproblem 1 about w3 taking face0 to v: cos/sin components against the projected face0.
   const double x = g.face_p.dot(v), y = g.face_q.dot(v);
   if (x * x + y * y == 0.0) return 0.0;  // undefined: no yaw (sp1's guard)
   return std::atan2(y, x);
+}
+
+// The roll/yaw intersection O at the pitch (c1, s1).
+inline Vec3 neck_pivot(const IkGeometry& g, double c1, double s1) noexcept { return g.Oa + c1 * g.Ob + s1 * g.Oc; }
+
+// The yaw axis for a target at infinity along the unit direction d, no side tilt: the limit of
+// neck_pass's a3 = (h w + rd mv / |mv|) / |w| as |w| -> infinity, i.e. "up" made normal to d. Straight
+// up or down (no vertical plane through d): the face's zero-pose direction made normal to d, so the
+// head nods the face onto d.
+inline Vec3 yaw_axis_of_direction(const IkGeometry& g, const Vec3& up, const Vec3& d) noexcept {
+  Vec3 mv = up - up.dot(d) * d;
+  double n2 = mv.squaredNorm(), sign = g.upright;
+  if (n2 < 1e-18) {
+    mv = g.face0 - g.face0.dot(d) * d;
+    n2 = mv.squaredNorm();
+    sign = 1.0;
+  }
+  return (sign / std::sqrt(n2)) * mv;
+}
+
+// A target at infinity: beyond this distance from the base origin [m] (or for an explicit
+// direction) the solve works with the target's direction. Beyond 1e18 m a head under 1 m subtends
+// less than 1e-18 rad, below the rounding of an angle, so the point and the direction solve agree
+// to double precision; the squares of the coordinates (which overflow from 1e154 m) are never formed.
+constexpr double kFarTarget = 1e18;
+
+// The aim of a solve: a point [m] or, if `direction`, a unit direction (base frame).
+struct Aim {
+  Vec3 v = Vec3::Zero();
+  bool direction = false;
+  bool valid = true;  // false: non-finite, or a zero direction
+};
+
+// The aim of a point target (a direction beyond kFarTarget) or of a direction (normalised without
+// forming squares of huge components).
+inline Aim make_aim(const Vec3& p, bool direction) noexcept {
+  Aim a;
+  if (!finite3(p)) {
+    a.valid = false;
+    return a;
+  }
+  const double big = p.cwiseAbs().maxCoeff();
+  if (!direction && big <= kFarTarget) {
+    a.v = p;
+    return a;
+  }
+  a.direction = true;
+  if (!(big > 0.0)) {
+    a.valid = false;
+    return a;
+  }
+  a.v = p / big;
+  a.v.normalize();
+  return a;
+}
+
+// Pitch-roll decomposition of the yaw axis a3 (subproblem 2, upright branch): mid = exp(w2 q2) w3,
+// and the pitch (as cos, sin) taking mid to a3. Leaves (c1, s1) unchanged if a3 is degenerate.
+inline void pitch_roll_split(const IkGeometry& g, const Vec3& a3, double* c1, double* s1, Vec3* mid) noexcept {
+  const double d1 = g.w1.dot(a3), d2 = g.w2.dot(a3), d3 = g.n12.dot(a3);
+  const double alpha = (g.w12 * g.w23 - d1) * g.sp2_inv_den;
+  const double beta = (g.w12 * d1 - g.w23) * g.sp2_inv_den;
+  const double g2p = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * g.w12) * g.inv_n12_sq;
+  const double g2 = g2p > 0.0 ? g2p : 0.0;
+  const double gamma = g.sp2_sign * std::sqrt(g2);
+  *mid = alpha * g.w1 + beta * g.w2 + gamma * g.n12;
+  // Pitch: the rotation about w1 taking mid to a3, i.e. x = mid_p . a3_p, y = w1 . (mid_p x a3_p)
+  // with _p the projections normal to w1. Expanded in the (w1, w2, n12) basis of mid (n12 = w1 x w2,
+  // w1 x n12 = w12 w1 - w2) both reduce to the dot products above.
+  const double e = d2 - g.w12 * d1;
+  const double x = beta * e + gamma * d3, y = beta * d3 - gamma * e;
+  // |(x, y)|^2 by Lagrange's identity, (beta^2 + gamma^2) (e^2 + d3^2): available before gamma's
+  // square root, so the normalisation overlaps it instead of following it.
+  const double r2 = (beta * beta + g2) * (e * e + d3 * d3);
+  if (r2 > 0.0) {
+    const double inv_r = 1.0 / std::sqrt(r2);
+    *c1 = x * inv_r;
+    *s1 = y * inv_r;
+  }
 }
 
 // One closed-form pass of the virtual-point construction (eqs. 20-21, Algorithm 1) with the
@@ -196,7 +276,7 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
                       Vec3* mid) noexcept {
   const IkGeometry& g = m.ik;
   const double h = g.h;
-  const Vec3 w = target - (g.Oa + *c1 * g.Ob + *s1 * g.Oc);  // from O, placed by the pitch
+  const Vec3 w = target - neck_pivot(g, *c1, *s1);  // from O, placed by the pitch
   const double L2 = w.squaredNorm();
   if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18) return false;
   const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
@@ -229,47 +309,60 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
     a3 = (h * wh + (sign * rd / std::sqrt(n2)) * mv) / std::sqrt(L2);
   }
   *a3_io = a3;
-  // Pitch-roll decomposition of a3 (subproblem 2, upright branch): mid = exp(w2 q2) w3.
-  const double d1 = g.w1.dot(a3), d2 = g.w2.dot(a3), d3 = g.n12.dot(a3);
-  const double alpha = (g.w12 * g.w23 - d1) * g.sp2_inv_den;
-  const double beta = (g.w12 * d1 - g.w23) * g.sp2_inv_den;
-  const double g2p = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * g.w12) * g.inv_n12_sq;
-  const double g2 = g2p > 0.0 ? g2p : 0.0;
-  const double gamma = g.sp2_sign * std::sqrt(g2);
-  *mid = alpha * g.w1 + beta * g.w2 + gamma * g.n12;
-  // Pitch: the rotation about w1 taking mid to a3, i.e. x = mid_p . a3_p, y = w1 . (mid_p x a3_p)
-  // with _p the projections normal to w1. Expanded in the (w1, w2, n12) basis of mid (n12 = w1 x w2,
-  // w1 x n12 = w12 w1 - w2) both reduce to the dot products above.
-  const double e = d2 - g.w12 * d1;
-  const double x = beta * e + gamma * d3, y = beta * d3 - gamma * e;
-  // |(x, y)|^2 by Lagrange's identity, (beta^2 + gamma^2) (e^2 + d3^2): available before gamma's
-  // square root, so the normalisation overlaps it instead of following it.
-  const double r2 = (beta * beta + g2) * (e * e + d3 * d3);
-  if (r2 > 0.0) {
-    const double inv_r = 1.0 / std::sqrt(r2);
-    *c1 = x * inv_r;
-    *s1 = y * inv_r;
-  }
+  pitch_roll_split(g, a3, c1, s1, mid);
   return true;
 }
 
 }  // namespace detail
 
-// Neck_IK: the neck angles that point the face at `target` [m, base frame].
-inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
-  using namespace detail;
+namespace detail {
+
+// Roll held at opt.roll: (t - O(q1)) . a3(q1) = r_f, i.e. A cos q1 + B sin q1 = C; for a direction d
+// (the limit of t = R d, divided by R): d . a3(q1) = 0. False if no pitch solves it (a point inside
+// the r_f radius); for a direction the pitch that comes closest is returned instead, with *exact false.
+inline bool fixed_roll_pitch(const HeadModel& m, const Aim& aim, double roll, double* q1, bool* exact) noexcept {
+  const IkGeometry& g = m.ik;
+  const Vec3 b = rotate(g.w2, std::cos(roll), std::sin(roll), g.w3);
+  const Vec3 bpar = g.w1.dot(b) * g.w1;
+  const Vec3 bperp = b - bpar;
+  const Vec3 tp = aim.direction ? aim.v : Vec3(aim.v - g.c1);
+  const double A = tp.dot(bperp);
+  const double B = tp.dot(g.w1.cross(bperp));
+  const double C = (aim.direction ? 0.0 : g.h + (g.O0 - g.c1).dot(b)) - tp.dot(bpar);
+  const double R = std::sqrt(A * A + B * B);
+  *exact = R > 1e-12 && std::abs(C) < R;
+  if (!*exact && !aim.direction) return false;
+  const double phi = std::atan2(B, A), delta = std::acos(R > 1e-12 ? clamp(C / R, -1.0, 1.0) : 0.0);
+  const double cand[2] = {wrap_angle(phi - delta), wrap_angle(phi + delta)};
+  const Joint& j = m.joints[kNeckPitch];
+  const double v0 = limit_violation(cand[0], j.lower, j.upper), v1 = limit_violation(cand[1], j.lower, j.upper);
+  *q1 = (v0 < v1 || (v0 == v1 && std::abs(cand[0]) <= std::abs(cand[1]))) ? cand[0] : cand[1];
+  return true;
+}
+
+// Neck_IK toward an aim (a point, or a direction: closed form, no passes: O's position does not
+// matter at infinity).
+inline NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt) noexcept {
   NeckSolution out;
   const IkGeometry& g = m.ik;
   for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
   Vec3 up = m.up;
-  if (!finite3(target) || !std::isfinite(opt.roll) || !level_up(m, opt, &up) ||
+  if (!m.finalized() || !aim.valid || !std::isfinite(opt.roll) || !level_up(m, opt, &up) ||
       (opt.rule == NeckRule::FixedRoll && (opt.roll < m.joints[kNeckRoll].lower || opt.roll > m.joints[kNeckRoll].upper))) {
     out.status = Status::InvalidInput;
     return out;
   }
+  const Vec3& target = aim.v;
   double c1 = 1.0, s1 = 0.0, c2 = 1.0, s2 = 0.0;
   double q1 = 0.0, q2 = 0.0;
-  if (opt.rule == NeckRule::NoSideTilt) {
+  bool roll_short = false;  // FixedRoll toward a direction the held roll cannot face exactly
+  if (opt.rule == NeckRule::NoSideTilt && aim.direction) {
+    Vec3 mid = g.w3;
+    pitch_roll_split(g, yaw_axis_of_direction(g, up, target), &c1, &s1, &mid);
+    sp1(g.w2, g.w3, mid, &c2, &s2);
+    q1 = std::atan2(s1, c1);
+    q2 = std::atan2(s2, c2);
+  } else if (opt.rule == NeckRule::NoSideTilt) {
     const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
     Vec3 a3 = g.upright * up, mid = g.w3;
     // Each pass maps the pitch phi that places O to the pitch F(phi) the construction then gives;
@@ -320,27 +413,15 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
     q1 = std::atan2(s1, c1);
     q2 = std::atan2(s2, c2);
   } else {
-    // Roll held: (t - O(q1)) . a3(q1) = r_f, i.e. A cos q1 + B sin q1 = C.
     q2 = opt.roll;
     c2 = std::cos(q2);
     s2 = std::sin(q2);
-    const Vec3 b = rotate(g.w2, c2, s2, g.w3);
-    const Vec3 bpar = g.w1.dot(b) * g.w1;
-    const Vec3 bperp = b - bpar;
-    const Vec3 tp = target - g.c1;
-    const double A = tp.dot(bperp);
-    const double B = tp.dot(g.w1.cross(bperp));
-    const double C = g.h + (g.O0 - g.c1).dot(b) - tp.dot(bpar);
-    const double R = std::sqrt(A * A + B * B);
-    if (!(R > 1e-12) || std::abs(C) >= R) {
+    bool exact = true;
+    if (!fixed_roll_pitch(m, aim, q2, &q1, &exact)) {
       out.status = Status::TargetTooClose;
       return out;
     }
-    const double phi = std::atan2(B, A), delta = std::acos(C / R);
-    const double cand[2] = {wrap_angle(phi - delta), wrap_angle(phi + delta)};
-    const Joint& j = m.joints[kNeckPitch];
-    const double v0 = limit_violation(cand[0], j.lower, j.upper), v1 = limit_violation(cand[1], j.lower, j.upper);
-    q1 = (v0 < v1 || (v0 == v1 && std::abs(cand[0]) <= std::abs(cand[1]))) ? cand[0] : cand[1];
+    roll_short = !exact;
     c1 = std::cos(q1);
     s1 = std::sin(q1);
   }
@@ -356,8 +437,9 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
     c2 = std::cos(u2);
     s2 = std::sin(u2);
   }
+  if (roll_short) out.limited |= 2u;
   // Yaw from the (possibly clamped) pitch and roll: the best the face can do with them.
-  const double q3 = face_yaw(m, target, c1, s1, c2, s2);
+  const double q3 = face_yaw(m, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1)), c1, s1, c2, s2);
   const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
   if (u3 != q3) out.limited |= 4u;
   out.q << u1, u2, u3;
@@ -365,25 +447,14 @@ inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOp
   return out;
 }
 
-namespace detail {
-
-// Eye_IK from the target in the neck-yaw link frame, t_yaw = T_yaw^-1 target: eqs. 12-19 in the
-// virtual gaze frame (eye joints at zero), with the eye constants already in the yaw link frame
-// (IkGeometry::*_yaw), so no frame product is needed.
-inline EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw) noexcept {
+// Eye_IK toward the unit direction v (neck-yaw link frame) in which the eye must look: eqs. 12-19 in
+// the virtual gaze frame (eye joints at zero), with the eye constants already in the yaw link frame
+// (IkGeometry::*_yaw), so no frame product is needed. Saturated: the closest gaze within limits.
+inline EyeSolution eye_ik_unit(const HeadModel& m, const Vec3& v) noexcept {
   EyeSolution out;
   const IkGeometry& g = m.ik;
   const Joint& jt = m.joints[kEyeTilt];
   const Joint& jp = m.joints[kEyePan];
-  out.q << clamp(0.0, jt.lower, jt.upper), clamp(0.0, jp.lower, jp.upper);
-  const Vec3 d = t_yaw - g.eye_center_yaw;
-  const double n = d.norm();
-  if (!(n >= 1e-9)) {
-    out.status = n >= 0.0 ? Status::TargetTooClose : Status::InvalidInput;
-    out.gaze_error = kUndefinedError;
-    return out;
-  }
-  const Vec3 v = d / n;
   const double su = g.sigma * v.dot(g.eu_yaw), vf = v.dot(g.ef_yaw), vw = v.dot(g.ew_yaw);
   // gaze(tilt, pan) = cos(pan) (cos(tilt) ef - sigma sin(tilt) ew) + sigma sin(pan) eu
   double tilt = std::atan2(-g.sigma * vw, vf);
@@ -407,22 +478,35 @@ inline EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw) noexcept 
   return out;
 }
 
-// The target in the neck-yaw link frame T_yaw: R^T (target - p).
-inline Vec3 to_yaw_frame(const Transform& T_yaw, const Vec3& target) noexcept {
-  return T_yaw.R.transpose() * (target - T_yaw.p);
+// Eye_IK toward an aim given in the neck-yaw link frame (a point t_yaw = T_yaw^-1 target, or a
+// direction R_yaw^T d).
+inline EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw, bool direction = false) noexcept {
+  if (direction) return eye_ik_unit(m, t_yaw);
+  const Vec3 d = t_yaw - m.ik.eye_center_yaw;
+  const double n = d.norm();
+  if (!(n >= 1e-9)) {
+    EyeSolution out;
+    const Joint& jt = m.joints[kEyeTilt];
+    const Joint& jp = m.joints[kEyePan];
+    out.q << clamp(0.0, jt.lower, jt.upper), clamp(0.0, jp.lower, jp.upper);
+    out.status = n >= 0.0 ? Status::TargetTooClose : Status::InvalidInput;
+    out.gaze_error = kUndefinedError;
+    return out;
+  }
+  return eye_ik_unit(m, d / n);
 }
 
-// Eye_IK from the neck-yaw link frame (the base-frame form of eye_ik_local).
-inline EyeSolution eye_ik_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw) noexcept {
-  return eye_ik_local(m, to_yaw_frame(T_yaw, target));
+// An aim in the neck-yaw link frame T_yaw: R^T (target - p) for a point, R^T d for a direction.
+inline Vec3 to_yaw_frame(const Transform& T_yaw, const Vec3& target, bool direction = false) noexcept {
+  return direction ? Vec3(T_yaw.R.transpose() * target) : Vec3(T_yaw.R.transpose() * (target - T_yaw.p));
 }
 
-// Face error and side tilt [rad] of the neck-yaw link frame T_yaw, with the target already in that
+// Face error and side tilt [rad] of the neck-yaw link frame T_yaw, with the aim already in that
 // frame (t_yaw); angles are frame-independent, so the face axes need not be taken to the base.
 inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Transform& T_yaw, const Vec3& up,
-                              double* face_error, double* side_tilt) noexcept {
+                              double* face_error, double* side_tilt, bool direction = false) noexcept {
   const Transform& H = m.T_yaw_head_center;
-  const Vec3 d = t_yaw - H.p;
+  const Vec3 d = direction ? t_yaw : Vec3(t_yaw - H.p);
   *face_error = d.norm() > 1e-12 ? angle_between_small(H.R.col(2), d) : kUndefinedError;
   const double s = (T_yaw.R * H.R.col(0)).dot(up);
   *side_tilt = asin_small(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
@@ -430,79 +514,63 @@ inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Trans
 
 // Face error and side tilt [rad] of the neck-yaw link frame T_yaw.
 inline void face_errors_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw, const Vec3& up,
-                                   double* face_error, double* side_tilt) noexcept {
-  face_errors_local(m, to_yaw_frame(T_yaw, target), T_yaw, up, face_error, side_tilt);
+                                   double* face_error, double* side_tilt, bool direction = false) noexcept {
+  face_errors_local(m, to_yaw_frame(T_yaw, target, direction), T_yaw, up, face_error, side_tilt, direction);
 }
 
-}  // namespace detail
-
-// Eye_IK: tilt and pan that point the eye at `target` [m, base frame] from the given neck angles.
-inline EyeSolution eye_ik(const HeadModel& m, const Vec3& target, const NeckVector& neck) noexcept {
-  if (!detail::finite3(target) || !neck.allFinite()) {
+inline EyeSolution eye_ik_aim(const HeadModel& m, const Aim& aim, const NeckVector& neck) noexcept {
+  if (!m.finalized() || !aim.valid || !neck.allFinite()) {
     EyeSolution out;
     for (int i = 0; i < kEyeJoints; ++i)
-      out.q[i] = detail::clamp(0.0, m.joints[kNeckJoints + i].lower, m.joints[kNeckJoints + i].upper);
+      out.q[i] = clamp(0.0, m.joints[kNeckJoints + i].lower, m.joints[kNeckJoints + i].upper);
     out.status = Status::InvalidInput;
     out.gaze_error = kUndefinedError;
     return out;
   }
-  return detail::eye_ik_from_frame(m, target, neck_frame(m, neck));
+  return eye_ik_local(m, to_yaw_frame(neck_frame(m, neck), aim.v, aim.direction), aim.direction);
 }
 
-// Residual errors of a neck posture: face error and side tilt [rad].
-// Side tilt against `up` (base frame, unit; default the model's).
-inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
-                        double* side_tilt, const Vec3* up = nullptr) noexcept {
-  detail::face_errors_from_frame(m, target, neck_frame(m, neck), up ? *up : m.up, face_error, side_tilt);
-}
-
-// The full gaze IK for one target [m, base frame]. If `measured_neck` is given (the control loop's
-// feedback of the neck joints), Eye_IK uses it instead of the Neck_IK result; q[0..2] is always the
-// Neck_IK result and gaze_error is that of the eye on the neck Eye_IK was given. The residual
-// errors are evaluated by forward kinematics of the returned angles.
-inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector* measured_neck = nullptr,
-                        const NeckOptions& opt = {}) noexcept {
+// The full gaze IK toward an aim; see solve() below.
+inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, const NeckVector* measured_neck,
+                            const NeckOptions& opt) noexcept {
   GazeResult r;
-  for (int i = 0; i < kJoints; ++i) r.q[i] = detail::clamp(0.0, m.joints[i].lower, m.joints[i].upper);
-  if (measured_neck != nullptr && !measured_neck->allFinite()) {
+  for (int i = 0; i < kJoints; ++i) r.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  const NeckSolution ns = (measured_neck != nullptr && !measured_neck->allFinite()) ? NeckSolution{} : neck_ik_aim(m, aim, opt);
+  if ((measured_neck != nullptr && !measured_neck->allFinite()) || ns.status == Status::InvalidInput) {
     r.status = Status::InvalidInput;
     r.gaze_error = r.face_error = kUndefinedError;
     return r;
   }
-  const NeckSolution ns = neck_ik(m, target, opt);
-  if (ns.status == Status::InvalidInput) {
-    r.status = Status::InvalidInput;
-    r.gaze_error = r.face_error = kUndefinedError;
-    return r;
-  }
+  const Vec3& target = aim.v;
+  const bool dir = aim.direction;
   Vec3 up = m.up;
-  detail::level_up(m, opt, &up);  // finite here: neck_ik refused a non-finite opt.up
+  level_up(m, opt, &up);  // finite here: neck_ik refused a non-finite opt.up
   const bool too_close = ns.status == Status::TargetTooClose;
   // The neck the eyes sit on: measured, or the Neck_IK result (held at its clamped zero if too close).
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
   const Transform T_eye_neck = neck_frame(m, neck_for_eye);  // FK of the returned (or measured) neck
-  const Vec3 t_yaw = detail::to_yaw_frame(T_eye_neck, target);  // shared by the head check, Eye_IK, face errors
-  if (too_close || (t_yaw - m.ik.P_yaw).norm() < m.head_radius) {
+  const Vec3 t_yaw = to_yaw_frame(T_eye_neck, target, dir);  // shared by the head check, Eye_IK, face errors
+  if (too_close || (!dir && (t_yaw - m.ik.P_yaw).norm() < m.head_radius)) {
     // The head would have to contain the target: hold the measured neck (or the zero pose, clamped
     // to the limits, when none is given), eyes centred.
     if (measured_neck)
-      for (int i = 0; i < kNeckJoints; ++i) r.q[i] = detail::clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
+      for (int i = 0; i < kNeckJoints; ++i) r.q[i] = clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
     r.status = Status::TargetTooClose;
-    face_errors(m, target, r.q.head<3>(), &r.face_error, &r.side_tilt, &up);
+    face_errors_from_frame(m, target, neck_frame(m, NeckVector(r.q.head<3>())), up, &r.face_error, &r.side_tilt);
     const Frames f = fk(m, r.q);
     const Vec3 d = target - f.eye.p;
     r.gaze_error = d.norm() > 1e-12 ? angle_between(f.eye.R.col(2), d) : kUndefinedError;
     return r;
   }
-  const EyeSolution es = detail::eye_ik_local(m, t_yaw);
+  const EyeSolution es = eye_ik_local(m, t_yaw, dir);
   r.q.head<3>() = ns.q;
   r.q.tail<2>() = es.q;
   r.limited = static_cast<std::uint8_t>(ns.limited | es.limited);
   r.gaze_error = es.gaze_error;
   if (measured_neck)
-    face_errors(m, target, ns.q, &r.face_error, &r.side_tilt, &up);
+    face_errors_from_frame(m, target, neck_frame(m, ns.q), up, &r.face_error, &r.side_tilt, dir);
   else
-    detail::face_errors_local(m, t_yaw, T_eye_neck, up, &r.face_error, &r.side_tilt);
+    face_errors_local(m, t_yaw, T_eye_neck, up, &r.face_error, &r.side_tilt, dir);
   if (es.status == Status::GazeUnreachable)
     r.status = Status::GazeUnreachable;
   else if (ns.status == Status::NeckLimited)
@@ -510,6 +578,77 @@ inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector
   else
     r.status = Status::Ok;
   return r;
+}
+
+}  // namespace detail
+
+// Neck_IK: the neck angles that point the face at `target` [m, base frame]. A target farther than
+// kFarTarget is solved as its direction.
+inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
+  return detail::neck_ik_aim(m, detail::make_aim(target, false), opt);
+}
+
+// Neck_IK for a target at infinity: the face direction parallel to `direction` (base frame, any
+// non-zero length), closed form (no passes). Zero or non-finite: InvalidInput.
+inline NeckSolution neck_ik_direction(const HeadModel& m, const Vec3& direction, const NeckOptions& opt = {}) noexcept {
+  return detail::neck_ik_aim(m, detail::make_aim(direction, true), opt);
+}
+
+// Eye_IK: tilt and pan that point the eye at `target` [m, base frame] from the given neck angles.
+inline EyeSolution eye_ik(const HeadModel& m, const Vec3& target, const NeckVector& neck) noexcept {
+  return detail::eye_ik_aim(m, detail::make_aim(target, false), neck);
+}
+
+// Eye_IK for a target at infinity: the optical axis parallel to `direction` (base frame).
+inline EyeSolution eye_ik_direction(const HeadModel& m, const Vec3& direction, const NeckVector& neck) noexcept {
+  return detail::eye_ik_aim(m, detail::make_aim(direction, true), neck);
+}
+
+// Residual errors of a neck posture: face error and side tilt [rad], the side tilt against `up`
+// (base frame, unit; the model's in the overload without it).
+inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
+                        double* side_tilt, const Vec3& up) noexcept {
+  detail::face_errors_from_frame(m, target, neck_frame(m, neck), up, face_error, side_tilt);
+}
+inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
+                        double* side_tilt) noexcept {
+  face_errors(m, target, neck, face_error, side_tilt, m.up);
+}
+// Kept for src/sim and controller.hpp until they move to the overloads.
+inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
+                        double* side_tilt, const Vec3* up) noexcept {
+  face_errors(m, target, neck, face_error, side_tilt, up ? *up : m.up);
+}
+
+// The full gaze IK for one target [m, base frame]. With `measured_neck` (the control loop's
+// feedback of the neck joints), Eye_IK uses it instead of the Neck_IK result; q[0..2] is always the
+// Neck_IK result and gaze_error is that of the eye on the neck Eye_IK was given. The residual
+// errors are evaluated by forward kinematics of the returned angles. A target farther than
+// kFarTarget is solved as its direction (see solve_direction).
+inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
+  return detail::solve_aim(m, detail::make_aim(target, false), nullptr, opt);
+}
+inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector& measured_neck,
+                        const NeckOptions& opt = {}) noexcept {
+  return detail::solve_aim(m, detail::make_aim(target, false), &measured_neck, opt);
+}
+// Kept for src/sim and controller.hpp until they move to the overloads (nullptr: no measured neck).
+inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckVector* measured_neck,
+                        const NeckOptions& opt = {}) noexcept {
+  return detail::solve_aim(m, detail::make_aim(target, false), measured_neck, opt);
+}
+
+// Look along a direction (a target at infinity: a horizon, a star, a far landmark): the optical axis
+// parallel to `direction` (base frame, any non-zero length), the face too under the neck rule
+// (no side tilt: the face turned and nodded onto the direction; fixed roll: pitch and yaw). Closed
+// form (no Neck_IK passes). Statuses and limits as for a point; never TargetTooClose; a zero or
+// non-finite direction is InvalidInput. gaze_error / face_error are the angles to `direction`.
+inline GazeResult solve_direction(const HeadModel& m, const Vec3& direction, const NeckOptions& opt = {}) noexcept {
+  return detail::solve_aim(m, detail::make_aim(direction, true), nullptr, opt);
+}
+inline GazeResult solve_direction(const HeadModel& m, const Vec3& direction, const NeckVector& measured_neck,
+                                  const NeckOptions& opt = {}) noexcept {
+  return detail::solve_aim(m, detail::make_aim(direction, true), &measured_neck, opt);
 }
 
 }  // namespace gazectl

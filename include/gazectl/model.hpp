@@ -17,6 +17,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -32,6 +33,15 @@ using NeckVector = Eigen::Matrix<double, kNeckJoints, 1>;
 using EyeVector = Eigen::Matrix<double, kEyeJoints, 1>;
 
 enum JointIndex : int { kNeckPitch = 0, kNeckRoll = 1, kNeckYaw = 2, kEyeTilt = 3, kEyePan = 4 };
+
+// Which eye a one-eye model (or a command) is about.
+enum class Eye : std::uint8_t { Right = 0, Left = 1 };
+
+inline const char* eye_name(Eye e) noexcept { return e == Eye::Right ? "right" : (e == Eye::Left ? "left" : "unknown"); }
+
+// "text" + eye: the eye's name appended. Kept for controller.hpp (which builds field names from a
+// model's eye side) until it moves to eye_name().
+inline std::string operator+(const std::string& s, Eye e) { return s + eye_name(e); }
 
 inline const char* joint_name(int i) noexcept {
   static const char* names[kJoints] = {"neck_pitch", "neck_roll", "neck_yaw", "eye_tilt", "eye_pan"};
@@ -86,7 +96,7 @@ struct IkGeometry {
 
 struct HeadModel {
   std::string name;
-  std::string eye_side;                 // "right" or "left" (informational)
+  Eye eye_side = Eye::Right;            // the modelled eye
   std::array<Joint, kJoints> joints;
   Transform T_pan_eye;                  // eye-pan link -> eye (camera) frame, optical axis +z
   Transform T_yaw_head_center;          // neck-yaw link -> head-centre frame, z forward
@@ -97,6 +107,10 @@ struct HeadModel {
 
   // Validates the model and derives `ik`. Throws std::invalid_argument naming the field.
   void finalize();
+  // True once finalize() has succeeded. The IK refuses a model that is not (Status::InvalidInput):
+  // its `ik` geometry would be uninitialised. Every factory (from_dh, icub, paper_head, the model
+  // loaders) returns a finalised model; edit one and call finalize() again.
+  bool finalized() const noexcept { return finalized_; }
 
   JointVector lower() const noexcept {
     JointVector v;
@@ -108,6 +122,9 @@ struct HeadModel {
     for (int i = 0; i < kJoints; ++i) v[i] = joints[i].upper;
     return v;
   }
+
+ private:
+  bool finalized_ = false;
 };
 
 // One row of an iKin-style DH table: H = Rz(theta + offset) Tz(d) Tx(a) Rx(alpha).
@@ -158,6 +175,7 @@ inline void closest_points(const Vec3& p, const Vec3& u, const Vec3& q, const Ve
 
 inline void HeadModel::finalize() {
   using detail::fail;
+  finalized_ = false;  // until every check below has passed
   constexpr double kGeomTol = 1e-9;  // [m] / [rad]: structural conditions the algebraic IK relies on
   for (int i = 0; i < kJoints; ++i) {
     const std::string f = std::string("joints[") + std::to_string(i) + "] (" + joint_name(i) + ")";
@@ -272,10 +290,12 @@ inline void HeadModel::finalize() {
   g.ew_yaw = T_yaw_tilt.R * g.ew;
   g.ef_yaw = T_yaw_tilt.R * g.ef;
   ik = g;
+  finalized_ = true;
 }
 
-// Builds a model from an iKin-style DH table. Velocity/effort limits and inertias are left for
-// the caller to fill (then call finalize() again); they start at placeholder values.
+// Builds a model from an iKin-style DH table, finalised (ready for the IK). Velocity/effort limits
+// start at placeholder values (1 rad/s, 1 N m) and the inertias at zero, for the caller to fill
+// (then call finalize() again). Throws std::invalid_argument naming the field.
 inline HeadModel from_dh(const DhTable& table, const std::string& name = "dh") {
   if (table.fixed_angles.size() != table.fixed_rows.size())
     detail::fail("fixed_angles", "needs one angle per fixed row (" + std::to_string(table.fixed_rows.size()) +
@@ -319,6 +339,7 @@ inline HeadModel from_dh(const DhTable& table, const std::string& name = "dh") {
                                      table.rows[kNeckYaw].offset) *
                         dh_transform(tilt.a, 0.0, tilt.alpha, tilt.offset) *
                         dh_transform(pan.a, pan.d, pan.alpha, pan.offset);
+  m.finalize();
   return m;
 }
 

@@ -6,10 +6,8 @@
 
 namespace gazectl {
 
-enum class EyeSide { Right, Left };
-
 // The iKin DH table of iCub's eye chain, hardware v2.x (icub-main, iKinFwd.cpp, class iCubEye).
-inline DhTable icub_dh_table(EyeSide side = EyeSide::Right) {
+inline DhTable icub_dh_table(Eye side = Eye::Right) {
   const double hp = kPi / 2;
   DhTable t;
   Mat4 H0;
@@ -20,7 +18,7 @@ inline DhTable icub_dh_table(EyeSide side = EyeSide::Right) {
                   DhRow{0.0, -0.0055, hp, -hp, deg2rad(-39), deg2rad(39)},
                   DhRow{0.0, -0.2233, -hp, -hp, deg2rad(-59), deg2rad(59)}};
   t.fixed_angles = {0.0, 0.0, 0.0};
-  const double eye_d = side == EyeSide::Right ? 0.034 : -0.034;
+  const double eye_d = side == Eye::Right ? 0.034 : -0.034;
   t.rows = {DhRow{0.0095, 0.0, hp, hp, deg2rad(-40), deg2rad(30)},         // neck pitch
             DhRow{0.0, 0.0, -hp, -hp, deg2rad(-70), deg2rad(60)},          // neck roll
             DhRow{-0.0509, 0.08205, -hp, hp, deg2rad(-55), deg2rad(55)},   // neck yaw
@@ -55,9 +53,9 @@ inline Mat3 inertia_matrix(double ixx, double ixy, double ixz, double iyy, doubl
 // neck and head links: icub-models 3.2.0, iCubGenova04 URDF (links neck_1, neck_2, head), moved into
 // our link frames at the zero pose (the URDF's axis lines sit about 5 mm from the DH ones). The eye
 // links' inertia, the velocity and the effort limits are estimates (the URDF's are placeholders).
-inline HeadModel icub(EyeSide side = EyeSide::Right) {
+inline HeadModel icub(Eye side = Eye::Right) {
   HeadModel m = from_dh(icub_dh_table(side), "icub");
-  m.eye_side = side == EyeSide::Right ? "right" : "left";
+  m.eye_side = side;
   m.up = Vec3::UnitZ();  // iCub root: x backward, y right, z up
   // Head sphere about the face's point on the yaw axis: the eye centres sit 5.1 cm in front of the
   // yaw axis, the eyeballs reach about 6.5 cm; 7 cm is our documented approximation of the face.
@@ -132,7 +130,7 @@ inline HeadModel icub(EyeSide side = EyeSide::Right) {
 // The paper's head (Alshakhs et al. 2023): iCub's geometry with Table 2's limits, read as
 // neck tilt = pitch (-50..40 deg), swing = roll (-40..40), pan = yaw (-55..55), eye tilt -40..40,
 // eye pan -50..50.
-inline HeadModel paper_head(EyeSide side = EyeSide::Right) {
+inline HeadModel paper_head(Eye side = Eye::Right) {
   HeadModel m = icub(side);
   m.name = "paper";
   const double lim[kJoints][2] = {{-50, 40}, {-40, 40}, {-55, 55}, {-40, 40}, {-50, 50}};

@@ -294,7 +294,7 @@ int main(int argc, char** argv) {
   const HeadModel m = icub();
   random_targets(m, scale, "icub right");
   passes_table(m, scale * 0.3);
-  random_targets(icub(EyeSide::Left), scale * 0.2, "icub left");
+  random_targets(icub(Eye::Left), scale * 0.2, "icub left");
   random_targets(paper_head(), scale * 0.2, "paper head");
   sphere_targets(m, scale);
   measured_neck(m, scale);

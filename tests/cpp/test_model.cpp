@@ -8,10 +8,10 @@ using namespace gazectl;
 using namespace testing_util;
 
 static void test_icub_zero_pose() {
-  for (EyeSide side : {EyeSide::Right, EyeSide::Left}) {
+  for (Eye side : {Eye::Right, Eye::Left}) {
     const HeadModel m = icub(side);
     const Frames f = fk(m, JointVector::Zero());
-    const double y = side == EyeSide::Right ? 0.034 : -0.034;
+    const double y = side == Eye::Right ? 0.034 : -0.034;
     // Computed from the DH table in the iCub reference: eye centre, head centre, forward = -x.
     CHECK_MSG((f.eye.p - Vec3(-0.0564, y, 0.34685)).norm() < 1e-12, "eye at %g %g %g", f.eye.p.x(), f.eye.p.y(), f.eye.p.z());
     CHECK((f.head_center.p - Vec3(-0.0564, 0.0, 0.34685)).norm() < 1e-12);
@@ -25,7 +25,7 @@ static void test_icub_zero_pose() {
 
 static void test_fk_matches_dh(double scale) {
   std::mt19937_64 rng(7);
-  for (EyeSide side : {EyeSide::Right, EyeSide::Left}) {
+  for (Eye side : {Eye::Right, Eye::Left}) {
     const HeadModel m = icub(side);
     const DhTable t = icub_dh_table(side);
     double worst = 0.0;
@@ -36,7 +36,7 @@ static void test_fk_matches_dh(double scale) {
       worst = std::max({worst, transform_distance(f.eye, d.eye), transform_distance(f.head_center, d.head_center)});
     }
     CHECK_MSG(worst < 1e-12, "FK vs DH chain: %g", worst);
-    std::printf("FK vs direct DH chain (%s eye): max deviation %.3g\n", side == EyeSide::Right ? "right" : "left", worst);
+    std::printf("FK vs direct DH chain (%s eye): max deviation %.3g\n", side == Eye::Right ? "right" : "left", worst);
   }
 }
 
@@ -45,12 +45,8 @@ static void test_validation() {
   DhTable t = icub_dh_table();
   t.rows[1].lower = 0.5;
   t.rows[1].upper = -0.5;
-  HeadModel m = from_dh(t);
-  for (auto& j : m.joints) {
-    j.velocity_limit = 1.0;
-    j.effort_limit = 1.0;
-  }
-  CHECK_THROWS_WITH(m.finalize(), "joints[1] (neck_roll).lower/upper");
+  CHECK_THROWS_WITH(from_dh(t), "joints[1] (neck_roll).lower/upper");  // from_dh validates (finalises)
+  HeadModel m;
   // A NaN DH parameter names its row and field.
   t = icub_dh_table();
   t.rows[2].d = std::nan("");
@@ -62,12 +58,7 @@ static void test_validation() {
   // Roll and yaw axes that do not meet: the algebraic Neck_IK cannot handle it, and says so.
   t = icub_dh_table();
   t.rows[1].a = 0.01;  // moves the yaw axis off the roll axis
-  m = from_dh(t);
-  for (auto& j : m.joints) {
-    j.velocity_limit = 1.0;
-    j.effort_limit = 1.0;
-  }
-  CHECK_THROWS_WITH(m.finalize(), "roll and yaw axes to intersect");
+  CHECK_THROWS_WITH(from_dh(t), "roll and yaw axes to intersect");
   // Non-positive effort limit.
   m = icub();
   m.joints[4].effort_limit = -1.0;
@@ -132,11 +123,67 @@ static void test_general_axes(double scale) {
   std::printf("general joint axes: FK deviation %.2e, IK angle deviation %.2e rad\n", worst_fk, worst_q);
 }
 
+// A model is ready for the IK only once finalised: from_dh returns a finalised model whose IK
+// agrees with the built-in head's (same DH table); a model assembled by hand and never finalised
+// is refused by every IK entry point (InvalidInput, never garbage), and so is a stereo head.
+static void test_finalized(double scale) {
+  const HeadModel ref = icub();
+  const HeadModel dh = from_dh(icub_dh_table());
+  CHECK(dh.finalized() && ref.finalized());
+  std::mt19937_64 rng(21);
+  double worst = 0.0;
+  long n_ok = 0;
+  for (long k = 0; k < check::scaled(20000, scale); ++k) {
+    const Vec3 t = random_target(rng, ref, 0.2, 3.0, deg2rad(60), deg2rad(40));
+    const GazeResult a = solve(ref, t), b = solve(dh, t);
+    CHECK(a.status == b.status);
+    worst = std::max(worst, (a.q - b.q).cwiseAbs().maxCoeff());
+    if (b.status == Status::Ok) {
+      ++n_ok;
+      const Frames f = fk(dh, b.q);
+      CHECK(angle_between(f.eye.R.col(2), t - f.eye.p) <= 1e-9);
+    }
+  }
+  CHECK_MSG(worst < 1e-12 && n_ok > 1000, "from_dh IK vs icub IK %g (%ld ok)", worst, n_ok);
+  HeadModel raw;  // parts filled in by hand, finalize() not called
+  raw.joints = ref.joints;
+  raw.T_pan_eye = ref.T_pan_eye;
+  raw.T_yaw_head_center = ref.T_yaw_head_center;
+  CHECK(!raw.finalized());
+  const Vec3 t(-1.0, 0.2, 0.4);
+  const NeckVector neck(0.1, 0.0, 0.1);
+  CHECK(solve(raw, t).status == Status::InvalidInput);
+  CHECK(solve(raw, t, neck).status == Status::InvalidInput);
+  CHECK(solve_direction(raw, t).status == Status::InvalidInput);
+  CHECK(neck_ik(raw, t).status == Status::InvalidInput);
+  CHECK(eye_ik(raw, t, neck).status == Status::InvalidInput);
+  const GazeResult r = solve(raw, t);
+  CHECK(r.q.allFinite() && r.gaze_error == kUndefinedError);
+  raw.finalize();
+  CHECK(raw.finalized() && solve(raw, t).status == Status::Ok);
+  StereoHead s;  // never finalised
+  s.right = ref;
+  s.left = icub(Eye::Left);
+  CHECK(!s.finalized());
+  CHECK(solve_stereo(s, t).status == Status::InvalidInput && solve_stereo_direction(s, t).status == Status::InvalidInput);
+  s.version_lower = -0.5, s.version_upper = 0.5, s.vergence_lower = 0.0, s.vergence_upper = 0.7;
+  s.finalize();
+  CHECK(solve_stereo(s, t).status == Status::Ok);
+  // A failed finalize leaves the model refused, not half-ready.
+  HeadModel broken = icub();
+  broken.joints[0].axis = Vec3(0, 0, 2);
+  CHECK_THROWS_WITH(broken.finalize(), "joints[0] (neck_pitch).axis");
+  CHECK(!broken.finalized() && solve(broken, t).status == Status::InvalidInput);
+  std::printf("finalised: from_dh(icub table) IK = icub IK within %.1e rad (%ld ok); unfinalised models refused\n", worst,
+              n_ok);
+}
+
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   test_icub_zero_pose();
   test_fk_matches_dh(scale);
   test_validation();
   test_general_axes(scale);
+  test_finalized(scale);
   return check::finish("test_model");
 }

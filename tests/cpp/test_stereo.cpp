@@ -80,6 +80,94 @@ static void approaching(const StereoHead& s) {
   std::printf("approach: fixated down to %.4f m (45 deg vergence reached at %.4f m), then too close\n", last_ok, d_min);
 }
 
+
+// The closest gaze when the eyes saturate: "closest" is the least-squares gaze on the unit sphere,
+// the smallest sum over both eyes of |optical axis - target direction|^2 = 2 (1 - cos e_i), over
+// the whole feasible eye box (tilt, version, vergence and each eye's own pan limits). Checked
+// against an independent search through each eye's FK: a grid over (tilt, right pan, left pan),
+// refined by a pattern search along all 26 neighbour directions (which can slide along every edge
+// of the feasible set: pan, version and vergence bounds), never leaving the feasible set.
+struct EyeBox {
+  double t_lo, t_hi, r_lo, r_hi, l_lo, l_hi, V_lo, V_hi, v_lo, v_hi;
+  bool feasible(double t, double pr, double pl) const {
+    const double V = 0.5 * (pr + pl), v = pl - pr;
+    return t >= t_lo && t <= t_hi && pr >= r_lo && pr <= r_hi && pl >= l_lo && pl <= l_hi && V >= V_lo && V <= V_hi &&
+           v >= v_lo && v <= v_hi;
+  }
+};
+
+static double stereo_cost(const StereoHead& s, const NeckVector& neck, const Vec3& t, double tilt, double pr, double pl) {
+  StereoVector q;
+  q << neck, tilt, 0.5 * (pr + pl), pl - pr;
+  const Frames fr = fk(s.right, s.eye_joints(q, true)), fl = fk(s.left, s.eye_joints(q, false));
+  return (1.0 - fr.eye.R.col(2).dot((t - fr.eye.p).normalized())) + (1.0 - fl.eye.R.col(2).dot((t - fl.eye.p).normalized()));
+}
+
+static void closest_gaze(const StereoHead& s, double scale) {
+  const EyeBox box{s.right.joints[kEyeTilt].lower, s.right.joints[kEyeTilt].upper, s.right.joints[kEyePan].lower,
+                   s.right.joints[kEyePan].upper,  s.left.joints[kEyePan].lower,   s.left.joints[kEyePan].upper,
+                   s.version_lower,                s.version_upper,                s.vergence_lower,
+                   s.vergence_upper};
+  std::mt19937_64 rng(4711);
+  long checked = 0, worse = 0;
+  double worst_gap = 0.0;
+  const long n = check::scaled(1500, scale);
+  for (long k = 0; k < n; ++k) {
+    // Far to the side, above, below, behind, and close enough to need more than 45 deg vergence.
+    const Vec3 t = random_target(rng, s.right, k % 3 == 0 ? 0.02 : 0.15, 2.0, deg2rad(160), deg2rad(85));
+    const StereoResult r = solve_stereo(s, t);
+    const GazeResult one = solve(s.right, t);
+    if (one.status == Status::TargetTooClose || one.status == Status::InvalidInput) continue;  // eyes held centred
+    if (r.status != Status::GazeUnreachable && r.status != Status::TargetTooClose) continue;
+    ++checked;
+    const NeckVector neck = r.q.head<3>();
+    const double r_pr = r.q[kVersion] - 0.5 * r.q[kVergence], r_pl = r.q[kVersion] + 0.5 * r.q[kVergence];
+    const double got = stereo_cost(s, neck, t, r.q[kEyeTilt], r_pr, r_pl);
+    // Grid over the box.
+    double best = 1e9, bt = 0, br = 0, bl = 0;
+    const int nt = 20, np = 40;
+    for (int i = 0; i <= nt; ++i)
+      for (int j = 0; j <= np; ++j)
+        for (int l = 0; l <= np; ++l) {
+          const double tt = box.t_lo + (box.t_hi - box.t_lo) * i / nt;
+          const double pr = box.r_lo + (box.r_hi - box.r_lo) * j / np, pl = box.l_lo + (box.l_hi - box.l_lo) * l / np;
+          if (!box.feasible(tt, pr, pl)) continue;
+          const double c = stereo_cost(s, neck, t, tt, pr, pl);
+          if (c < best) best = c, bt = tt, br = pr, bl = pl;
+        }
+    // Pattern search from the best grid point (and from the solver's answer: the better of both).
+    for (int start = 0; start < 2; ++start) {
+      double x[3] = {start ? r.q[kEyeTilt] : bt, start ? r_pr : br, start ? r_pl : bl};
+      double fx = stereo_cost(s, neck, t, x[0], x[1], x[2]);
+      for (double h = (box.r_hi - box.r_lo) / np; h > 1e-13; h *= 0.5) {
+        for (int it = 0; it < 200; ++it) {
+          bool moved = false;
+          for (int a = -1; a <= 1; ++a)
+            for (int b = -1; b <= 1; ++b)
+              for (int c = -1; c <= 1; ++c) {
+                if (!a && !b && !c) continue;
+                const double y0 = x[0] + a * h, y1 = x[1] + b * h, y2 = x[2] + c * h;
+                if (!box.feasible(y0, y1, y2)) continue;
+                const double fy = stereo_cost(s, neck, t, y0, y1, y2);
+                if (fy < fx) x[0] = y0, x[1] = y1, x[2] = y2, fx = fy, moved = true;
+              }
+          if (!moved) break;
+        }
+      }
+      best = std::min(best, fx);
+    }
+    const double gap = got - best;
+    worst_gap = std::max(worst_gap, gap);
+    if (gap > 1e-12) ++worse;
+    CHECK_MSG(gap <= 1e-12, "stereo closest gaze: cost %.9g but the search finds %.9g (target %g %g %g)", got, best,
+              t.x(), t.y(), t.z());
+  }
+  CHECK(checked > 100);
+  std::printf("stereo closest gaze: %ld saturated cases, %ld worse than the grid + pattern search by > 1e-12, "
+              "worst excess cost %.3e (sum of 1 - cos e over both eyes)\n",
+              checked, worse, worst_gap);
+}
+
 static void bad_input(const StereoHead& s) {
   StereoResult r = solve_stereo(s, Vec3(std::nan(""), 0, 0));
   CHECK(r.status == Status::InvalidInput && within(s, r.q) && std::isfinite(r.gaze_error_right));
@@ -106,5 +194,6 @@ int main(int argc, char** argv) {
   random_stereo(s, scale);
   approaching(s);
   bad_input(s);
+  closest_gaze(s, scale);
   return check::finish("test_stereo");
 }
