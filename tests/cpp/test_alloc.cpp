@@ -1,5 +1,17 @@
-// The real-time path never touches the heap: global operator new is counted around the calls.
+// The real-time path never touches the heap: global operator new is counted around the calls, and
+// Eigen's own allocator is forbidden there (EIGEN_RUNTIME_NO_MALLOC with set_is_malloc_allowed(false)
+// around every IK function; Eigen reports an attempt through eigen_assert, which this test counts
+// instead of aborting, so that it also works with NDEBUG).
 #include <atomic>
+#include <cstdio>
+
+static std::atomic<long> g_eigen_violations{0};
+#define EIGEN_RUNTIME_NO_MALLOC
+#define eigen_assert(x)                                              \
+  do {                                                               \
+    if (!(x)) g_eigen_violations.fetch_add(1);                       \
+  } while (0)
+
 #include <cstdlib>
 #include <new>
 #include <random>
@@ -11,6 +23,15 @@
 
 using namespace gazectl;
 
+// Runs f with Eigen's heap forbidden.
+template <class F>
+static auto no_eigen_malloc(F&& f) {
+  Eigen::internal::set_is_malloc_allowed(false);
+  auto r = f();
+  Eigen::internal::set_is_malloc_allowed(true);
+  return r;
+}
+
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   const HeadModel m = icub();  // building a model may allocate (names, strings)
@@ -20,40 +41,71 @@ int main(int argc, char** argv) {
   JointVector effort;
   for (int i = 0; i < kJoints; ++i) effort[i] = m.joints[i].effort_limit;
   std::mt19937_64 rng(3);
+  std::normal_distribution<double> N(0.0, 1.0);
   const long n = check::scaled(20000, scale);
-  std::vector<Vec3> targets;
+  std::vector<Vec3> targets, dirs;
   std::vector<JointVector> qs;
   for (long k = 0; k < n; ++k) {
     targets.push_back(testing_util::random_target(rng, m, 0.02, 5.0, deg2rad(170), deg2rad(85)));
+    dirs.push_back(Vec3(N(rng), N(rng), N(rng)));
     qs.push_back(testing_util::random_q(rng, m));
   }
   targets.push_back(Vec3(std::nan(""), 0, 0));
+  targets.push_back(Vec3(1e300, -2e299, 5e298));  // huge: solved as a direction
+  dirs.push_back(Vec3::Zero());
+  dirs.push_back(Vec3(std::nan(""), 0, 0));
   double sink = 0;
   g_allocations = 0;
   g_counting = true;
   for (size_t k = 0; k < targets.size(); ++k) {
-    const Frames f = fk(m, qs[k % qs.size()]);
-    const NeckVector neck = qs[k % qs.size()].head<3>();
-    const GazeResult a = solve(m, targets[k]);
-    const GazeResult b = solve(m, targets[k], &neck);
+    const JointVector& q = qs[k % qs.size()];
+    const Vec3& t = targets[k];
+    const Vec3& d = dirs[k % dirs.size()];
+    const NeckVector neck = q.head<3>();
     NeckOptions o;
     o.rule = NeckRule::FixedRoll;
     o.roll = 0.1;
-    const GazeResult c = solve(m, targets[k], nullptr, o);
-    const NeckSolution ns = neck_ik(m, targets[k]);
-    const EyeSolution es = eye_ik(m, targets[k], neck);
-    const StereoResult st = solve_stereo(stereo, targets[k], &neck);
-    const SmcOutput law = smc_law(smc, qs[k % qs.size()], a.q, a.q, M, a.q, effort);
-    sink += f.eye.p.x() + a.q[0] + b.q[1] + c.q[2] + ns.q[0] + es.q[0] + st.q[5] + law.tau[0];
+    const Frames f = no_eigen_malloc([&] { return fk(m, q); });
+    const GazeResult a = no_eigen_malloc([&] { return solve(m, t); });
+    const GazeResult b = no_eigen_malloc([&] { return solve(m, t, neck); });
+    const GazeResult c = no_eigen_malloc([&] { return solve(m, t, o); });
+    const GazeResult a_old = no_eigen_malloc([&] { return solve(m, t, &neck, o); });  // the pointer form
+    const NeckSolution ns = no_eigen_malloc([&] { return neck_ik(m, t); });
+    const EyeSolution es = no_eigen_malloc([&] { return eye_ik(m, t, neck); });
+    const StereoResult st = no_eigen_malloc([&] { return solve_stereo(stereo, t, neck); });
+    const StereoResult st2 = no_eigen_malloc([&] { return solve_stereo(stereo, t); });
+    const GazeResult da = no_eigen_malloc([&] { return solve_direction(m, d); });
+    const GazeResult db = no_eigen_malloc([&] { return solve_direction(m, d, neck, o); });
+    const NeckSolution dn = no_eigen_malloc([&] { return neck_ik_direction(m, d); });
+    const EyeSolution de = no_eigen_malloc([&] { return eye_ik_direction(m, d, neck); });
+    const StereoResult ds = no_eigen_malloc([&] { return solve_stereo_direction(stereo, d); });
+    const StereoResult ds2 = no_eigen_malloc([&] { return solve_stereo_direction(stereo, d, neck); });
+    const SmcOutput law = smc_law(smc, q, a.q, a.q, M, a.q, effort);
+    sink += f.eye.p.x() + a.q[0] + b.q[1] + c.q[2] + a_old.q[3] + ns.q[0] + es.q[0] + st.q[5] + st2.q[4] + da.q[0] +
+            db.q[1] + dn.q[2] + de.q[1] + ds.q[4] + ds2.q[3] + law.tau[0];
   }
   g_counting = false;
-  CHECK_MSG(g_allocations.load() == 0, "%ld heap allocations in fk/solve/neck_ik/eye_ik/solve_stereo/smc_law", g_allocations.load());
-  std::printf("no heap allocation in %zu x (fk, 3 solves, neck_ik, eye_ik, solve_stereo, smc_law) (sink %g)\n", targets.size(), sink);
-  // The counter itself works: a deliberate allocation is seen.
+  CHECK_MSG(g_allocations.load() == 0, "%ld heap allocations in the IK functions or smc_law", g_allocations.load());
+  CHECK_MSG(g_eigen_violations.load() == 0, "%ld Eigen heap allocations (or Eigen assertions) in the IK functions",
+            g_eigen_violations.load());
+  std::printf("no heap allocation (operator new or Eigen's allocator) in %zu x (fk, 4 solves, neck_ik, eye_ik, 2 "
+              "solve_stereo, 2 solve_direction, neck_ik_direction, eye_ik_direction, 2 solve_stereo_direction; "
+              "smc_law: operator new only) (sink %g)\n",
+              targets.size(), sink);
+  // Both guards work: a deliberate allocation is seen by each.
   g_counting = true;
   auto* p = new std::vector<int>(10);
   g_counting = false;
   CHECK(g_allocations.load() >= 1);
   delete p;
+  const long before = g_eigen_violations.load();
+  const double x = no_eigen_malloc([&] {
+    Eigen::VectorXd v(16);  // a dynamic-size vector: Eigen's aligned_malloc
+    v.setOnes();
+    return v.sum();
+  });
+  CHECK_MSG(g_eigen_violations.load() > before, "a dynamic Eigen vector under set_is_malloc_allowed(false) was not seen");
+  std::printf("guards: operator new counted %ld, Eigen's allocator flagged %ld times (deliberate, %g)\n",
+              g_allocations.load(), g_eigen_violations.load() - before, x);
   return check::finish("test_alloc");
 }

@@ -289,6 +289,125 @@ static void passes_table(const HeadModel& m, double scale) {
   for (int p = 2; p <= 5; ++p) CHECK(worst[p] < worst[p - 1]);
 }
 
+
+// Look along a direction (a target at infinity): on seeded directions over the whole sphere, the
+// optical axis is parallel to d when the status says reached, the face too (and no side tilt) when
+// ok, angles within limits, never NaN; the same from a measured neck; and the independent route,
+// the point solve of hc + R d for R = 1e12 m, gives the same angles and status.
+static void directions(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(9001);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const Vec3 hc = fk(m, JointVector::Zero()).head_center.p;
+  const long n = check::scaled(100000, scale);
+  long counts[5] = {0, 0, 0, 0, 0};
+  double worst_gaze = 0, worst_face = 0, worst_point = 0, worst_neck_gaze = 0;
+  long same_status = 0;
+  for (long k = 0; k < n; ++k) {
+    const Vec3 d = Vec3(N(rng), N(rng), N(rng)) * std::pow(10.0, 3.0 * U(rng));  // any length
+    const Vec3 u = d.normalized();
+    const GazeResult r = solve_direction(m, d);
+    counts[static_cast<int>(r.status)]++;
+    CHECK(r.status != Status::TargetTooClose && r.status != Status::InvalidInput);
+    CHECK_MSG(within_limits(m, r.q) && r.q.allFinite() && std::isfinite(r.gaze_error) && std::isfinite(r.face_error) &&
+                  std::isfinite(r.side_tilt),
+              "direction: non-finite or outside limits (%s)", status_name(r.status));
+    const Frames f = fk(m, r.q);
+    const double eg = angle_between(f.eye.R.col(2), u), ef = angle_between(f.head_center.R.col(2), u);
+    const double tilt = std::abs(std::asin(f.head_center.R.col(0).dot(m.up)));
+    CHECK(std::abs(eg - r.gaze_error) < 1e-12 && std::abs(ef - r.face_error) < 1e-12);
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) {
+      worst_gaze = std::max(worst_gaze, eg);
+      CHECK_MSG(eg <= kTol, "direction gaze error %g (%s)", eg, status_name(r.status));
+    }
+    if (r.status == Status::Ok) {
+      worst_face = std::max({worst_face, ef, tilt});
+      CHECK_MSG(ef <= kTol && tilt <= kTol, "direction face %g side tilt %g", ef, tilt);
+    }
+    // Independent route: a point very far along d.
+    const GazeResult p = solve(m, hc + 1e12 * u);
+    if (p.status == r.status) ++same_status;
+    if (r.status == Status::Ok || r.status == Status::NeckLimited)
+      worst_point = std::max(worst_point, (p.q - r.q).cwiseAbs().maxCoeff());
+    // From a measured neck: the eye alone makes the gaze parallel.
+    NeckVector neck = r.q.head<3>();
+    for (int i = 0; i < 3; ++i) neck[i] += 0.1 * U(rng);
+    const GazeResult rn = solve_direction(m, d, neck);
+    CHECK((rn.q.head<3>() - r.q.head<3>()).norm() == 0.0);
+    JointVector qm;
+    qm << neck, rn.q.tail<2>();
+    const double egn = angle_between(fk(m, qm).eye.R.col(2), u);
+    CHECK(std::abs(egn - rn.gaze_error) < 1e-12);
+    if (rn.status == Status::Ok || rn.status == Status::NeckLimited) {
+      worst_neck_gaze = std::max(worst_neck_gaze, egn);
+      CHECK_MSG(egn <= kTol, "direction from measured neck: gaze %g", egn);
+    }
+  }
+  CHECK_MSG(worst_point <= kTol, "direction vs point at 1e12 m: %g rad", worst_point);
+  CHECK_MSG(same_status >= n - n / 1000, "status differs from the far point's in %ld of %ld", n - same_status, n);
+  CHECK(counts[0] > n / 20 && counts[1] > n / 20 && counts[2] > n / 20);
+  // Fixed roll along a direction: face parallel to d when ok.
+  double worst_fr = 0;
+  long fr_ok = 0;
+  for (long k = 0; k < n / 4; ++k) {
+    const Vec3 u = Vec3(N(rng), N(rng), N(rng)).normalized();
+    NeckOptions o;
+    o.rule = NeckRule::FixedRoll;
+    o.roll = 0.3 * U(rng);
+    const GazeResult r = solve_direction(m, u, o);
+    CHECK(within_limits(m, r.q) && r.q.allFinite());
+    if (r.status != Status::Ok) continue;
+    ++fr_ok;
+    CHECK(r.q[kNeckRoll] == o.roll);
+    const Frames f = fk(m, r.q);
+    worst_fr = std::max({worst_fr, angle_between(f.eye.R.col(2), u), angle_between(f.head_center.R.col(2), u)});
+  }
+  CHECK_MSG(worst_fr <= kTol && fr_ok > n / 40, "fixed roll along a direction: %g (%ld ok)", worst_fr, fr_ok);
+  // Zero or non-finite directions are invalid.
+  for (const Vec3& d : {Vec3(0, 0, 0), Vec3(std::nan(""), 1, 0), Vec3(0, std::numeric_limits<double>::infinity(), 0)}) {
+    const GazeResult r = solve_direction(m, d);
+    CHECK(r.status == Status::InvalidInput && within_limits(m, r.q) && r.gaze_error == kUndefinedError);
+  }
+  std::printf("directions: %ld: ok %ld, neck_limited %ld, gaze_unreachable %ld; max gaze %.2e, face/side tilt %.2e, "
+              "from a measured neck %.2e rad; vs the point at 1e12 m: max |dq| %.2e rad, status equal in %ld; fixed roll "
+              "%ld ok, max %.2e rad\n",
+              n, counts[0], counts[1], counts[2], worst_gaze, worst_face, worst_neck_gaze, worst_point, same_status, fr_ok,
+              worst_fr);
+}
+
+// Huge finite targets (|p| from 1e154 m, where the squares of the coordinates overflow, up to
+// 1e308): never NaN, and the answer of the direction solve of p's direction (the optical axis
+// along p when reached).
+static void huge_targets(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(154);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const long n = check::scaled(100000, scale);
+  double worst = 0;
+  long reached = 0;
+  for (long k = 0; k < n; ++k) {
+    const Vec3 u = Vec3(N(rng), N(rng), N(rng)).normalized();
+    const double R = std::pow(10.0, 154.0 + 154.0 * U(rng));
+    const Vec3 t = R * u;
+    const GazeResult r = solve(m, t), d = solve_direction(m, t);  // t's own direction
+    CHECK_MSG(r.q.allFinite() && std::isfinite(r.gaze_error) && std::isfinite(r.face_error) && std::isfinite(r.side_tilt),
+              "huge target %g m: non-finite result", R);
+    CHECK(within_limits(m, r.q) && r.status == d.status);
+    worst = std::max(worst, (r.q - d.q).cwiseAbs().maxCoeff());
+    const NeckSolution ns = neck_ik(m, t);
+    CHECK(ns.q.allFinite() && (ns.q - d.q.head<3>()).cwiseAbs().maxCoeff() < 1e-12);
+    const EyeSolution es = eye_ik(m, t, d.q.head<3>());
+    CHECK(es.q.allFinite() && (es.q - d.q.tail<2>()).cwiseAbs().maxCoeff() < 1e-12);
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) {
+      ++reached;
+      CHECK(angle_between(fk(m, r.q).eye.R.col(2), u) <= kTol && r.gaze_error <= kTol);
+    }
+  }
+  CHECK_MSG(worst < 1e-12, "huge targets vs direction solve: %g rad", worst);
+  CHECK(reached > n / 10);
+  std::printf("huge targets 1e154-1e308 m: %ld, %ld reached, none NaN, max |q - q_direction| %.2e rad\n", n, reached, worst);
+}
+
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   const HeadModel m = icub();
@@ -303,5 +422,8 @@ int main(int argc, char** argv) {
   continuity(m, scale);
   bad_input(m);
   closest_gaze(m, scale);
+  directions(m, scale);
+  directions(paper_head(), scale * 0.2);
+  huge_targets(m, scale);
   return check::finish("test_ik");
 }

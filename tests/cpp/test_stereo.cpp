@@ -188,6 +188,56 @@ static void bad_input(const StereoHead& s) {
   CHECK_THROWS_WITH(bad.finalize(), "right eye must lie on the +tilt-axis side");
 }
 
+
+// Both eyes along a direction: both optical axes parallel to d (vergence 0) when reached, within
+// every limit, never NaN; the same as the stereo point solve of hc + R d for R = 1e12 m (the
+// independent route), and huge finite targets (1e154-1e308 m) give the direction's answer.
+static void directions(const StereoHead& s, double scale) {
+  std::mt19937_64 rng(31337);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const Vec3 hc = fk(s.right, JointVector::Zero()).head_center.p;
+  const long n = check::scaled(100000, scale);
+  long reached = 0, same_status = 0;
+  double worst_gaze = 0, worst_point = 0, worst_huge = 0;
+  for (long k = 0; k < n; ++k) {
+    const Vec3 u = Vec3(N(rng), N(rng), N(rng)).normalized();
+    const StereoResult r = solve_stereo_direction(s, u);
+    CHECK_MSG(within(s, r.q) && r.q.allFinite() && std::isfinite(r.gaze_error_right) && std::isfinite(r.gaze_error_left),
+              "stereo direction: outside limits or non-finite (%s)", status_name(r.status));
+    CHECK(r.status != Status::TargetTooClose && r.status != Status::InvalidInput);
+    const Frames fr = fk(s.right, s.eye_joints(r.q, true)), fl = fk(s.left, s.eye_joints(r.q, false));
+    const double er = angle_between(fr.eye.R.col(2), u), el = angle_between(fl.eye.R.col(2), u);
+    CHECK(std::abs(er - r.gaze_error_right) < 1e-12 && std::abs(el - r.gaze_error_left) < 1e-12);
+    if (r.status == Status::Ok || r.status == Status::NeckLimited) {
+      ++reached;
+      worst_gaze = std::max({worst_gaze, er, el});
+      CHECK_MSG(er <= kTol && el <= kTol && r.q[kVergence] == 0.0, "stereo direction gaze %g %g vergence %g", er, el,
+                r.q[kVergence]);
+    }
+    const StereoResult p = solve_stereo(s, hc + 1e12 * u);
+    if (p.status == r.status) ++same_status;
+    if (r.status == Status::Ok || r.status == Status::NeckLimited)
+      worst_point = std::max(worst_point, (p.q - r.q).cwiseAbs().maxCoeff());
+    const double R = std::pow(10.0, 154.0 + 154.0 * U(rng));
+    const StereoResult h = solve_stereo(s, R * u), hd = solve_stereo_direction(s, R * u);  // its own direction
+    CHECK_MSG(h.q.allFinite() && std::isfinite(h.gaze_error_right) && std::isfinite(h.face_error) && h.status == hd.status,
+              "stereo huge target %g m", R);
+    worst_huge = std::max(worst_huge, (h.q - hd.q).cwiseAbs().maxCoeff());
+    if (h.status == Status::Ok || h.status == Status::NeckLimited) {
+      const Frames hr = fk(s.right, s.eye_joints(h.q, true)), hl = fk(s.left, s.eye_joints(h.q, false));
+      CHECK(angle_between(hr.eye.R.col(2), u) <= kTol && angle_between(hl.eye.R.col(2), u) <= kTol);
+    }
+  }
+  CHECK_MSG(worst_point <= kTol, "stereo direction vs point at 1e12 m: %g", worst_point);
+  CHECK_MSG(worst_huge < 1e-12, "stereo huge target vs direction: %g", worst_huge);
+  CHECK(same_status >= n - n / 1000 && reached > n / 10);
+  CHECK(solve_stereo_direction(s, Vec3::Zero()).status == Status::InvalidInput);
+  std::printf("stereo directions: %ld, %ld reached, max gaze error %.2e rad (vergence 0); vs the point at 1e12 m: max "
+              "|dq| %.2e rad, status equal in %ld; huge targets vs direction %.2e rad\n",
+              n, reached, worst_gaze, worst_point, same_status, worst_huge);
+}
+
 int main(int argc, char** argv) {
   const double scale = check::cases_scale(argc, argv);
   const StereoHead s = icub_stereo();
@@ -195,5 +245,6 @@ int main(int argc, char** argv) {
   approaching(s);
   bad_input(s);
   closest_gaze(s, scale);
+  directions(s, scale);
   return check::finish("test_stereo");
 }
