@@ -11,6 +11,9 @@
 // pass: the difference to neck_ik is the extra passes) and libm_atan2_sincos (one std::atan2 and one
 // std::sin/std::cos pair of the same angle, the library calls a solve needs five of each of, by
 // honesty: every returned angle is an atan2, every residual starts from the returned angles' sincos).
+// "floor" is five of those pairs (p50 of libm_atan2_sincos x 5) and "solve_over_floor" the solve's
+// p50 against it, single calls and blocks, measured in the same run. solve_direction times the
+// direction solve (a target at infinity) on the same targets' directions from the head centre.
 // Each distribution pools `repeats` passes over the targets, after one warm-up pass; p50/p99 use
 // linear interpolation between order statistics (numpy's default).
 //
@@ -87,7 +90,7 @@ std::string json_stats(const Stats& s) {
 constexpr int kBlock = 64;
 
 template <class F>
-std::string measure(int n, int repeats, F&& f) {
+std::string measure(int n, int repeats, F&& f, double* p50_single = nullptr, double* p50_block = nullptr) {
   for (int i = 0; i < n; ++i) f(i);  // warm-up
   std::vector<double> single, block;
   single.reserve(static_cast<std::size_t>(n) * repeats);
@@ -107,7 +110,10 @@ std::string measure(int n, int repeats, F&& f) {
       block.push_back(static_cast<double>(ns_between(t0, t1)) / kBlock);
     }
   }
-  return "{\"single\": " + json_stats(stats_of(single)) + ", \"block64\": " + json_stats(stats_of(block)) + "}";
+  const Stats ss = stats_of(single), sb = stats_of(block);
+  if (p50_single) *p50_single = ss.p50;
+  if (p50_block) *p50_block = sb.p50;
+  return "{\"single\": " + json_stats(ss) + ", \"block64\": " + json_stats(sb) + "}";
 }
 
 std::string cpu_model() {
@@ -214,8 +220,18 @@ int main(int argc, char** argv) {
     overhead.push_back(static_cast<double>(ns_between(t0, t1)));
   }
 
-  const std::string solve_json = measure(n, repeats, [&](int i) {
-    const gazectl::GazeResult r = gazectl::solve(m, targets[i]);
+  double solve_single = 0, solve_block = 0;
+  const std::string solve_json = measure(
+      n, repeats,
+      [&](int i) {
+        const gazectl::GazeResult r = gazectl::solve(m, targets[i]);
+        keep(r);
+      },
+      &solve_single, &solve_block);
+  std::vector<Vec3> dirs(n);
+  for (int i = 0; i < n; ++i) dirs[i] = targets[i] - c;
+  const std::string dir_json = measure(n, repeats, [&](int i) {
+    const gazectl::GazeResult r = gazectl::solve_direction(m, dirs[i]);
     keep(r);
   });
   gazectl::Frames frames;
@@ -245,12 +261,16 @@ int main(int argc, char** argv) {
     const gazectl::NeckSolution s = gazectl::neck_ik(m, targets[i], one_pass);
     keep(s);
   });
-  const std::string libm_json = measure(n, repeats, [&](int i) {
-    const double a = std::atan2(targets[i].y(), -targets[i].x());
-    const double c = std::cos(a), s = std::sin(a);
-    keep(c);
-    keep(s);
-  });
+  double libm_single = 0, libm_block = 0;
+  const std::string libm_json = measure(
+      n, repeats,
+      [&](int i) {
+        const double a = std::atan2(targets[i].y(), -targets[i].x());
+        const double c = std::cos(a), s = std::sin(a);
+        keep(c);
+        keep(s);
+      },
+      &libm_single, &libm_block);
 
   std::ostringstream o;
   o.precision(6);
@@ -288,7 +308,11 @@ int main(int argc, char** argv) {
   o << "  \"neck_ik\": " << neck_json << ",\n";
   o << "  \"eye_ik\": " << eye_json << ",\n";
   o << "  \"neck_ik_1pass\": " << neck1_json << ",\n";
-  o << "  \"libm_atan2_sincos\": " << libm_json << "\n";
+  o << "  \"libm_atan2_sincos\": " << libm_json << ",\n";
+  o << "  \"solve_direction\": " << dir_json << ",\n";
+  o << "  \"floor\": {\"single_p50\": " << 5 * libm_single << ", \"block64_p50\": " << 5 * libm_block << "},\n";
+  o << "  \"solve_over_floor\": {\"single\": " << solve_single / (5 * libm_single)
+    << ", \"block64\": " << solve_block / (5 * libm_block) << "}\n";
   o << "}\n";
   if (out.empty()) {
     std::cout << o.str();

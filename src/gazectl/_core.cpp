@@ -5,8 +5,12 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <condition_variable>
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <vector>
@@ -76,9 +80,9 @@ Transform transform_in(const InMat4& a, const char* field) {
   return Transform::from_matrix(H);
 }
 
-gazectl::EyeSide eye_side(const std::string& eye) {
-  if (eye == "right") return gazectl::EyeSide::Right;
-  if (eye == "left") return gazectl::EyeSide::Left;
+gazectl::Eye eye_side(const std::string& eye) {
+  if (eye == "right") return gazectl::Eye::Right;
+  if (eye == "left") return gazectl::Eye::Left;
   throw std::invalid_argument("eye must be 'right' or 'left', got '" + eye + "'");
 }
 
@@ -122,24 +126,133 @@ struct BatchNecks {
   }
 };
 
+// A pool of worker threads for the batch IK, created on first use (and grown when a call asks for
+// more threads), reused by every later call, and joined at exit. One batch runs at a time (a second
+// caller waits); the calling thread works on the first chunk itself. A forked child (whose copy of
+// the pool has no threads) starts a pool of its own.
+class ThreadPool {
+ public:
+  using Fn = void (*)(void*, size_t, size_t);
+
+  static ThreadPool& instance() {
+    static Holder holder;
+    const pid_t pid = getpid();
+    if (holder.pool == nullptr || holder.pid != pid) {  // first use, or a forked child: the old pool's
+      holder.pool = new ThreadPool;                      // threads do not exist here (left unfreed)
+      holder.pid = pid;
+    }
+    return *holder.pool;
+  }
+
+  // fn(ctx, begin, end) over [0, n) in `chunks` contiguous chunks, chunk 0 on the calling thread.
+  void run(int chunks, size_t n, Fn fn, void* ctx) {
+    std::lock_guard<std::mutex> one_batch(run_mutex_);
+    const size_t chunk = (n + chunks - 1) / chunks;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      while (static_cast<int>(workers_.size()) < chunks - 1) {
+        const int idx = static_cast<int>(workers_.size());
+        workers_.emplace_back([this, idx, g = generation_] { loop(idx, g); });
+      }
+      fn_ = fn;
+      ctx_ = ctx;
+      n_ = n;
+      chunk_ = chunk;
+      chunks_ = chunks;
+      pending_ = chunks - 1;
+      ++generation_;
+    }
+    wake_.notify_all();
+    fn(ctx, 0, std::min(n, chunk));
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_ == 0; });
+  }
+
+  size_t size() const noexcept { return workers_.size(); }
+
+  ~ThreadPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& t : workers_) t.join();
+  }
+
+ private:
+  struct Holder {
+    ThreadPool* pool = nullptr;
+    pid_t pid = 0;
+    ~Holder() {
+      if (pool != nullptr && pid == getpid()) delete pool;  // at exit: stop and join the workers
+    }
+  };
+
+  // Worker idx runs chunk idx + 1 of every batch that has that many chunks.
+  void loop(int idx, std::uint64_t seen) {
+    for (;;) {
+      Fn fn;
+      void* ctx;
+      size_t b, e;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+        if (idx + 1 >= chunks_) continue;  // not needed for this batch
+        fn = fn_;
+        ctx = ctx_;
+        b = std::min(n_, (idx + 1) * chunk_);
+        e = std::min(n_, b + chunk_);
+      }
+      if (b < e) fn(ctx, b, e);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        --pending_;
+      }
+      done_.notify_one();
+    }
+  }
+
+  std::mutex run_mutex_, mutex_;
+  std::condition_variable wake_, done_;
+  std::vector<std::thread> workers_;
+  std::uint64_t generation_ = 0;
+  Fn fn_ = nullptr;
+  void* ctx_ = nullptr;
+  size_t n_ = 0, chunk_ = 0;
+  int chunks_ = 0, pending_ = 0;
+  bool stop_ = false;
+};
+
 // work(begin, end) over [0, n), split into contiguous chunks on `threads` threads (0: every core;
-// batches below 4096 run on the calling thread), with the GIL released.
+// batches below 4096 run on the calling thread) of the reusable pool, with the GIL released.
 template <typename Work>
 void parallel_for(size_t n, int threads, Work&& work) {
   nb::gil_scoped_release release;
   int nt = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (n < 4096) nt = 1;
+  nt = std::min(nt, 256);
   if (nt <= 1) {
     work(size_t{0}, n);
     return;
   }
-  std::vector<std::thread> pool;
-  const size_t chunk = (n + nt - 1) / nt;
-  for (int t = 0; t < nt; ++t) {
-    const size_t b = t * chunk, e = std::min(n, b + chunk);
-    if (b < e) pool.emplace_back(work, b, e);
-  }
-  for (auto& th : pool) th.join();
+  using W = std::remove_reference_t<Work>;
+  ThreadPool::instance().run(nt, n, [](void* c, size_t b, size_t e) { (*static_cast<W*>(c))(b, e); },
+                             const_cast<void*>(static_cast<const void*>(&work)));
+}
+
+// The one-eye solve toward a point or a direction, with or without a measured neck.
+gazectl::GazeResult solve_one(const HeadModel& h, const Vec3& t, const gazectl::NeckVector* neck, bool direction,
+                              const gazectl::NeckOptions& o) noexcept {
+  if (direction) return neck ? gazectl::solve_direction(h, t, *neck, o) : gazectl::solve_direction(h, t, o);
+  return neck ? gazectl::solve(h, t, *neck, o) : gazectl::solve(h, t, o);
+}
+
+gazectl::StereoResult solve_two(const gazectl::StereoHead& s, const Vec3& t, const gazectl::NeckVector* neck,
+                                bool direction, const gazectl::NeckOptions& o) noexcept {
+  if (direction) return neck ? gazectl::solve_stereo_direction(s, t, *neck, o) : gazectl::solve_stereo_direction(s, t, o);
+  return neck ? gazectl::solve_stereo(s, t, *neck, o) : gazectl::solve_stereo(s, t, o);
 }
 
 }  // namespace
@@ -153,7 +266,8 @@ NB_MODULE(_core, m) {
 
   nb::class_<HeadModel>(m, "HeadModel")
       .def_ro("name", &HeadModel::name)
-      .def_ro("eye_side", &HeadModel::eye_side)
+      .def_prop_ro("eye_side", [](const HeadModel& h) { return std::string(gazectl::eye_name(h.eye_side)); })
+      .def_prop_ro("finalized", &HeadModel::finalized)
       .def_ro("provenance", &HeadModel::provenance)
       .def_ro("head_radius", &HeadModel::head_radius)
       .def("up", [](const HeadModel& h) { return vec_out(h.up.data(), 3); })
@@ -224,7 +338,7 @@ NB_MODULE(_core, m) {
          const InMat4& T_yaw_head_center, const InVec3& up, double head_radius, const std::string& provenance) {
         HeadModel h;
         h.name = name;
-        h.eye_side = eye_side_name;
+        h.eye_side = eye_side(eye_side_name);
         for (int i = 0; i < 5; ++i) {
           Mat4 H;
           for (int r = 0; r < 4; ++r)
@@ -269,21 +383,22 @@ NB_MODULE(_core, m) {
   m.def(
       "solve",
       [](const HeadModel& h, const InVec3& target, std::optional<In<double, 3>> neck, int rule, double roll, int passes,
-         std::optional<InVec3> up) {
+         std::optional<InVec3> up, bool direction) {
         const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         gazectl::NeckVector nv;
         if (neck) nv << (*neck)(0), (*neck)(1), (*neck)(2);
-        const gazectl::GazeResult r = gazectl::solve(h, vec3_in(target), neck ? &nv : nullptr, o);
+        const gazectl::GazeResult r = solve_one(h, vec3_in(target), neck ? &nv : nullptr, direction, o);
         return nb::make_tuple(vec_out(r.q.data(), 5), static_cast<int>(r.status), static_cast<int>(r.limited),
                               r.gaze_error, r.face_error, r.side_tilt);
       },
       "model"_a, "target"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
-      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none());
+      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none(), "direction"_a = false,
+      "One solve; direction=True: target is a direction (a target at infinity).");
 
   m.def(
       "solve_batch",
       [](const HeadModel& h, const InN3& targets, std::optional<InAny> neck, int rule, double roll, int passes,
-         int threads, std::optional<InVec3> up) {
+         int threads, std::optional<InVec3> up, bool direction) {
         const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         const size_t n = targets.shape(0);
         const BatchNecks necks(neck, n);
@@ -300,7 +415,7 @@ NB_MODULE(_core, m) {
           gazectl::NeckVector nv;
           for (size_t i = begin; i < end; ++i) {
             const gazectl::GazeResult r =
-                gazectl::solve(h, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), necks.at(i, &nv), o);
+                solve_one(h, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), necks.at(i, &nv), direction, o);
             for (int j = 0; j < 5; ++j) q[5 * i + j] = r.q[j];
             status[i] = static_cast<std::uint8_t>(r.status);
             limited[i] = r.limited;
@@ -312,7 +427,10 @@ NB_MODULE(_core, m) {
         return nb::make_tuple(Q, S, L, G, F, T);
       },
       "model"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
-      "passes"_a = gazectl::kDefaultNeckPasses, "threads"_a = 0, "up"_a = nb::none());
+      "passes"_a = gazectl::kDefaultNeckPasses, "threads"_a = 0, "up"_a = nb::none(), "direction"_a = false);
+
+  m.def("thread_pool_size", []() { return ThreadPool::instance().size(); },
+        "Worker threads the batch IK's pool holds (created once, reused by every batch call).");
 
   m.def(
       "neck_ik",
@@ -378,7 +496,8 @@ NB_MODULE(_core, m) {
       .def_ro("version_lower", &gazectl::StereoHead::version_lower)
       .def_ro("version_upper", &gazectl::StereoHead::version_upper)
       .def_ro("vergence_lower", &gazectl::StereoHead::vergence_lower)
-      .def_ro("vergence_upper", &gazectl::StereoHead::vergence_upper);
+      .def_ro("vergence_upper", &gazectl::StereoHead::vergence_upper)
+      .def_prop_ro("finalized", &gazectl::StereoHead::finalized);
 
   m.def("icub_stereo", []() { return gazectl::icub_stereo(); });
 
@@ -403,7 +522,7 @@ NB_MODULE(_core, m) {
   m.def(
       "solve_stereo_batch",
       [](const gazectl::StereoHead& s, const InN3& targets, std::optional<InAny> neck, int rule, double roll, int passes,
-         std::optional<InVec3> up, int threads) {
+         std::optional<InVec3> up, int threads, bool direction) {
         const gazectl::NeckOptions o = neck_options(rule, roll, passes, up);
         const size_t n = targets.shape(0);
         const BatchNecks necks(neck, n);
@@ -423,7 +542,7 @@ NB_MODULE(_core, m) {
           gazectl::NeckVector nv;
           for (size_t i = begin; i < end; ++i) {
             const gazectl::StereoResult r =
-                gazectl::solve_stereo(s, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), necks.at(i, &nv), o);
+                solve_two(s, Vec3(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]), necks.at(i, &nv), direction, o);
             for (int j = 0; j < 6; ++j) q[6 * i + j] = r.q[j];
             status[i] = static_cast<std::uint8_t>(r.status);
             limited[i] = r.limited;
@@ -448,7 +567,7 @@ NB_MODULE(_core, m) {
         return out;
       },
       "stereo"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
-      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none(), "threads"_a = 0);
+      "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none(), "threads"_a = 0, "direction"_a = false);
 
   // ---- the stateful gaze controller (include/gazectl/controller.hpp) -------------------------------
   {

@@ -64,6 +64,8 @@ class NeckRule(str, enum.Enum):
     def parse(cls, rule: Union[str, "NeckRule"]) -> "NeckRule":
         if isinstance(rule, NeckRule):
             return rule
+        if not isinstance(rule, str):
+            raise TypeError(f"rule must be a str or NeckRule, got {type(rule).__name__}")
         try:
             return cls(str(rule))
         except ValueError:
@@ -71,24 +73,39 @@ class NeckRule(str, enum.Enum):
             raise ValueError(f"rule must be one of {allowed}, got {rule!r}") from None
 
 
-def _batch_inputs(targets: Any, neck: Any, threads: Any) -> Tuple[np.ndarray, Optional[np.ndarray]]:
-    """Validated batch arguments: targets as a contiguous (N, 3) array [m] (a single (3,) point
-    becomes one row), neck None / (3,) / (N, 3) [rad], threads an integer >= 0."""
+def _as_array(x: Any, name: str, what: str) -> np.ndarray:
+    """x as a float64 array; TypeError (naming `name`) if it is not numbers at all."""
+    if x is None or isinstance(x, (str, bytes, Mapping)):
+        raise TypeError(f"{name} must be {what}, got {type(x).__name__}")
     try:
-        T = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
+        return np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError("targets must be an (N, 3) array of numbers [m]") from None
+        raise TypeError(f"{name} must be {what}, got {x!r}") from None
+
+
+def _check_threads(threads: Any) -> int:
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
+        raise TypeError(f"threads must be an integer >= 0 (0: every core), got {type(threads).__name__}")
+    if threads < 0:
+        raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
+    return int(threads)
+
+
+def _batch_inputs(targets: Any, neck: Any, threads: Any, name: str = "targets") -> Tuple[np.ndarray, Optional[np.ndarray]]:
+    """Validated batch arguments: targets as a contiguous (N, 3) array [m] (a single (3,) point
+    becomes one row), neck None / (3,) / (N, 3) [rad], threads an integer >= 0. TypeError for
+    arguments that are not numbers, ValueError for wrong shapes or values."""
+    T = np.ascontiguousarray(_as_array(targets, name, "an (N, 3) array of numbers"))
     if T.ndim == 1 and T.shape == (3,):
         T = T.reshape(1, 3)
     if T.ndim != 2 or T.shape[1] != 3:
-        raise ValueError(f"targets must have shape (N, 3), got {T.shape}")
+        raise ValueError(f"{name} must have shape (N, 3), got {T.shape}")
     n = None
     if neck is not None:
-        n = np.ascontiguousarray(np.asarray(neck, dtype=np.float64))
+        n = np.ascontiguousarray(_as_array(neck, "neck", "numbers [rad] of shape (3,) or (N, 3)"))
         if n.shape not in ((3,), (T.shape[0], 3)):
             raise ValueError(f"neck must have shape (3,) or ({T.shape[0]}, 3), got {n.shape}")
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
-        raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
+    _check_threads(threads)
     return T, n
 
 
@@ -158,10 +175,9 @@ class BatchResult:
 
 
 def _as_vec(x: Any, n: int, name: str) -> np.ndarray:
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {n} numbers, got {x!r}") from None
+    """x as a contiguous (n,) float64 array: TypeError if it is not numbers, ValueError if the shape
+    is wrong."""
+    a = _as_array(x, name, f"{n} numbers")
     if a.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got shape {a.shape}")
     return np.ascontiguousarray(a)
@@ -174,6 +190,13 @@ class HeadModel:
     """
 
     def __init__(self, core: "_core.HeadModel") -> None:
+        if not isinstance(core, _core.HeadModel):
+            raise TypeError(
+                f"HeadModel wraps a core model; build one with icub(), paper_head(), from_dh() or load_model(), "
+                f"got {type(core).__name__}"
+            )
+        if not core.finalized:
+            raise ValueError("HeadModel: the core model is not finalised (its IK geometry is not derived)")
         self._core = core
 
     # ---- description -------------------------------------------------------------------------
@@ -233,7 +256,14 @@ class HeadModel:
         """One joint's description: placement (4x4, parent link -> joint frame at q = 0), axis
         (unit, joint frame), limits [rad], velocity [rad/s] and effort [N m] limits, and its child
         link's mass [kg], COM [m] and inertia about the COM [kg m^2] in the link frame."""
-        idx = JOINT_NAMES.index(i) if isinstance(i, str) else int(i)
+        if isinstance(i, str):
+            if i not in JOINT_NAMES:
+                raise ValueError(f"joint must be 0..4 or one of {list(JOINT_NAMES)}, got {i!r}")
+            idx = JOINT_NAMES.index(i)
+        elif isinstance(i, (int, np.integer)) and not isinstance(i, bool):
+            idx = int(i)
+        else:
+            raise TypeError(f"joint must be an int 0..4 or a joint name, got {type(i).__name__}")
         if not 0 <= idx < 5:
             raise ValueError(f"joint index must be 0..4 or one of {list(JOINT_NAMES)}, got {i!r}")
         c = self._core
@@ -308,10 +338,9 @@ class HeadModel:
 
     def _rule(self, rule: Union[str, NeckRule], roll: float, passes: int) -> Tuple[int, float, int]:
         r = NeckRule.parse(rule)
-        try:
-            roll = float(roll)
-        except (TypeError, ValueError):
-            raise ValueError(f"roll must be a number [rad], got {roll!r}") from None
+        if isinstance(roll, bool) or not isinstance(roll, (int, float, np.integer, np.floating)):
+            raise TypeError(f"roll must be a number [rad], got {type(roll).__name__}")
+        roll = float(roll)
         if r is NeckRule.FIXED_ROLL:
             lo, hi = float(self.lower[1]), float(self.upper[1])
             if not (math.isfinite(roll) and lo <= roll <= hi):
@@ -319,7 +348,7 @@ class HeadModel:
                     f"roll must lie within the neck roll limits [{lo:.6g}, {hi:.6g}] rad, got {roll!r}"
                 )
         if isinstance(passes, bool) or not isinstance(passes, (int, np.integer)):
-            raise ValueError(f"passes must be an integer in [1, {MAX_NECK_PASSES}], got {passes!r}")
+            raise TypeError(f"passes must be an integer in [1, {MAX_NECK_PASSES}], got {passes!r}")
         if not 1 <= int(passes) <= MAX_NECK_PASSES:
             raise ValueError(f"passes must be in [1, {MAX_NECK_PASSES}], got {passes}")
         return (0 if r is NeckRule.NO_SIDE_TILT else 1), roll, int(passes)
@@ -350,10 +379,37 @@ class HeadModel:
             a :class:`GazeResult`. NaN or inf in ``target`` or ``neck`` gives
             ``Status.INVALID_INPUT`` (never NaN angles).
         """
-        t = _as_vec(target, 3, "target")
+        return self._solve(target, neck, rule, roll, passes, up, False)
+
+    def solve_direction(
+        self,
+        direction: ArrayLike,
+        neck: Optional[ArrayLike] = None,
+        *,
+        rule: Union[str, NeckRule] = NeckRule.NO_SIDE_TILT,
+        roll: float = 0.0,
+        passes: int = DEFAULT_NECK_PASSES,
+        up: Optional[ArrayLike] = None,
+    ) -> GazeResult:
+        """Look along a direction (a target at infinity: a horizon, a star, a far landmark).
+
+        The optical axis parallel to ``direction`` and, under the neck rule, the face too (no side
+        tilt: turned and nodded onto it; fixed roll: pitch and yaw). Closed form. Limits and statuses
+        as for :meth:`solve`, never ``TARGET_TOO_CLOSE``; ``gaze_error`` / ``face_error`` are the
+        angles to the direction [rad].
+
+        Args:
+            direction: (3,) in the base frame, any non-zero length (zero or NaN gives
+                ``Status.INVALID_INPUT``).
+            neck, rule, roll, passes, up: as :meth:`solve`.
+        """
+        return self._solve(direction, neck, rule, roll, passes, up, True)
+
+    def _solve(self, target: Any, neck: Any, rule: Any, roll: Any, passes: Any, up: Any, direction: bool) -> GazeResult:
+        t = _as_vec(target, 3, "direction" if direction else "target")
         n = None if neck is None else _as_vec(neck, 3, "neck")
         r, roll_f, p = self._rule(rule, roll, passes)
-        q, status, limited, ge, fe, st = _core.solve(self._core, t, n, r, roll_f, p, self._up(up))
+        q, status, limited, ge, fe, st = _core.solve(self._core, t, n, r, roll_f, p, self._up(up), direction)
         return GazeResult(q, Status(status), _limited_names(limited), ge, fe, st)
 
     def solve_batch(
@@ -367,16 +423,35 @@ class HeadModel:
         threads: int = 0,
         up: Optional[ArrayLike] = None,
     ) -> BatchResult:
-        """The gaze IK for N targets, looped in C++.
+        """The gaze IK for N targets, looped in C++ on a reusable thread pool.
 
         Args:
             targets: (N, 3) points [m], base frame.
             neck: None, one measured neck (3,) for all, or one per target (N, 3) [rad].
             threads: worker threads; 0 uses every core (batches below 4096 run on one).
         """
-        T, n = _batch_inputs(targets, neck, threads)
+        return self._solve_batch(targets, neck, rule, roll, passes, threads, up, False)
+
+    def solve_direction_batch(
+        self,
+        directions: ArrayLike,
+        neck: Optional[ArrayLike] = None,
+        *,
+        rule: Union[str, NeckRule] = NeckRule.NO_SIDE_TILT,
+        roll: float = 0.0,
+        passes: int = DEFAULT_NECK_PASSES,
+        threads: int = 0,
+        up: Optional[ArrayLike] = None,
+    ) -> BatchResult:
+        """:meth:`solve_direction` for N directions (N, 3), base frame; options as :meth:`solve_batch`."""
+        return self._solve_batch(directions, neck, rule, roll, passes, threads, up, True)
+
+    def _solve_batch(
+        self, targets: Any, neck: Any, rule: Any, roll: Any, passes: Any, threads: Any, up: Any, direction: bool
+    ) -> BatchResult:
+        T, n = _batch_inputs(targets, neck, threads, "directions" if direction else "targets")
         r, roll_f, p = self._rule(rule, roll, passes)
-        Q, S, L, G, F, ST = _core.solve_batch(self._core, T, n, r, roll_f, p, int(threads), self._up(up))
+        Q, S, L, G, F, ST = _core.solve_batch(self._core, T, n, r, roll_f, p, int(threads), self._up(up), direction)
         return BatchResult(Q, S, L, G, F, ST)
 
     def neck_ik(
@@ -401,6 +476,8 @@ class HeadModel:
 
 
 def _eye(eye: str) -> str:
+    if not isinstance(eye, str):
+        raise TypeError(f"eye must be 'right' or 'left' (a str), got {type(eye).__name__}")
     if eye not in ("right", "left"):
         raise ValueError(f"eye must be 'right' or 'left', got {eye!r}")
     return eye
@@ -445,14 +522,19 @@ def from_dh(
         ValueError naming the malformed field (shape, non-finite value, inverted limits, or a
         geometry the algebraic IK cannot handle).
     """
-    R = np.asarray(rows, dtype=np.float64)
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, got {type(name).__name__}")
+    R = _as_array(rows, "rows", "a (5, 6) array of numbers")
     if R.shape != (5, 6):
         raise ValueError(f"rows must have shape (5, 6) (a, d, alpha, offset, lower, upper), got {R.shape}")
-    H = np.eye(4) if H0 is None else np.asarray(H0, dtype=np.float64)
+    H = np.eye(4) if H0 is None else _as_array(H0, "H0", "a 4x4 array of numbers")
     if H.shape != (4, 4):
         raise ValueError(f"H0 must have shape (4, 4), got {H.shape}")
-    F = np.zeros((0, 4)) if fixed_rows is None else np.asarray(fixed_rows, dtype=np.float64).reshape(-1, 4)
-    A = np.zeros(F.shape[0]) if fixed_angles is None else np.asarray(fixed_angles, dtype=np.float64).reshape(-1)
+    F = np.zeros((0, 4)) if fixed_rows is None else _as_array(fixed_rows, "fixed_rows", "a (k, 4) array of numbers")
+    if F.size % 4 != 0:
+        raise ValueError(f"fixed_rows must have shape (k, 4): a, d, alpha, offset; got {F.shape}")
+    F = F.reshape(-1, 4)
+    A = np.zeros(F.shape[0]) if fixed_angles is None else _as_array(fixed_angles, "fixed_angles", "numbers [rad]").reshape(-1)
     core = _core.from_dh(
         np.ascontiguousarray(H), np.ascontiguousarray(F), np.ascontiguousarray(A), np.ascontiguousarray(R), name
     )

@@ -8,7 +8,7 @@ pass through the target (a 3D fixation point) whenever the status is ok or neck_
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
@@ -72,6 +72,10 @@ class StereoHead:
     """A head with both eyes (one neck, a shared tilt, version and vergence)."""
 
     def __init__(self, core: "_core.StereoHead") -> None:
+        if not isinstance(core, _core.StereoHead):
+            raise TypeError(f"StereoHead wraps a core stereo head; build one with icub_stereo(), got {type(core).__name__}")
+        if not core.finalized:
+            raise ValueError("StereoHead: the core stereo head is not finalised")
         self._core = core
 
     @property
@@ -121,18 +125,45 @@ class StereoHead:
         threads: int = 0,
     ) -> StereoBatchResult:
         """The stereo gaze IK for N targets (N, 3) [m, base frame]; neck: None, (3,) or (N, 3);
-        threads: worker threads, 0 every core (batches below 4096 run on one)."""
-        T, n = _batch_inputs(targets, neck, threads)
+        threads: worker threads of the reusable pool, 0 every core (batches below 4096 run on one)."""
+        return self._solve_batch(targets, neck, rule, roll, passes, up, threads, False)
+
+    def solve_direction_batch(
+        self,
+        directions: ArrayLike,
+        neck: Optional[ArrayLike] = None,
+        *,
+        rule: Union[str, NeckRule] = NeckRule.NO_SIDE_TILT,
+        roll: float = 0.0,
+        passes: int = DEFAULT_NECK_PASSES,
+        up: Optional[ArrayLike] = None,
+        threads: int = 0,
+    ) -> StereoBatchResult:
+        """:meth:`solve_direction` for N directions (N, 3), base frame."""
+        return self._solve_batch(directions, neck, rule, roll, passes, up, threads, True)
+
+    def _solve_batch(
+        self, targets: Any, neck: Any, rule: Any, roll: Any, passes: Any, up: Any, threads: Any, direction: bool
+    ) -> StereoBatchResult:
+        T, n = _batch_inputs(targets, neck, threads, "directions" if direction else "targets")
         right = self.right
         r, roll_f, p = right._rule(rule, roll, passes)
-        d = _core.solve_stereo_batch(self._core, T, n, r, roll_f, p, right._up(up), int(threads))
+        d = _core.solve_stereo_batch(self._core, T, n, r, roll_f, p, right._up(up), int(threads), direction)
         return StereoBatchResult(**d)
 
-    def solve(self, target: ArrayLike, neck: Optional[ArrayLike] = None, **kwargs) -> StereoResult:
+    def solve(self, target: ArrayLike, neck: Optional[ArrayLike] = None, **kwargs: Any) -> StereoResult:
         """The stereo gaze IK for one target [m, base frame]; options as :meth:`HeadModel.solve`."""
         t = _as_vec(target, 3, "target")
         n = None if neck is None else _as_vec(neck, 3, "neck")
         return self.solve_batch(t.reshape(1, 3), n, **kwargs)[0]
+
+    def solve_direction(self, direction: ArrayLike, neck: Optional[ArrayLike] = None, **kwargs: Any) -> StereoResult:
+        """Both eyes look along ``direction`` (base frame, any non-zero length): both optical axes
+        parallel to it, vergence 0 (its lower limit), the neck as :meth:`HeadModel.solve_direction`.
+        The fixation point is at infinity: ``fixation`` and ``fixation_error`` are reported as zero."""
+        t = _as_vec(direction, 3, "direction")
+        n = None if neck is None else _as_vec(neck, 3, "neck")
+        return self.solve_direction_batch(t.reshape(1, 3), n, **kwargs)[0]
 
 
 def icub_stereo() -> StereoHead:

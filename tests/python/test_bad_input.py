@@ -1,4 +1,5 @@
-"""Bad input: a documented status or a ValueError that names the field; never NaN out."""
+"""Bad input: a documented status, or an error that names the field (TypeError for a wrong type,
+ValueError for a wrong value); never NaN out."""
 
 from __future__ import annotations
 
@@ -59,19 +60,93 @@ def test_behind_the_head(m):
     "kwargs, needle",
     [
         (dict(target=[1, 2]), "target must have shape (3,)"),
-        (dict(target="abc"), "target must be 3 numbers"),
         (dict(target=[-1, 0, 0.3], neck=[0, 0]), "neck must have shape (3,)"),
         (dict(target=[-1, 0, 0.3], rule="sideways"), "rule must be one of"),
         (dict(target=[-1, 0, 0.3], rule="fixed_roll", roll=2.0), "roll must lie within the neck roll limits"),
         (dict(target=[-1, 0, 0.3], rule="fixed_roll", roll=math.nan), "roll must lie within"),
         (dict(target=[-1, 0, 0.3], passes=0), "passes must be in [1, 16]"),
-        (dict(target=[-1, 0, 0.3], passes=2.5), "passes must be an integer"),
     ],
 )
 def test_value_errors(m, kwargs, needle):
     with pytest.raises(ValueError) as e:
         m.solve(**kwargs)
     assert needle in str(e.value)
+
+
+@pytest.mark.parametrize(
+    "call, needle",
+    [
+        (lambda m: m.solve("abc"), "target must be 3 numbers"),
+        (lambda m: m.solve(None), "target must be 3 numbers"),
+        (lambda m: m.solve([-1, "x", 0.3]), "target must be 3 numbers"),
+        (lambda m: m.solve([-1, 0, 0.3], neck={"pitch": 0}), "neck must be 3 numbers"),
+        (lambda m: m.solve([-1, 0, 0.3], rule=1), "rule must be a str or NeckRule"),
+        (lambda m: m.solve([-1, 0, 0.3], rule="fixed_roll", roll="0.1"), "roll must be a number"),
+        (lambda m: m.solve([-1, 0, 0.3], passes=2.5), "passes must be an integer"),
+        (lambda m: m.solve([-1, 0, 0.3], up="z"), "up must be 3 numbers"),
+        (lambda m: m.solve_direction("up"), "direction must be 3 numbers"),
+        (lambda m: m.solve_batch("abc"), "targets must be an (N, 3) array"),
+        (lambda m: m.solve_batch(np.zeros((4, 3)), threads=1.5), "threads must be an integer"),
+        (lambda m: m.solve_direction_batch(np.zeros((4, 3)), threads="2"), "threads must be an integer"),
+        (lambda m: m.joint(1.5), "joint must be an int"),
+        (lambda m: gazectl.icub(1), "eye must be 'right' or 'left' (a str)"),
+        (lambda m: gazectl.paper_head(None), "eye must be 'right' or 'left' (a str)"),
+        (lambda m: gazectl.from_dh("rows"), "rows must be a (5, 6) array"),
+        (lambda m: gazectl.from_dh(np.zeros((5, 6)), name=3), "name must be a str"),
+        (lambda m: gazectl.HeadModel(object()), "HeadModel wraps a core model"),
+        (lambda m: gazectl.StereoHead(m._core), "StereoHead wraps a core stereo head"),
+        (lambda m: gazectl.icub_stereo().solve([1, 2, "x"]), "target must be 3 numbers"),
+        (lambda m: gazectl.icub_stereo().solve_batch(np.zeros((5, 3)), threads=None), "threads must be an integer"),
+    ],
+)
+def test_type_errors(m, call, needle):
+    """A wrong type raises TypeError naming the argument (a wrong value: ValueError, above)."""
+    with pytest.raises(TypeError) as e:
+        call(m)
+    assert needle in str(e.value)
+
+
+@pytest.mark.parametrize(
+    "call, needle",
+    [
+        (lambda m: m.joint("elbow"), "joint must be 0..4 or one of"),
+        (lambda m: m.joint(7), "joint index must be 0..4"),
+        (lambda m: m.solve_direction([0, 0]), "direction must have shape (3,)"),
+        (lambda m: m.solve_direction_batch(np.zeros((4, 2))), "directions must have shape (N, 3)"),
+        (lambda m: gazectl.icub_stereo().solve_batch(np.zeros((5, 3)), threads=-2), "threads must be an integer >= 0"),
+        (lambda m: gazectl.icub_stereo().solve_direction([1, 0, 0], rule="sideways"), "rule must be one of"),
+        (lambda m: gazectl.from_dh(np.zeros((5, 6)), fixed_rows=np.zeros(5)), "fixed_rows must have shape (k, 4)"),
+    ],
+)
+def test_more_value_errors(m, call, needle):
+    with pytest.raises(ValueError) as e:
+        call(m)
+    assert needle in str(e.value)
+
+
+def test_models_are_finalised():
+    """Every factory returns a model ready for the IK: the core's from_dh included (it used to
+    return one whose IK geometry was uninitialised), so its IK equals the built-in head's."""
+    from gazectl import _core
+
+    m = gazectl.icub()
+    t = np.ascontiguousarray
+    hp = math.pi / 2
+    rows = np.array([[0.0095, 0, hp, hp, math.radians(-40), math.radians(30)],
+                     [0, 0, -hp, -hp, math.radians(-70), math.radians(60)],
+                     [-0.0509, 0.08205, -hp, hp, math.radians(-55), math.radians(55)],
+                     [0, 0.034, -hp, 0, math.radians(-35), math.radians(15)],
+                     [0, 0, hp, -hp, math.radians(-50), math.radians(50)]])
+    H0 = np.array([[0, -1, 0, 0], [0, 0, -1, 0], [1, 0, 0, 0], [0, 0, 0, 1]], dtype=float)
+    F = np.array([[0.032, 0, hp, 0], [0, -0.0055, hp, -hp], [0, -0.2233, -hp, -hp]])
+    core = _core.from_dh(t(H0), t(F), np.zeros(3), t(rows), "dh")
+    assert core.finalized
+    q, status, _, ge, _, _ = _core.solve(core, np.array([-1.0, 0.2, 0.4]))
+    assert status == Status.OK and ge <= 1e-9
+    assert np.allclose(q, m.solve([-1.0, 0.2, 0.4]).q, atol=1e-12, rtol=0)
+    for model in (m, gazectl.paper_head(), gazectl.icub("left"), gazectl.with_changes(m, head_radius=0.05)):
+        assert model._core.finalized
+    assert gazectl.icub_stereo()._core.finalized
 
 
 def test_batch_shapes(m):
@@ -81,6 +156,8 @@ def test_batch_shapes(m):
         m.solve_batch(np.zeros((4, 3)), neck=np.zeros((3, 3)))
     with pytest.raises(ValueError, match="threads must be an integer >= 0"):
         m.solve_batch(np.zeros((4, 3)), threads=-1)
+    with pytest.raises(TypeError, match="threads must be an integer >= 0"):
+        m.solve_batch(np.zeros((4, 3)), threads=True)
     T = np.full((10, 3), math.nan)
     res = m.solve_batch(T)
     assert np.all(res.status == Status.INVALID_INPUT) and np.all(np.isfinite(res.q))

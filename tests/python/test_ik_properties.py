@@ -5,6 +5,9 @@ Counts scale with ``--cases-scale``; the C++ suite (ctest) runs the same propert
 
 from __future__ import annotations
 
+import os
+import threading
+
 import numpy as np
 import pytest
 
@@ -124,3 +127,36 @@ def test_paper_vs_icub_limits():
     q = np.radians([10, -5, 20, 3, -7])
     for k in ("eye", "head_center"):
         np.testing.assert_allclose(a.fk(q)[k], b.fk(q)[k], atol=0)
+
+
+def _os_threads() -> int:
+    return len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task") else -1
+
+
+def test_batch_thread_pool_reused():
+    """The batch IK runs on one pool of worker threads, created on first use and reused: repeated
+    calls (one-eye and stereo, and from two Python threads at once) create no further OS threads
+    and give the single-thread answer."""
+    from gazectl import _core
+
+    m, s = gazectl.icub(), gazectl.icub_stereo()
+    T = random_targets(m, 20_000, seed=8)
+    ref, sref = m.solve_batch(T, threads=1), s.solve_batch(T, threads=1)
+    m.solve_batch(T, threads=3)  # the pool now holds (at least) 2 workers
+    workers, os_threads = _core.thread_pool_size(), _os_threads()
+    assert workers >= 2
+    for _ in range(10):
+        for th in (0, 2, 3):
+            np.testing.assert_array_equal(m.solve_batch(T, threads=th).q, ref.q)
+            np.testing.assert_array_equal(s.solve_batch(T, threads=th).q, sref.q)
+            np.testing.assert_array_equal(m.solve_direction_batch(T, threads=th).q, m.solve_direction_batch(T, threads=1).q)
+    assert _core.thread_pool_size() == workers
+    assert _os_threads() == os_threads
+    out = []
+    callers = [threading.Thread(target=lambda: out.append(m.solve_batch(T, threads=2).q)) for _ in range(4)]
+    for c in callers:
+        c.start()
+    for c in callers:
+        c.join()
+    assert len(out) == 4 and all(np.array_equal(q, ref.q) for q in out)
+    assert _core.thread_pool_size() == workers
