@@ -32,6 +32,14 @@
 
 #include <cstdint>
 
+// Forces inlining of the small hot helpers the solve is split into (GCC/Clang), so that the split
+// costs nothing against one long function.
+#if defined(__GNUC__)
+#define GAZECTL_HOT_INLINE inline __attribute__((always_inline))
+#else
+#define GAZECTL_HOT_INLINE inline
+#endif
+
 namespace gazectl {
 
 enum class Status : std::uint8_t {
@@ -222,22 +230,18 @@ struct Aim {
 
 // The aim of a point target (a direction beyond kFarTarget) or of a direction (normalised without
 // forming squares of huge components).
-inline Aim make_aim(const Vec3& p, bool direction) noexcept {
+GAZECTL_HOT_INLINE Aim make_aim(const Vec3& p, bool direction) noexcept {
   Aim a;
-  if (!finite3(p)) {
-    a.valid = false;
-    return a;
-  }
-  const double big = p.cwiseAbs().maxCoeff();
-  if (!direction && big <= kFarTarget) {
+  const double big = std::max(std::abs(p.x()), std::max(std::abs(p.y()), std::abs(p.z())));
+  if (!direction && big <= kFarTarget) {  // the common case (false for NaN: handled below)
     a.v = p;
     return a;
   }
-  a.direction = true;
-  if (!(big > 0.0)) {
+  if (!finite3(p) || !(big > 0.0)) {
     a.valid = false;
     return a;
   }
+  a.direction = true;
   a.v = p / big;
   a.v.normalize();
   return a;
@@ -245,7 +249,7 @@ inline Aim make_aim(const Vec3& p, bool direction) noexcept {
 
 // Pitch-roll decomposition of the yaw axis a3 (subproblem 2, upright branch): mid = exp(w2 q2) w3,
 // and the pitch (as cos, sin) taking mid to a3. Leaves (c1, s1) unchanged if a3 is degenerate.
-inline void pitch_roll_split(const IkGeometry& g, const Vec3& a3, double* c1, double* s1, Vec3* mid) noexcept {
+GAZECTL_HOT_INLINE void pitch_roll_split(const IkGeometry& g, const Vec3& a3, double* c1, double* s1, Vec3* mid) noexcept {
   const double d1 = g.w1.dot(a3), d2 = g.w2.dot(a3), d3 = g.n12.dot(a3);
   const double alpha = (g.w12 * g.w23 - d1) * g.sp2_inv_den;
   const double beta = (g.w12 * d1 - g.w23) * g.sp2_inv_den;
@@ -342,7 +346,7 @@ inline bool fixed_roll_pitch(const HeadModel& m, const Aim& aim, double roll, do
 
 // Neck_IK toward an aim (a point, or a direction: closed form, no passes: O's position does not
 // matter at infinity).
-inline NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt) noexcept {
+GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt) noexcept {
   NeckSolution out;
   const IkGeometry& g = m.ik;
   for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
@@ -450,7 +454,7 @@ inline NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOp
 // Eye_IK toward the unit direction v (neck-yaw link frame) in which the eye must look: eqs. 12-19 in
 // the virtual gaze frame (eye joints at zero), with the eye constants already in the yaw link frame
 // (IkGeometry::*_yaw), so no frame product is needed. Saturated: the closest gaze within limits.
-inline EyeSolution eye_ik_unit(const HeadModel& m, const Vec3& v) noexcept {
+GAZECTL_HOT_INLINE EyeSolution eye_ik_unit(const HeadModel& m, const Vec3& v) noexcept {
   EyeSolution out;
   const IkGeometry& g = m.ik;
   const Joint& jt = m.joints[kEyeTilt];
@@ -480,7 +484,7 @@ inline EyeSolution eye_ik_unit(const HeadModel& m, const Vec3& v) noexcept {
 
 // Eye_IK toward an aim given in the neck-yaw link frame (a point t_yaw = T_yaw^-1 target, or a
 // direction R_yaw^T d).
-inline EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw, bool direction = false) noexcept {
+GAZECTL_HOT_INLINE EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw, bool direction = false) noexcept {
   if (direction) return eye_ik_unit(m, t_yaw);
   const Vec3 d = t_yaw - m.ik.eye_center_yaw;
   const double n = d.norm();
@@ -535,8 +539,13 @@ inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, const NeckVector
                             const NeckOptions& opt) noexcept {
   GazeResult r;
   for (int i = 0; i < kJoints; ++i) r.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
-  const NeckSolution ns = (measured_neck != nullptr && !measured_neck->allFinite()) ? NeckSolution{} : neck_ik_aim(m, aim, opt);
-  if ((measured_neck != nullptr && !measured_neck->allFinite()) || ns.status == Status::InvalidInput) {
+  if (measured_neck != nullptr && !measured_neck->allFinite()) {
+    r.status = Status::InvalidInput;
+    r.gaze_error = r.face_error = kUndefinedError;
+    return r;
+  }
+  const NeckSolution ns = neck_ik_aim(m, aim, opt);
+  if (ns.status == Status::InvalidInput) {
     r.status = Status::InvalidInput;
     r.gaze_error = r.face_error = kUndefinedError;
     return r;
