@@ -8,6 +8,9 @@
 * the C++ single-call solve from ``bench_ik`` in the same run (built with CMake unless
   ``--bench-ik`` names a built binary): solves/s = 1e9 / p50 ns, single calls and blocks of 64;
 * the ratios: batch per-core rate / C++ single-call rate, and the 2-thread / 1-thread scaling.
+  The process CPU time of each call is recorded too: on a machine whose cores other work shares,
+  solves per CPU-second is the per-core rate the wall clock cannot show (CPU / wall < threads
+  means the threads did not get their cores).
 
 Targets: as bench_ik (0.3-2 m from the head centre, azimuth +-40 deg, elevation +-25 deg), those
 the solve reports ok. The machine is shared and noisy: compare the ratios of one run.
@@ -52,9 +55,13 @@ def targets(model: gazectl.HeadModel, n: int, seed: int) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate(out)[:n])
 
 
-def timing(times: List[float], n: int, threads: int) -> Dict[str, Any]:
+def timing(times: List[float], cpu: List[float], n: int, threads: int) -> Dict[str, Any]:
     p50 = statistics.median(times)
+    cpu50 = statistics.median(cpu)
     return {
+        "cpu_p50_s": cpu50,
+        "cpu_over_wall": cpu50 / p50,
+        "solves_per_cpu_s": n / cpu50,
         "threads": threads,
         "p50_s": p50,
         "min_s": min(times),
@@ -85,16 +92,20 @@ def main(argv: List[str]) -> int:
 
     one: Dict[int, List[float]] = {1: [], 2: []}
     two: Dict[int, List[float]] = {1: [], 2: []}
+    one_cpu: Dict[int, List[float]] = {1: [], 2: []}
+    two_cpu: Dict[int, List[float]] = {1: [], 2: []}
     for th in (1, 2):  # warm-up (creates the pool's worker once)
         model.solve_batch(T, threads=th)
     for _ in range(a.repeats):
         for th in (1, 2):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             model.solve_batch(T, threads=th)
             one[th].append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
+            one_cpu[th].append(time.process_time() - c0)
+            t0, c0 = time.perf_counter(), time.process_time()
             stereo.solve_batch(T, threads=th)
             two[th].append(time.perf_counter() - t0)
+            two_cpu[th].append(time.process_time() - c0)
 
     if a.bench_ik:
         exe: Dict[str, Any] = {"path": a.bench_ik}
@@ -109,8 +120,8 @@ def main(argv: List[str]) -> int:
         "cpus": os.cpu_count(),
         "loadavg": list(os.getloadavg()),
         "thread_pool_workers": int(gazectl._core.thread_pool_size()),
-        "solve_batch": {str(th): timing(one[th], a.n, th) for th in (1, 2)},
-        "stereo_solve_batch": {str(th): timing(two[th], a.n, th) for th in (1, 2)},
+        "solve_batch": {str(th): timing(one[th], one_cpu[th], a.n, th) for th in (1, 2)},
+        "stereo_solve_batch": {str(th): timing(two[th], two_cpu[th], a.n, th) for th in (1, 2)},
     }
     res["scaling_2_over_1"] = res["solve_batch"]["2"]["solves_per_s"] / res["solve_batch"]["1"]["solves_per_s"]
     res["stereo_scaling_2_over_1"] = (
@@ -125,6 +136,7 @@ def main(argv: List[str]) -> int:
         for th in ("1", "2"):
             res["solve_batch"][th]["per_core_over_cpp_single"] = res["solve_batch"][th]["solves_per_s_per_core"] / single
             res["solve_batch"][th]["per_core_over_cpp_block64"] = res["solve_batch"][th]["solves_per_s_per_core"] / block
+            res["solve_batch"][th]["per_cpu_s_over_cpp_single"] = res["solve_batch"][th]["solves_per_cpu_s"] / single
     else:
         res["cpp_solve"] = {"skipped": cpp.get("skipped", "bench_ik unavailable")}
     text = json.dumps(res, indent=2)
