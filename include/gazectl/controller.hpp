@@ -62,10 +62,10 @@
 //  * Block / bind a neck joint (0 pitch, 1 roll, 2 yaw): the controller's copy of the head has that
 //    joint's limits narrowed; the IK clamps the neck and the eyes take over. A narrowed roll that
 //    clamps is re-solved with the roll held (NeckRule::FixedRoll).
-//  * look_at_direction(d): the gaze parallel to d (a target at infinity: a horizon, a star); solved
-//    as the point o + d * kDirectionDistance seen from the cyclopean point o at the measured
-//    posture, refreshed every tick, so the parallax left is at most the eye baseline /
-//    kDirectionDistance (< 1e-9 rad on iCub).
+//  * look_at_direction(d): the gaze parallel to d (a target at infinity: a horizon, a star), by the
+//    direction IK (solve_direction / solve_stereo_direction: exact, no parallax, vergence 0 with
+//    two eyes); target() then reports the far point o + d * kDirectionDistance seen from the
+//    cyclopean point o at the measured posture.
 //
 // Thread safety: none; one object per control loop. Copyable (a simulation runs on a copy).
 #pragma once
@@ -82,10 +82,6 @@
 #include <utility>
 
 namespace gazectl {
-
-enum class Eye : std::uint8_t { Right = 0, Left = 1 };
-
-inline const char* eye_name(Eye e) noexcept { return e == Eye::Right ? "right" : (e == Eye::Left ? "left" : "unknown"); }
 
 // Pinhole intrinsics of one camera [px].
 struct Intrinsics {
@@ -183,7 +179,7 @@ struct Mono {
   static const char* motor_name(int i) noexcept { return gazectl::joint_name(i); }
   static const HeadModel& eye_model(const Head& h, int) noexcept { return h; }
   static JointVector eye_joints(const Head&, const Vector& q, int) noexcept { return q; }
-  static Eye eye(const Head& h, int) noexcept { return h.eye_side == "left" ? Eye::Left : Eye::Right; }
+  static Eye eye(const Head& h, int) noexcept { return h.eye_side; }
   static int eye_index(const Head& h, Eye e) noexcept { return eye(h, 0) == e ? 0 : -1; }
   static double lower(const Head& h, int i) noexcept { return h.joints[i].lower; }
   static double upper(const Head& h, int i) noexcept { return h.joints[i].upper; }
@@ -193,8 +189,11 @@ struct Mono {
     h->joints[j].upper = hi;
   }
   static const Joint& neck_joint(const Head& h, int j) noexcept { return h.joints[j]; }
-  static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o) noexcept {
-    return gazectl::solve(h, t, neck, o);
+  // The IK toward a point, or along a direction; from the measured neck if one is given.
+  static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o,
+                      bool direction = false) noexcept {
+    if (direction) return neck ? solve_direction(h, t, *neck, o) : solve_direction(h, t, o);
+    return neck ? gazectl::solve(h, t, *neck, o) : gazectl::solve(h, t, o);
   }
   // The IK result can drive the joints.
   static bool usable(const Result& r) noexcept {
@@ -245,8 +244,10 @@ struct Stereo {
     }
   }
   static const Joint& neck_joint(const Head& h, int j) noexcept { return h.right.joints[j]; }
-  static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o) noexcept {
-    return solve_stereo(h, t, neck, o);
+  static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o,
+                      bool direction = false) noexcept {
+    if (direction) return neck ? solve_stereo_direction(h, t, *neck, o) : solve_stereo_direction(h, t, o);
+    return neck ? solve_stereo(h, t, *neck, o) : solve_stereo(h, t, o);
   }
   // A target nearer than the largest vergence allows still gives useful references (the eyes
   // converge as far as they can: limited bit 5); a target inside the head does not.
@@ -568,8 +569,8 @@ class BasicGazeController {
   // The fixation point and its angles at posture q (default: the measured one), in the world frame
   // (iCub: getFixationPoint, getAngles). Mono: the point on the optical axis at the distance of
   // the commanded target (1 m without one).
-  Fixation fixation(const Vector* q = nullptr) const noexcept {
-    const Vector& qq = q ? *q : q_meas_;
+  Fixation fixation() const noexcept { return fixation(q_meas_); }
+  Fixation fixation(const Vector& qq) const noexcept {
     Fixation f;
     if (!qq.allFinite()) {
       f.angles = GazeAngles{kNaN, kNaN, kNaN};
@@ -802,12 +803,13 @@ class BasicGazeController {
   // The IK on the narrowed head; a narrowed roll that clamps is re-solved with it held.
   Result solve(const NeckVector* neck) const noexcept {
     const NeckOptions o = neck_options();
-    Result r = Shape::solve(active_, target_b_, neck, o);
+    const Vec3& aim = direction_ ? dir_b_ : target_b_;
+    Result r = Shape::solve(active_, aim, neck, o, direction_);
     if (roll_narrowed_ && (r.limited & 2u) && r.status != Status::InvalidInput && r.status != Status::TargetTooClose) {
       NeckOptions h = o;
       h.rule = NeckRule::FixedRoll;
       h.roll = r.q[kNeckRoll];
-      const Result held = Shape::solve(active_, target_b_, neck, h);
+      const Result held = Shape::solve(active_, aim, neck, h, direction_);
       if (held.status != Status::InvalidInput && held.status != Status::TargetTooClose) {
         r = held;
         r.limited |= 2u;

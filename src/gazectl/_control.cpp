@@ -145,7 +145,7 @@ void bind_one(nb::module_& m, const char* name, const char* tick_name) {
       .def("fixation", [fixation_tuple](const C& c, std::optional<Vec> q) {
         if (!q) return fixation_tuple(c.fixation());
         const typename C::Vector qv = fixed<N>(*q, "q");
-        return fixation_tuple(c.fixation(&qv));
+        return fixation_tuple(c.fixation(qv));
       }, "q"_a = nb::none())
       .def("angles_of", [](const C& c, const Vec& p) {
         const gazectl::GazeAngles a = c.angles_of(fixed<3>(p, "point"));
