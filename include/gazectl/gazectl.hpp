@@ -7,5 +7,6 @@
 #include "gazectl/gaze_ik.hpp"
 #include "gazectl/robots.hpp"
 #include "gazectl/stereo.hpp"
+#include "gazectl/pan_tilt.hpp"
 #include "gazectl/control.hpp"
 #include "gazectl/controller.hpp"

@@ -1,0 +1,453 @@
+// gazectl: pan-tilt heads (two joints, pan then tilt, a camera anywhere on the tilt link) and their
+// exact, bounded-time look-at.
+//
+// The model. The pan joint's placement maps the base to the pan joint frame; the pan link is that
+// frame rotated by q_pan about `axis`. The tilt joint hangs off the pan link the same way. The
+// camera frame is fixed to the tilt link (T_tilt_camera) and its optical axis is `optical_axis`
+// (a unit vector in the camera frame; ROS optical frames: +z). The camera may sit off both axes
+// and the two axes need not meet (PR2: 68 mm apart) nor be perpendicular.
+//
+// The look-at, in closed form. If the optical axis is perpendicular to the tilt axis (measured by
+// finalize, see PanTiltGeometry::optical_skew), the optical line sweeps, under tilt, one fixed plane
+// of the pan link normal to the tilt axis: u . y = kappa. So
+//   1. pan: the target, turned about the pan axis, must lie in that plane:
+//      A cos(pan) + B sin(pan) = C (Paden-Kahan subproblem 3 form), two branches pan = phi +- delta;
+//      |C| > sqrt(A^2 + B^2) means the target is inside the cylinder about the pan axis that the
+//      plane does not reach: no line of the camera passes through it (target_too_close);
+//   2. tilt: in that plane the target's distance r from the tilt axis fixes how far along the
+//      optical axis it lies, s = -b + sqrt(b^2 - |o|^2 + r^2) (b, o from the camera's offset), and
+//      the tilt is the rotation taking that point of the ray onto the target (subproblem 1);
+//      r < the optical line's distance from the tilt axis (or s <= 0) is target_too_close again.
+// Both branches are exact; the one within limits (and nearest the measured posture, or the zero
+// posture) is returned. Outside the limits the result is the closest gaze within them (status
+// gaze_unreachable): the minimum of the gaze angle over the joint box lies on its boundary (the
+// gaze map has no interior minimum but the exact solutions), found on each edge by a fixed
+// 1-D search (bounded time). The direction look (target at infinity) is subproblem 2: pan from
+// the component of the direction along the tilt axis, tilt from subproblem 1; exact even when the
+// optical axis is not perpendicular to the tilt axis.
+//
+// Everything after finalize() is noexcept, allocation-free and bounded in time; the residual
+// (gaze error) of every result is recomputed by forward kinematics of the returned angles.
+#pragma once
+
+#include "gazectl/gaze_ik.hpp"
+
+#include <array>
+#include <string>
+
+namespace gazectl {
+
+constexpr int kPanTiltJoints = 2;
+using PanTiltVector = Eigen::Matrix<double, kPanTiltJoints, 1>;
+enum PanTiltIndex : int { kPan = 0, kTilt = 1 };
+
+// Quantities the look-at needs, derived once by PanTiltHead::finalize().
+struct PanTiltGeometry {
+  Vec3 a1;            // pan axis, pan joint frame [unit]
+  Vec3 a2;            // tilt axis, tilt joint frame [unit]
+  Vec3 u;             // tilt axis in the pan link frame [unit]
+  Vec3 tp;            // tilt joint origin in the pan link frame [m]
+  Vec3 oc, dc;        // camera origin [m] and optical axis [unit], tilt link frame
+  Vec3 ocp;           // oc projected normal to the tilt axis [m]
+  Vec3 dcp;           // dc projected normal to the tilt axis, normalised [unit] (= dc when exact)
+  double kappa = 0.0; // the optical line's plane in the pan link frame: u . y = kappa [m]
+  double along = 0.0; // a2 . dc: the optical axis's component along the tilt axis
+  double b = 0.0;     // ocp . dcp [m]
+  double ocp2 = 0.0;  // |ocp|^2 [m^2]
+  double ua1 = 0.0;   // u . a1
+  // Conditions measured on the model (reported; the closed form is exact when optical_skew == 0).
+  double optical_skew = 0.0;    // angle of the optical axis out of the plane normal to the tilt axis [rad]
+  double axes_angle = 0.0;      // angle between the pan and tilt axes [rad] (pi/2: perpendicular)
+  double axes_distance = 0.0;   // distance between the pan and tilt axis lines [m] (0: they meet)
+  double line_offset = 0.0;     // distance from the tilt axis to the optical line [m]
+};
+
+struct PanTiltHead {
+  std::string name;
+  std::array<std::string, kPanTiltJoints> joint_names{{"pan", "tilt"}};  // as in the source file
+  std::array<Joint, kPanTiltJoints> joints;   // pan, tilt (Joint as in model.hpp)
+  Transform T_tilt_camera;                    // tilt link -> camera frame
+  Vec3 optical_axis = Vec3::UnitZ();          // camera frame [unit]
+  // The largest optical_skew finalize accepts [rad]. Above 1e-12 the look-at is no longer exact
+  // (it solves with the optical axis projected onto the tilt plane) and says so by its residual.
+  double max_optical_skew = 1e-9;
+  std::string provenance;
+  PanTiltGeometry ik;  // derived by finalize(); do not edit by hand
+
+  // Validates the model and derives `ik`. Throws std::invalid_argument naming the field.
+  void finalize();
+
+  PanTiltVector lower() const noexcept { return PanTiltVector(joints[0].lower, joints[1].lower); }
+  PanTiltVector upper() const noexcept { return PanTiltVector(joints[0].upper, joints[1].upper); }
+};
+
+inline void PanTiltHead::finalize() {
+  using detail::fail;
+  for (int i = 0; i < kPanTiltJoints; ++i) {
+    const std::string f = std::string("joints[") + std::to_string(i) + "] (" + (i == 0 ? "pan" : "tilt") + ", '" +
+                          joint_names[i] + "')";
+    const Joint& j = joints[i];
+    detail::check_transform(f + ".placement", j.placement);
+    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".axis", j.axis[k]);
+    if (std::abs(j.axis.norm() - 1.0) > 1e-9) fail(f + ".axis", "must be a unit vector, norm " + std::to_string(j.axis.norm()));
+    detail::check_finite(f + ".lower", j.lower);
+    detail::check_finite(f + ".upper", j.upper);
+    if (!(j.lower < j.upper))
+      fail(f + ".lower/upper", "lower limit must be below upper limit, got [" + std::to_string(j.lower) + ", " +
+                                   std::to_string(j.upper) + "] rad");
+    if (j.lower < -2.0 * kPi || j.upper > 2.0 * kPi || j.upper - j.lower > 2.0 * kPi + 1e-12)
+      fail(f + ".lower/upper", "limits must lie within [-2 pi, 2 pi] rad and span at most 2 pi");
+    if (!(j.velocity_limit > 0.0) || !std::isfinite(j.velocity_limit))
+      fail(f + ".velocity_limit", "must be finite and > 0 rad/s, got " + std::to_string(j.velocity_limit));
+    if (!(j.effort_limit > 0.0) || !std::isfinite(j.effort_limit))
+      fail(f + ".effort_limit", "must be finite and > 0 N m, got " + std::to_string(j.effort_limit));
+    if (!(j.link.mass >= 0.0) || !std::isfinite(j.link.mass)) fail(f + ".link.mass", "must be finite and >= 0 kg");
+    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".link.com", j.link.com[k]);
+    for (int k = 0; k < 9; ++k) detail::check_finite(f + ".link.inertia", j.link.inertia.data()[k]);
+    if ((j.link.inertia - j.link.inertia.transpose()).norm() > 1e-12) fail(f + ".link.inertia", "must be symmetric");
+    Eigen::SelfAdjointEigenSolver<Mat3> es(j.link.inertia, Eigen::EigenvaluesOnly);
+    if (es.eigenvalues().minCoeff() < -1e-12) fail(f + ".link.inertia", "must be positive semi-definite");
+  }
+  detail::check_transform("T_tilt_camera", T_tilt_camera);
+  for (int k = 0; k < 3; ++k) detail::check_finite("optical_axis", optical_axis[k]);
+  if (std::abs(optical_axis.norm() - 1.0) > 1e-9) fail("optical_axis", "must be a unit vector (camera frame)");
+  detail::check_finite("max_optical_skew", max_optical_skew);
+  if (!(max_optical_skew >= 0.0) || max_optical_skew > 0.5)
+    fail("max_optical_skew", "must lie in [0, 0.5] rad, got " + std::to_string(max_optical_skew));
+
+  PanTiltGeometry g;
+  const Transform& Q = joints[kTilt].placement;
+  g.a1 = joints[kPan].axis;
+  g.a2 = joints[kTilt].axis;
+  g.u = Q.R * g.a2;
+  g.tp = Q.p;
+  g.oc = T_tilt_camera.p;
+  g.dc = T_tilt_camera.R * optical_axis;
+  g.ua1 = g.u.dot(g.a1);
+  g.axes_angle = std::acos(detail::clamp(std::abs(g.ua1), 0.0, 1.0));
+  if (g.axes_angle < 1e-6)
+    fail("joints[0..1].axis", "the pan and tilt axes must not be parallel (angle " + std::to_string(rad2deg(g.axes_angle)) +
+                                  " deg): the head could not aim up or down");
+  {  // distance between the pan axis (through the pan link origin) and the tilt axis line
+    const Vec3 n = g.a1.cross(g.u);
+    g.axes_distance = std::abs(n.dot(g.tp)) / n.norm();
+  }
+  g.along = g.a2.dot(g.dc);
+  g.optical_skew = std::asin(detail::clamp(std::abs(g.along), 0.0, 1.0));
+  if (std::abs(g.along) > 1.0 - 1e-9)
+    fail("T_tilt_camera / optical_axis", "the optical axis must not be parallel to the tilt axis");
+  if (g.optical_skew > max_optical_skew)
+    fail("T_tilt_camera / optical_axis",
+         "the closed-form look-at needs the optical axis perpendicular to the tilt axis; it is " +
+             std::to_string(rad2deg(g.optical_skew)) + " deg out of that plane (allowed: max_optical_skew = " +
+             std::to_string(rad2deg(max_optical_skew)) + " deg)");
+  g.dcp = (g.dc - g.along * g.a2).normalized();
+  g.ocp = g.oc - g.a2.dot(g.oc) * g.a2;
+  g.b = g.ocp.dot(g.dcp);
+  g.ocp2 = g.ocp.squaredNorm();
+  g.line_offset = std::sqrt(std::max(0.0, g.ocp2 - g.b * g.b));
+  g.kappa = g.u.dot(g.tp) + g.a2.dot(g.oc);
+  ik = g;
+}
+
+// Forward kinematics: the link and camera frames, base frame (T_base_x).
+struct PanTiltFrames {
+  Transform pan, tilt, camera;
+};
+
+inline void pan_tilt_fk(const PanTiltHead& h, const PanTiltVector& q, PanTiltFrames* f) noexcept {
+  f->pan = joint_motion(h.joints[kPan], q[kPan]);
+  f->tilt = f->pan * joint_motion(h.joints[kTilt], q[kTilt]);
+  f->camera = f->tilt * h.T_tilt_camera;
+}
+
+inline PanTiltFrames pan_tilt_fk(const PanTiltHead& h, const PanTiltVector& q) noexcept {
+  PanTiltFrames f;
+  pan_tilt_fk(h, q, &f);
+  return f;
+}
+
+// The optical axis as a ray (camera origin, unit direction), base frame.
+inline Ray pan_tilt_gaze_ray(const PanTiltHead& h, const PanTiltVector& q) noexcept {
+  const PanTiltFrames f = pan_tilt_fk(h, q);
+  return Ray{f.camera.p, f.camera.R * h.optical_axis};
+}
+
+struct PanTiltResult {
+  PanTiltVector q = PanTiltVector::Zero();  // [rad] pan, tilt; always within limits
+  Status status = Status::Ok;               // Ok, GazeUnreachable, TargetTooClose or InvalidInput
+  std::uint8_t limited = 0;                 // bit 0 / 1: pan / tilt at a limit (gaze_unreachable)
+  double gaze_error = 0.0;                  // [rad] optical axis vs direction camera -> target, by FK
+  double distance = 0.0;                    // [m] the target's distance along the optical axis (0 for a direction)
+  int branch = -1;                          // 0 / 1: which exact branch (pan = phi - delta / phi + delta); -1: none
+};
+
+// Both exact solutions of a look-at, before limits. valid[k] is false where branch k does not exist.
+struct PanTiltBranches {
+  std::array<PanTiltVector, 2> q;
+  std::array<bool, 2> valid{{false, false}};
+  std::array<double, 2> distance{{0.0, 0.0}};  // [m] along the optical axis
+};
+
+namespace detail {
+
+// Solutions of A cos x + B sin x = C: x = phi -+ delta. False if none (|C| > sqrt(A^2 + B^2)).
+inline bool cos_sin_equation(double A, double B, double C, double* x0, double* x1) noexcept {
+  const double R = std::sqrt(A * A + B * B);
+  if (!(R > 1e-300) || std::abs(C) > R * (1.0 + 1e-14)) return false;
+  const double phi = std::atan2(B, A), delta = std::acos(clamp(C / R, -1.0, 1.0));
+  *x0 = wrap_angle(phi - delta);
+  *x1 = wrap_angle(phi + delta);
+  return true;
+}
+
+// The representative of angle x (mod 2 pi) within [lo, hi], if any.
+inline bool fit_in_limits(double x, double lo, double hi, double* out) noexcept {
+  for (double k : {0.0, -1.0, 1.0, -2.0, 2.0}) {
+    const double y = x + k * 2.0 * kPi;
+    if (y >= lo && y <= hi) {
+      *out = y;
+      return true;
+    }
+  }
+  return false;
+}
+
+// The pan step's coefficients for a point (or direction) p0 in the pan joint frame and the plane
+// offset c: u . Rot(a1, -pan) p0 = c  <=>  A cos(pan) + B sin(pan) = C.
+inline void pan_coefficients(const PanTiltGeometry& g, const Vec3& p0, double c, double* A, double* B,
+                             double* C) noexcept {
+  const double h = g.a1.dot(p0);
+  *A = g.u.dot(p0) - h * g.ua1;
+  *B = -g.u.dot(g.a1.cross(p0));
+  *C = c - h * g.ua1;
+}
+
+// The target x (pan link frame, pan undone) in the tilt joint frame.
+inline Vec3 in_tilt_joint(const PanTiltHead& h, const Vec3& x) noexcept {
+  const Transform& Q = h.joints[kTilt].placement;
+  return Q.R.transpose() * (x - Q.p);
+}
+
+// Cosine of the gaze angle at (pan, tilt) for a point target (p0 in the pan joint frame) or a
+// direction (is_direction): the optical axis against the direction camera -> target.
+inline double gaze_cos(const PanTiltHead& h, const Vec3& p0, bool is_direction, double pan, double tilt) noexcept {
+  const PanTiltGeometry& g = h.ik;
+  const Vec3 x = rotate(g.a1, std::cos(pan), -std::sin(pan), p0);           // pan link frame
+  const Vec3 z = is_direction ? Vec3(h.joints[kTilt].placement.R.transpose() * x) : in_tilt_joint(h, x);
+  const Vec3 zl = rotate(g.a2, std::cos(tilt), -std::sin(tilt), z);        // tilt link frame
+  if (is_direction) return g.dc.dot(zl) / zl.norm();
+  const Vec3 d = zl - g.oc;
+  const double n = d.norm();
+  return n > 1e-12 ? g.dc.dot(d) / n : -1.0;
+}
+
+// The closest gaze within the joint box: the best point of its four edges, each searched by 33
+// samples and 40 golden-section steps around the best one (bounded time).
+inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, bool is_direction,
+                                         std::uint8_t* limited) noexcept {
+  constexpr int kSamples = 33, kGolden = 40;
+  const double lo[2] = {h.joints[0].lower, h.joints[1].lower}, hi[2] = {h.joints[0].upper, h.joints[1].upper};
+  double best = -2.0;
+  PanTiltVector qbest(lo[0], lo[1]);
+  std::uint8_t best_mask = 3;
+  for (int edge = 0; edge < 4; ++edge) {
+    const int free = edge < 2 ? kPan : kTilt;  // edges 0, 1: tilt at lower / upper; 2, 3: pan at lower / upper
+    const int fixed = 1 - free;
+    const double fv = (edge % 2 == 0) ? lo[fixed] : hi[fixed];
+    auto f = [&](double x) noexcept {
+      return free == kPan ? gaze_cos(h, p0, is_direction, x, fv) : gaze_cos(h, p0, is_direction, fv, x);
+    };
+    const double a = lo[free], step = (hi[free] - lo[free]) / (kSamples - 1);
+    int ib = 0;
+    double fb = -3.0;
+    for (int i = 0; i < kSamples; ++i) {
+      const double v = f(a + i * step);
+      if (v > fb) {
+        fb = v;
+        ib = i;
+      }
+    }
+    double xl = a + (ib > 0 ? ib - 1 : 0) * step, xr = a + (ib < kSamples - 1 ? ib + 1 : kSamples - 1) * step;
+    double xb = a + ib * step;
+    constexpr double r = 0.6180339887498949;
+    double x1 = xr - r * (xr - xl), x2 = xl + r * (xr - xl);
+    double f1 = f(x1), f2 = f(x2);
+    for (int k = 0; k < kGolden; ++k) {
+      if (f1 > f2) {
+        xr = x2;
+        x2 = x1;
+        f2 = f1;
+        x1 = xr - r * (xr - xl);
+        f1 = f(x1);
+      } else {
+        xl = x1;
+        x1 = x2;
+        f1 = f2;
+        x2 = xl + r * (xr - xl);
+        f2 = f(x2);
+      }
+    }
+    if (f1 > fb) {
+      fb = f1;
+      xb = x1;
+    }
+    if (f2 > fb) {
+      fb = f2;
+      xb = x2;
+    }
+    if (fb > best) {
+      best = fb;
+      qbest[free] = xb;
+      qbest[fixed] = fv;
+      best_mask = static_cast<std::uint8_t>((1u << fixed) | ((xb <= lo[free] || xb >= hi[free]) ? (1u << free) : 0u));
+    }
+  }
+  *limited = best_mask;
+  return qbest;
+}
+
+inline PanTiltVector rest_posture(const PanTiltHead& h, const PanTiltVector* measured) noexcept {
+  PanTiltVector q;
+  for (int i = 0; i < kPanTiltJoints; ++i)
+    q[i] = clamp(measured ? (*measured)[i] : 0.0, h.joints[i].lower, h.joints[i].upper);
+  return q;
+}
+
+// Picks, among the exact branches, the one within limits nearest `ref`; false if none is.
+inline bool pick_branch(const PanTiltHead& h, const PanTiltBranches& br, const PanTiltVector& ref,
+                        PanTiltVector* q, int* branch) noexcept {
+  double best = 1e300;
+  bool found = false;
+  for (int k = 0; k < 2; ++k) {
+    if (!br.valid[k]) continue;
+    PanTiltVector v;
+    if (!fit_in_limits(br.q[k][0], h.joints[0].lower, h.joints[0].upper, &v[0]) ||
+        !fit_in_limits(br.q[k][1], h.joints[1].lower, h.joints[1].upper, &v[1]))
+      continue;
+    const double d = (v - ref).squaredNorm();
+    if (d < best) {
+      best = d;
+      *q = v;
+      *branch = k;
+      found = true;
+    }
+  }
+  return found;
+}
+
+}  // namespace detail
+
+// Both exact solutions for a point target [m, base frame] (limits ignored).
+inline PanTiltBranches pan_tilt_branches(const PanTiltHead& h, const Vec3& target) noexcept {
+  using namespace detail;
+  const PanTiltGeometry& g = h.ik;
+  PanTiltBranches out;
+  if (!finite3(target)) return out;
+  const Vec3 p0 = h.joints[kPan].placement.inverse().apply(target);
+  double A, B, C, pans[2];
+  pan_coefficients(g, p0, g.kappa, &A, &B, &C);
+  if (!cos_sin_equation(A, B, C, &pans[0], &pans[1])) return out;
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 x = rotate(g.a1, std::cos(pans[k]), -std::sin(pans[k]), p0);
+    const Vec3 z = in_tilt_joint(h, x);
+    const Vec3 zp = z - g.a2.dot(z) * g.a2;
+    const double disc = g.b * g.b - g.ocp2 + zp.squaredNorm();
+    if (!(disc >= 0.0)) continue;
+    const double s = -g.b + std::sqrt(disc);
+    if (!(s > 1e-9)) continue;  // the target is not in front of the camera on this branch
+    const Vec3 w = g.ocp + s * g.dcp;  // the ray's point that the tilt takes onto the target
+    out.q[k] << pans[k], std::atan2(g.a2.dot(w.cross(zp)), w.dot(zp));
+    out.valid[k] = true;
+    out.distance[k] = s;
+  }
+  return out;
+}
+
+namespace detail {
+
+// The gaze error [rad] of q for a point (or direction) target, by forward kinematics.
+inline double pan_tilt_gaze_error(const PanTiltHead& h, const Vec3& target, bool is_direction,
+                                  const PanTiltVector& q) noexcept {
+  const Ray r = pan_tilt_gaze_ray(h, q);
+  const Vec3 d = is_direction ? target : Vec3(target - r.origin);
+  return d.norm() > 1e-12 ? angle_between_small(r.direction, d) : kUndefinedError;
+}
+
+inline PanTiltResult finish_pan_tilt(const PanTiltHead& h, const Vec3& target, bool is_direction,
+                                     const PanTiltBranches& br, const PanTiltVector* measured) noexcept {
+  PanTiltResult r;
+  const PanTiltVector ref = rest_posture(h, measured);
+  if (pick_branch(h, br, ref, &r.q, &r.branch)) {
+    r.status = Status::Ok;
+    r.distance = br.distance[r.branch];
+  } else if (br.valid[0] || br.valid[1] || is_direction) {
+    // A line of the camera through the target exists, but not within the limits (a direction
+    // outside the reachable cone also lands here): the closest gaze within them.
+    const Vec3 p0 = is_direction ? Vec3(h.joints[kPan].placement.R.transpose() * target)
+                                 : h.joints[kPan].placement.inverse().apply(target);
+    r.q = closest_gaze_on_box(h, p0, is_direction, &r.limited);
+    r.status = Status::GazeUnreachable;
+  } else {
+    r.q = ref;  // no line of the camera passes through the target: hold the posture
+    r.status = Status::TargetTooClose;
+  }
+  r.gaze_error = pan_tilt_gaze_error(h, target, is_direction, r.q);
+  return r;
+}
+
+}  // namespace detail
+
+// Look at a point `target` [m, base frame]. `measured` (the encoders) picks the branch nearest to
+// it when both are within limits (default: nearest the zero posture) and is held if no line of the
+// camera passes through the target.
+inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target,
+                                    const PanTiltVector* measured = nullptr) noexcept {
+  if (!detail::finite3(target) || (measured && !measured->allFinite())) {
+    PanTiltResult r;
+    r.q = detail::rest_posture(h, nullptr);
+    r.status = Status::InvalidInput;
+    r.gaze_error = kUndefinedError;
+    return r;
+  }
+  return detail::finish_pan_tilt(h, target, false, pan_tilt_branches(h, target), measured);
+}
+
+// Both exact solutions for a direction [base frame, any length > 0] (a target at infinity).
+inline PanTiltBranches pan_tilt_direction_branches(const PanTiltHead& h, const Vec3& direction) noexcept {
+  using namespace detail;
+  const PanTiltGeometry& g = h.ik;
+  PanTiltBranches out;
+  const double n = direction.norm();
+  if (!std::isfinite(n) || !(n > 1e-300)) return out;
+  const Vec3 d0 = h.joints[kPan].placement.R.transpose() * (direction / n);
+  double A, B, C, pans[2];
+  // The optical axis's component along the tilt axis is `along` whatever the tilt (subproblem 2).
+  pan_coefficients(g, d0, g.along, &A, &B, &C);
+  if (!cos_sin_equation(A, B, C, &pans[0], &pans[1])) return out;
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 x = rotate(g.a1, std::cos(pans[k]), -std::sin(pans[k]), d0);
+    const Vec3 z = h.joints[kTilt].placement.R.transpose() * x;
+    double c, s;
+    sp1(g.a2, g.dc, z, &c, &s);  // tilt: Rot(a2, tilt) dc = z
+    out.q[k] << pans[k], std::atan2(s, c);
+    out.valid[k] = true;
+  }
+  return out;
+}
+
+// Point the optical axis along `direction` [base frame] (a target at infinity).
+inline PanTiltResult solve_pan_tilt_direction(const PanTiltHead& h, const Vec3& direction,
+                                              const PanTiltVector* measured = nullptr) noexcept {
+  const double n = direction.norm();
+  if (!std::isfinite(n) || !(n > 1e-300) || (measured && !measured->allFinite())) {
+    PanTiltResult r;
+    r.q = detail::rest_posture(h, nullptr);
+    r.status = Status::InvalidInput;
+    r.gaze_error = kUndefinedError;
+    return r;
+  }
+  return detail::finish_pan_tilt(h, direction / n, true, pan_tilt_direction_branches(h, direction), measured);
+}
+
+}  // namespace gazectl

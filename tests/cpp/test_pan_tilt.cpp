@@ -1,0 +1,237 @@
+// Pan-tilt heads: the closed-form look-at on random heads (random placements, axes that need not
+// meet nor be perpendicular, cameras off both axes) and random targets. Properties: the optical
+// axis through the target (by FK), angles within limits, never NaN, the closest gaze within limits
+// against a grid, the direction look, validation errors, and no heap allocation.
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "check.hpp"
+#include "alloc_counter.hpp"
+#include "gazectl/gazectl.hpp"
+
+using namespace gazectl;
+
+namespace {
+
+Vec3 random_unit(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Vec3 v(n(rng), n(rng), n(rng));
+  return v.normalized();
+}
+
+Mat3 random_rotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized().toRotationMatrix();
+}
+
+// A head like a service robot's: pan about a near-vertical axis, tilt about an axis roughly
+// perpendicular to it, 0-10 cm offsets everywhere, the optical axis perpendicular to the tilt axis.
+PanTiltHead random_head(std::mt19937_64& rng, bool wide_limits) {
+  std::uniform_real_distribution<double> off(-0.1, 0.1), small(-0.3, 0.3);
+  PanTiltHead h;
+  h.name = "random";
+  h.joints[kPan].placement.R = random_rotation(rng);
+  h.joints[kPan].placement.p = Vec3(off(rng), off(rng), 1.0 + off(rng));
+  h.joints[kPan].axis = random_unit(rng);
+  const Vec3 a1 = h.joints[kPan].axis;
+  h.joints[kTilt].placement.R = random_rotation(rng);
+  h.joints[kTilt].placement.p = Vec3(off(rng), off(rng), off(rng));
+  // Tilt axis in the pan link frame: perpendicular to the pan axis, tipped by up to ~17 deg.
+  Vec3 perp = a1.unitOrthogonal();
+  const double turn = 3.0 * small(rng);
+  perp = rotate(a1, std::cos(turn), std::sin(turn), perp);
+  const Vec3 u = (perp + small(rng) * a1).normalized();
+  h.joints[kTilt].axis = h.joints[kTilt].placement.R.transpose() * u;
+  h.T_tilt_camera.R = random_rotation(rng);
+  h.T_tilt_camera.p = Vec3(off(rng), off(rng), off(rng));
+  // Optical axis: in the camera frame, perpendicular to the tilt axis.
+  const Vec3 a2c = h.T_tilt_camera.R.transpose() * h.joints[kTilt].axis;
+  const double spin = 6.0 * small(rng);
+  h.optical_axis = rotate(a2c, std::cos(spin), std::sin(spin), a2c.unitOrthogonal());
+  const double span_pan = wide_limits ? 2.9 : 1.3, span_tilt = wide_limits ? 1.5 : 0.7;
+  h.joints[kPan].lower = -span_pan;
+  h.joints[kPan].upper = span_pan;
+  h.joints[kTilt].lower = -span_tilt;
+  h.joints[kTilt].upper = 0.8 * span_tilt;
+  for (Joint& j : h.joints) {
+    j.velocity_limit = 3.0;
+    j.effort_limit = 5.0;
+  }
+  h.finalize();
+  return h;
+}
+
+Vec3 random_target(std::mt19937_64& rng, const PanTiltHead& h) {
+  std::uniform_real_distribution<double> r(0.05, 4.0);
+  return h.joints[kPan].placement.p + r(rng) * random_unit(rng);
+}
+
+bool within(const PanTiltHead& h, const PanTiltVector& q) {
+  return q[0] >= h.joints[0].lower && q[0] <= h.joints[0].upper && q[1] >= h.joints[1].lower &&
+         q[1] <= h.joints[1].upper;
+}
+
+double gaze_error_fk(const PanTiltHead& h, const PanTiltVector& q, const Vec3& t) {
+  const Ray r = pan_tilt_gaze_ray(h, q);
+  return angle_between(r.direction, t - r.origin);
+}
+
+void test_random_heads(double scale) {
+  std::mt19937_64 rng(11);
+  const long heads = 50, per_head = check::scaled(2000, scale);  // 100k targets at scale 1
+  long counts[5] = {0, 0, 0, 0, 0};
+  double worst_ok = 0.0;
+  for (long k = 0; k < heads; ++k) {
+    const PanTiltHead h = random_head(rng, k % 2 == 0);
+    for (long i = 0; i < per_head; ++i) {
+      const Vec3 t = random_target(rng, h);
+      const PanTiltResult r = solve_pan_tilt(h, t);
+      ++counts[static_cast<int>(r.status)];
+      CHECK(r.q.allFinite() && std::isfinite(r.gaze_error));
+      CHECK_MSG(within(h, r.q), "angles %g %g outside limits", r.q[0], r.q[1]);
+      const double e = gaze_error_fk(h, r.q, t);
+      CHECK_MSG(std::abs(e - r.gaze_error) < 1e-9, "reported %g, FK %g", r.gaze_error, e);
+      if (r.status == Status::Ok) {
+        worst_ok = std::max(worst_ok, e);
+        CHECK_MSG(e <= 1e-9, "gaze error %g on head %ld", e, k);
+        const Ray ray = pan_tilt_gaze_ray(h, r.q);
+        CHECK(std::abs((t - ray.origin).dot(ray.direction) - r.distance) < 1e-9);  // in front, at s
+      }
+      // Every exact branch puts the optical axis through the target (limits aside).
+      const PanTiltBranches br = pan_tilt_branches(h, t);
+      for (int b = 0; b < 2; ++b)
+        if (br.valid[b]) CHECK_MSG(gaze_error_fk(h, br.q[b], t) <= 1e-9, "branch %d: %g", b, gaze_error_fk(h, br.q[b], t));
+      if (r.status == Status::TargetTooClose) CHECK(!br.valid[0] && !br.valid[1]);
+    }
+  }
+  std::printf("pan-tilt, %ld random heads x %ld targets: ok %ld, gaze_unreachable %ld, target_too_close %ld; "
+              "worst ok gaze error %.3g rad\n",
+              heads, per_head, counts[0], counts[2], counts[3], worst_ok);
+  CHECK(counts[0] > 0 && counts[2] > 0 && counts[3] > 0);
+  CHECK(counts[1] == 0 && counts[4] == 0);
+}
+
+// The closest gaze (gaze_unreachable) is no worse than the best of a 400 x 400 grid of the box.
+void test_closest_gaze_against_grid(double scale) {
+  std::mt19937_64 rng(12);
+  const long cases = check::scaled(60, scale);
+  long tested = 0;
+  double worst_gain = 0.0;
+  while (tested < cases) {
+    const PanTiltHead h = random_head(rng, false);
+    const Vec3 t = random_target(rng, h);
+    const PanTiltResult r = solve_pan_tilt(h, t);
+    if (r.status != Status::GazeUnreachable) continue;
+    ++tested;
+    double grid_best = kPi;
+    const int n = 400;
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; j <= n; ++j) {
+        const PanTiltVector q(h.joints[0].lower + (h.joints[0].upper - h.joints[0].lower) * i / n,
+                              h.joints[1].lower + (h.joints[1].upper - h.joints[1].lower) * j / n);
+        grid_best = std::min(grid_best, gaze_error_fk(h, q, t));
+      }
+    worst_gain = std::max(worst_gain, r.gaze_error - grid_best);
+    CHECK_MSG(r.gaze_error <= grid_best + 1e-9, "closest gaze %g, grid %g", r.gaze_error, grid_best);
+  }
+  std::printf("closest gaze vs 401^2 grid on %ld cases: worst excess %.3g rad (<= 0: never worse)\n", tested, worst_gain);
+}
+
+void test_direction(double scale) {
+  std::mt19937_64 rng(13);
+  long ok = 0, unreachable = 0;
+  for (long k = 0; k < 20; ++k) {
+    const PanTiltHead h = random_head(rng, true);
+    for (long i = 0; i < check::scaled(1000, scale); ++i) {
+      const Vec3 d = random_unit(rng) * 3.0;
+      const PanTiltResult r = solve_pan_tilt_direction(h, d);
+      CHECK(r.q.allFinite() && within(h, r.q));
+      const Ray ray = pan_tilt_gaze_ray(h, r.q);
+      const double e = angle_between(ray.direction, d);
+      CHECK(std::abs(e - r.gaze_error) < 1e-9);
+      if (r.status == Status::Ok) {
+        ++ok;
+        CHECK_MSG(e <= 1e-9, "direction error %g", e);
+      } else {
+        ++unreachable;
+        CHECK(r.status == Status::GazeUnreachable);
+      }
+      // A far target and its direction agree to the camera's parallax.
+      const Vec3 far = h.joints[kPan].placement.p + 1e7 * d;
+      const PanTiltResult rf = solve_pan_tilt(h, far);
+      if (r.status == Status::Ok && rf.status == Status::Ok && r.branch == rf.branch)
+        CHECK_MSG((rf.q - r.q).norm() < 1e-6, "far %g %g vs direction %g %g", rf.q[0], rf.q[1], r.q[0], r.q[1]);
+    }
+  }
+  std::printf("direction look: ok %ld, gaze_unreachable %ld\n", ok, unreachable);
+  CHECK(ok > 0);
+}
+
+void test_invalid_and_errors() {
+  std::mt19937_64 rng(14);
+  const PanTiltHead h = random_head(rng, true);
+  const PanTiltResult r = solve_pan_tilt(h, Vec3(std::nan(""), 0, 0));
+  CHECK(r.status == Status::InvalidInput && r.q.allFinite() && r.gaze_error == kUndefinedError);
+  const PanTiltVector bad(std::numeric_limits<double>::infinity(), 0);
+  CHECK(solve_pan_tilt(h, Vec3(1, 0, 1), &bad).status == Status::InvalidInput);
+  CHECK(solve_pan_tilt_direction(h, Vec3::Zero()).status == Status::InvalidInput);
+  auto throws_with = [](PanTiltHead m, const char* needle) {
+    try {
+      m.finalize();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what()).find(needle) != std::string::npos;
+    }
+    return false;
+  };
+  PanTiltHead m = h;
+  m.joints[kTilt].lower = 1.0;
+  m.joints[kTilt].upper = 0.5;
+  CHECK(throws_with(m, "joints[1] (tilt"));
+  m = h;
+  m.joints[kTilt].axis = m.joints[kTilt].placement.R.transpose() * m.joints[kPan].axis;
+  CHECK(throws_with(m, "must not be parallel"));
+  m = h;
+  m.optical_axis = m.T_tilt_camera.R.transpose() * m.joints[kTilt].axis;
+  CHECK(throws_with(m, "optical axis"));
+  m = h;
+  m.optical_axis = (m.optical_axis + 0.05 * (m.T_tilt_camera.R.transpose() * m.joints[kTilt].axis)).normalized();
+  CHECK(throws_with(m, "perpendicular to the tilt axis"));
+  m.max_optical_skew = 0.1;  // accepted as approximate: the look-at then reports its residual
+  m.finalize();
+  const PanTiltResult ra = solve_pan_tilt(m, m.joints[kPan].placement.p + Vec3(1.0, 0.3, 0.2));
+  CHECK(std::abs(ra.gaze_error - gaze_error_fk(m, ra.q, m.joints[kPan].placement.p + Vec3(1.0, 0.3, 0.2))) < 1e-12);
+  m = h;
+  m.joints[kPan].velocity_limit = 0.0;
+  CHECK(throws_with(m, "velocity_limit"));
+}
+
+void test_no_allocation() {
+  std::mt19937_64 rng(15);
+  const PanTiltHead h = random_head(rng, false);
+  std::vector<Vec3> targets;
+  for (int i = 0; i < 2000; ++i) targets.push_back(random_target(rng, h));
+  double sink = 0.0;
+  g_allocations = 0;
+  g_counting = true;
+  for (const Vec3& t : targets) {
+    sink += solve_pan_tilt(h, t).gaze_error;
+    sink += solve_pan_tilt_direction(h, t).gaze_error;
+  }
+  g_counting = false;
+  CHECK_MSG(g_allocations.load() == 0, "%ld allocations", g_allocations.load());
+  CHECK(std::isfinite(sink));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double scale = check::cases_scale(argc, argv);
+  test_random_heads(scale);
+  test_closest_gaze_against_grid(scale);
+  test_direction(scale);
+  test_invalid_and_errors();
+  test_no_allocation();
+  return check::finish("test_pan_tilt");
+}
