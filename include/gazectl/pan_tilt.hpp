@@ -20,9 +20,14 @@
 //      r < the optical line's distance from the tilt axis (or s <= 0) is target_too_close again.
 // Both branches are exact; the one within limits (and nearest the measured posture, or the zero
 // posture) is returned. Outside the limits the result is the closest gaze within them (status
-// gaze_unreachable): the minimum of the gaze angle over the joint box lies on its boundary (the
-// gaze map has no interior minimum but the exact solutions), found on each edge by a fixed
-// 1-D search (bounded time). The direction look (target at infinity) is subproblem 2: pan from
+// gaze_unreachable), found by a fixed search of the joint box (bounded time): each edge (33
+// samples, then 40 golden-section steps) and the interior (30 damped Newton steps from the 3 best
+// nodes of a 17 x 17 grid and the 3 best of 64 points on the valley curve, see below) -- the
+// interior too, because close to the head the gaze angle has interior minima that are not zero
+// (the camera moves with the joints). It is a search, not a proof: for targets 0.3 m or more from
+// the head centre it is never worse than a 401 x 401 grid of the box (tests/cpp/test_pan_tilt.cpp);
+// nearer, it can miss a narrow basin (measured there, and printed). Targets within head_radius of
+// the head centre are target_too_close. The direction look (target at infinity) is subproblem 2: pan from
 // the component of the direction along the tilt axis, tilt from subproblem 1; exact even when the
 // optical axis is not perpendicular to the tilt axis.
 //
@@ -32,6 +37,7 @@
 
 #include "gazectl/gaze_ik.hpp"
 
+#include <algorithm>
 #include <array>
 #include <string>
 
@@ -60,6 +66,7 @@ struct PanTiltGeometry {
   double axes_angle = 0.0;      // angle between the pan and tilt axes [rad] (pi/2: perpendicular)
   double axes_distance = 0.0;   // distance between the pan and tilt axis lines [m] (0: they meet)
   double line_offset = 0.0;     // distance from the tilt axis to the optical line [m]
+  Vec3 head_center;             // the pan axis's point nearest the tilt axis, base frame (fixed) [m]
 };
 
 struct PanTiltHead {
@@ -71,6 +78,9 @@ struct PanTiltHead {
   // The largest optical_skew finalize accepts [rad]. Above 1e-12 the look-at is no longer exact
   // (it solves with the optical axis projected onto the tilt plane) and says so by its residual.
   double max_optical_skew = 1e-9;
+  // Targets closer than this to ik.head_center are inside the head: target_too_close, posture
+  // held [m]. Negative (the default): the camera's distance from the head centre at zero.
+  double head_radius = -1.0;
   std::string provenance;
   PanTiltGeometry ik;  // derived by finalize(); do not edit by hand
 
@@ -147,6 +157,16 @@ inline void PanTiltHead::finalize() {
   g.ocp2 = g.ocp.squaredNorm();
   g.line_offset = std::sqrt(std::max(0.0, g.ocp2 - g.b * g.b));
   g.kappa = g.u.dot(g.tp) + g.a2.dot(g.oc);
+  {  // the head centre: on the pan axis (pan joint frame origin + t a1), nearest the tilt axis line
+    const Vec3 n = g.a1.cross(g.u);
+    const double t = g.tp.dot(g.u.cross(n)) / n.squaredNorm();  // closest-point parameter on the pan axis
+    g.head_center = joints[kPan].placement.apply(t * g.a1);
+  }
+  detail::check_finite("head_radius", head_radius);
+  if (head_radius < 0.0) {
+    const Transform cam0 = joints[kPan].placement * joints[kTilt].placement * T_tilt_camera;
+    head_radius = (cam0.p - g.head_center).norm();
+  }
   ik = g;
 }
 
@@ -242,8 +262,10 @@ inline double gaze_cos(const PanTiltHead& h, const Vec3& p0, bool is_direction, 
   return n > 1e-12 ? g.dc.dot(d) / n : -1.0;
 }
 
-// The closest gaze within the joint box: the best point of its four edges, each searched by 33
-// samples and 40 golden-section steps around the best one (bounded time).
+// The closest gaze within the joint box: the best of its four edges, each searched by 33 samples and
+// 40 golden-section steps around the best one, and of its interior: 30 damped Newton steps
+// (finite-difference derivatives, a trust region) from the best starts of a grid and of the valley
+// curve (bounded time).
 inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, bool is_direction,
                                          std::uint8_t* limited) noexcept {
   constexpr int kSamples = 33, kGolden = 40;
@@ -255,21 +277,22 @@ inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, b
     const int free = edge < 2 ? kPan : kTilt;  // edges 0, 1: tilt at lower / upper; 2, 3: pan at lower / upper
     const int fixed = 1 - free;
     const double fv = (edge % 2 == 0) ? lo[fixed] : hi[fixed];
+    // Samples at a + i * step, clamped: the last one must be the limit itself, not an ulp past it.
+    auto at = [&](int i) noexcept { return clamp(lo[free] + i * (hi[free] - lo[free]) / (kSamples - 1), lo[free], hi[free]); };
     auto f = [&](double x) noexcept {
       return free == kPan ? gaze_cos(h, p0, is_direction, x, fv) : gaze_cos(h, p0, is_direction, fv, x);
     };
-    const double a = lo[free], step = (hi[free] - lo[free]) / (kSamples - 1);
     int ib = 0;
     double fb = -3.0;
     for (int i = 0; i < kSamples; ++i) {
-      const double v = f(a + i * step);
+      const double v = f(at(i));
       if (v > fb) {
         fb = v;
         ib = i;
       }
     }
-    double xl = a + (ib > 0 ? ib - 1 : 0) * step, xr = a + (ib < kSamples - 1 ? ib + 1 : kSamples - 1) * step;
-    double xb = a + ib * step;
+    double xl = at(ib > 0 ? ib - 1 : 0), xr = at(ib < kSamples - 1 ? ib + 1 : kSamples - 1);
+    double xb = at(ib);
     constexpr double r = 0.6180339887498949;
     double x1 = xr - r * (xr - xl), x2 = xl + r * (xr - xl);
     double f1 = f(x1), f2 = f(x2);
@@ -301,6 +324,78 @@ inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, b
       qbest[free] = xb;
       qbest[fixed] = fv;
       best_mask = static_cast<std::uint8_t>((1u << fixed) | ((xb <= lo[free] || xb >= hi[free]) ? (1u << free) : 0u));
+    }
+  }
+  {  // the interior: damped Newton steps (finite differences) from the best nodes of a grid and of
+     // the valley curve (pan, tilt*(pan)): for each pan the tilt that puts the optical line through
+     // the target's projection onto the tilt plane, which leaves only the out-of-plane angle.
+    constexpr int kGrid = 17, kValley = 64, kStarts = 6, kNewton = 30;
+    const double h0 = (hi[0] - lo[0]) / (kGrid - 1), h1 = (hi[1] - lo[1]) / (kGrid - 1);
+    double sf[kStarts], sx[kStarts][2] = {};
+    for (double& v : sf) v = -3.0;  // below any cosine
+    auto offer = [&](int first, int last, double a, double b) noexcept {  // keep the best in [first, last), sorted
+      double v = gaze_cos(h, p0, is_direction, a, b), x[2] = {a, b};
+      for (int k = first; k < last; ++k)
+        if (v > sf[k]) {
+          std::swap(v, sf[k]);
+          std::swap(x[0], sx[k][0]);
+          std::swap(x[1], sx[k][1]);
+        }
+    };
+    for (int i = 0; i < kGrid; ++i)
+      for (int j = 0; j < kGrid; ++j)
+        offer(0, kStarts / 2, clamp(lo[0] + i * h0, lo[0], hi[0]), clamp(lo[1] + j * h1, lo[1], hi[1]));
+    if (!is_direction) {
+      const PanTiltGeometry& g = h.ik;
+      for (int i = 0; i < kValley; ++i) {
+        const double pan = clamp(lo[0] + i * (hi[0] - lo[0]) / (kValley - 1), lo[0], hi[0]);
+        const Vec3 z = in_tilt_joint(h, rotate(g.a1, std::cos(pan), -std::sin(pan), p0));
+        const Vec3 zp = z - g.a2.dot(z) * g.a2;
+        const double disc = g.b * g.b - g.ocp2 + zp.squaredNorm();
+        if (!(disc >= 0.0)) continue;
+        const Vec3 w = g.ocp + (-g.b + std::sqrt(disc)) * g.dcp;
+        offer(kStarts / 2, kStarts, pan, clamp_circular(std::atan2(g.a2.dot(w.cross(zp)), w.dot(zp)), lo[1], hi[1]));
+      }
+    }
+    for (int k = 0; k < kStarts; ++k) {
+      if (sf[k] < -2.0) continue;  // no such start
+      double x0 = sx[k][0], x1 = sx[k][1], fx = sf[k];
+      double radius = 0.5 * std::min(h0, h1);  // trust region [rad]
+      for (int it = 0; it < kNewton && radius > 1e-13; ++it) {
+        const double e = std::max(1e-7, std::min(1e-4, 0.1 * radius));
+        auto F = [&](double a, double b) noexcept { return gaze_cos(h, p0, is_direction, a, b); };
+        const double fpp = F(x0 + e, x1), fmm = F(x0 - e, x1), fp2 = F(x0, x1 + e), fm2 = F(x0, x1 - e);
+        const double g0 = (fpp - fmm) / (2 * e), g1 = (fp2 - fm2) / (2 * e);
+        const double H00 = (fpp - 2 * fx + fmm) / (e * e), H11 = (fp2 - 2 * fx + fm2) / (e * e);
+        const double H01 = (F(x0 + e, x1 + e) - F(x0 + e, x1 - e) - F(x0 - e, x1 + e) + F(x0 - e, x1 - e)) / (4 * e * e);
+        double d0 = g0, d1 = g1;  // ascent direction: Newton where the Hessian is negative definite
+        const double det = H00 * H11 - H01 * H01;
+        if (H00 < 0.0 && det > 0.0) {
+          d0 = -(H11 * g0 - H01 * g1) / det;
+          d1 = -(H00 * g1 - H01 * g0) / det;
+        }
+        const double n = std::sqrt(d0 * d0 + d1 * d1);
+        if (!(n > 0.0)) break;
+        if (n > radius) {
+          d0 *= radius / n;
+          d1 *= radius / n;
+        }
+        const double a = clamp(x0 + d0, lo[0], hi[0]), b = clamp(x1 + d1, lo[1], hi[1]);
+        const double fa = F(a, b);
+        if (fa > fx) {
+          x0 = a;
+          x1 = b;
+          fx = fa;
+          radius = std::min(2.0 * radius, std::max(h0, h1));
+        } else {
+          radius *= 0.25;
+        }
+      }
+      if (fx > best) {
+        best = fx;
+        qbest << x0, x1;
+        best_mask = static_cast<std::uint8_t>(((x0 <= lo[0] || x0 >= hi[0]) ? 1u : 0u) | ((x1 <= lo[1] || x1 >= hi[1]) ? 2u : 0u));
+      }
     }
   }
   *limited = best_mask;
@@ -400,7 +495,7 @@ inline PanTiltResult finish_pan_tilt(const PanTiltHead& h, const Vec3& target, b
 
 // Look at a point `target` [m, base frame]. `measured` (the encoders) picks the branch nearest to
 // it when both are within limits (default: nearest the zero posture) and is held if no line of the
-// camera passes through the target.
+// camera passes through the target or the target is inside the head (head_radius).
 inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target,
                                     const PanTiltVector* measured = nullptr) noexcept {
   if (!detail::finite3(target) || (measured && !measured->allFinite())) {
@@ -408,6 +503,13 @@ inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target,
     r.q = detail::rest_posture(h, nullptr);
     r.status = Status::InvalidInput;
     r.gaze_error = kUndefinedError;
+    return r;
+  }
+  if ((target - h.ik.head_center).norm() < h.head_radius) {  // inside the head: hold the posture
+    PanTiltResult r;
+    r.q = detail::rest_posture(h, measured);
+    r.status = Status::TargetTooClose;
+    r.gaze_error = detail::pan_tilt_gaze_error(h, target, false, r.q);
     return r;
   }
   return detail::finish_pan_tilt(h, target, false, pan_tilt_branches(h, target), measured);

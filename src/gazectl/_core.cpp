@@ -66,14 +66,18 @@ nb::ndarray<nb::numpy, double> mat3_out(const Mat3& M) {
   return a;
 }
 
-Transform transform_in(const InMat4& a, const char* field) {
-  Mat4 H;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) H(r, c) = a(r, c);
+Transform transform_in_matrix(const Mat4& H, const char* field) {
   for (int c = 0; c < 3; ++c)
     if (H(3, c) != 0.0) throw std::invalid_argument(std::string(field) + ": last row must be [0, 0, 0, 1]");
   if (H(3, 3) != 1.0) throw std::invalid_argument(std::string(field) + ": last row must be [0, 0, 0, 1]");
   return Transform::from_matrix(H);
+}
+
+Transform transform_in(const InMat4& a, const char* field) {
+  Mat4 H;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) H(r, c) = a(r, c);
+  return transform_in_matrix(H, field);
 }
 
 gazectl::EyeSide eye_side(const std::string& eye) {
@@ -381,6 +385,22 @@ NB_MODULE(_core, m) {
       .def_ro("vergence_upper", &gazectl::StereoHead::vergence_upper);
 
   m.def("icub_stereo", []() { return gazectl::icub_stereo(); });
+  // A stereo head from two one-eye models of the same head (validated by StereoHead::finalize).
+  m.def(
+      "make_stereo",
+      [](const HeadModel& right, const HeadModel& left, double version_lower, double version_upper,
+         double vergence_lower, double vergence_upper) {
+        gazectl::StereoHead s;
+        s.right = right;
+        s.left = left;
+        s.version_lower = version_lower;
+        s.version_upper = version_upper;
+        s.vergence_lower = vergence_lower;
+        s.vergence_upper = vergence_upper;
+        s.finalize();
+        return s;
+      },
+      "right"_a, "left"_a, "version_lower"_a, "version_upper"_a, "vergence_lower"_a, "vergence_upper"_a);
 
   m.def(
       "stereo_fk",
@@ -449,6 +469,163 @@ NB_MODULE(_core, m) {
       },
       "stereo"_a, "targets"_a, "neck"_a = nb::none(), "rule"_a = 0, "roll"_a = 0.0,
       "passes"_a = gazectl::kDefaultNeckPasses, "up"_a = nb::none(), "threads"_a = 0);
+
+  // ---- pan-tilt heads (include/gazectl/pan_tilt.hpp) ----------------------------------------------
+  {
+    using gazectl::PanTiltHead;
+    auto joint_of = [](const PanTiltHead& h, int i) -> const gazectl::Joint& {
+      if (i < 0 || i > 1) throw std::invalid_argument("pan-tilt joint index must be 0 (pan) or 1 (tilt)");
+      return h.joints[i];
+    };
+    nb::class_<PanTiltHead>(m, "PanTiltHead")
+        .def_ro("name", &PanTiltHead::name)
+        .def_ro("provenance", &PanTiltHead::provenance)
+        .def_ro("max_optical_skew", &PanTiltHead::max_optical_skew)
+        .def_prop_ro("joint_names", [](const PanTiltHead& h) { return nb::make_tuple(h.joint_names[0], h.joint_names[1]); })
+        .def("lower", [](const PanTiltHead& h) { return vec_out(h.lower().data(), 2); })
+        .def("upper", [](const PanTiltHead& h) { return vec_out(h.upper().data(), 2); })
+        .def("velocity_limit", [](const PanTiltHead& h) {
+          const double v[2] = {h.joints[0].velocity_limit, h.joints[1].velocity_limit};
+          return vec_out(v, 2);
+        })
+        .def("effort_limit", [](const PanTiltHead& h) {
+          const double v[2] = {h.joints[0].effort_limit, h.joints[1].effort_limit};
+          return vec_out(v, 2);
+        })
+        .def("placement", [joint_of](const PanTiltHead& h, int i) { return mat4_out(joint_of(h, i).placement); }, "joint"_a)
+        .def("axis", [joint_of](const PanTiltHead& h, int i) { return vec_out(joint_of(h, i).axis.data(), 3); }, "joint"_a)
+        .def("link_mass", [joint_of](const PanTiltHead& h, int i) { return joint_of(h, i).link.mass; }, "joint"_a)
+        .def("link_com", [joint_of](const PanTiltHead& h, int i) { return vec_out(joint_of(h, i).link.com.data(), 3); }, "joint"_a)
+        .def("link_inertia", [joint_of](const PanTiltHead& h, int i) { return mat3_out(joint_of(h, i).link.inertia); }, "joint"_a)
+        .def("T_tilt_camera", [](const PanTiltHead& h) { return mat4_out(h.T_tilt_camera); })
+        .def("optical_axis", [](const PanTiltHead& h) { return vec_out(h.optical_axis.data(), 3); })
+        .def("conditions", [](const PanTiltHead& h) {
+          nb::dict d;
+          d["optical_skew"] = h.ik.optical_skew;
+          d["axes_angle"] = h.ik.axes_angle;
+          d["axes_distance"] = h.ik.axes_distance;
+          d["line_offset"] = h.ik.line_offset;
+          return d;
+        })
+        .def_ro("head_radius", &PanTiltHead::head_radius)
+        .def("head_center", [](const PanTiltHead& h) { return vec_out(h.ik.head_center.data(), 3); });
+
+    m.def(
+        "make_pan_tilt",
+        [](const std::string& name, const std::string& pan_name, const std::string& tilt_name,
+           nb::ndarray<const double, nb::shape<2, 4, 4>, nb::c_contig, nb::device::cpu> placements,
+           nb::ndarray<const double, nb::shape<2, 3>, nb::c_contig, nb::device::cpu> axes,
+           nb::ndarray<const double, nb::shape<2, 4>, nb::c_contig, nb::device::cpu> limits,
+           nb::ndarray<const double, nb::shape<2>, nb::c_contig, nb::device::cpu> masses,
+           nb::ndarray<const double, nb::shape<2, 3>, nb::c_contig, nb::device::cpu> coms,
+           nb::ndarray<const double, nb::shape<2, 3, 3>, nb::c_contig, nb::device::cpu> inertias, const InMat4& T_tilt_camera,
+           const InVec3& optical_axis, double max_optical_skew, double head_radius, const std::string& provenance) {
+          PanTiltHead h;
+          h.name = name;
+          h.joint_names = {pan_name, tilt_name};
+          for (int i = 0; i < 2; ++i) {
+            Mat4 H;
+            for (int r = 0; r < 4; ++r)
+              for (int c = 0; c < 4; ++c) H(r, c) = placements(i, r, c);
+            h.joints[i].placement = transform_in_matrix(H, i == 0 ? "placements[0] (pan)" : "placements[1] (tilt)");
+            h.joints[i].axis = Vec3(axes(i, 0), axes(i, 1), axes(i, 2));
+            h.joints[i].lower = limits(i, 0);
+            h.joints[i].upper = limits(i, 1);
+            h.joints[i].velocity_limit = limits(i, 2);
+            h.joints[i].effort_limit = limits(i, 3);
+            h.joints[i].link.mass = masses(i);
+            h.joints[i].link.com = Vec3(coms(i, 0), coms(i, 1), coms(i, 2));
+            for (int r = 0; r < 3; ++r)
+              for (int c = 0; c < 3; ++c) h.joints[i].link.inertia(r, c) = inertias(i, r, c);
+          }
+          h.T_tilt_camera = transform_in(T_tilt_camera, "T_tilt_camera");
+          h.optical_axis = vec3_in(optical_axis);
+          h.max_optical_skew = max_optical_skew;
+          h.head_radius = head_radius;
+          h.provenance = provenance;
+          h.finalize();
+          return h;
+        },
+        "name"_a, "pan_name"_a, "tilt_name"_a, "placements"_a, "axes"_a, "limits"_a, "masses"_a, "coms"_a,
+        "inertias"_a, "T_tilt_camera"_a, "optical_axis"_a, "max_optical_skew"_a, "head_radius"_a, "provenance"_a);
+
+    m.def(
+        "pan_tilt_fk",
+        [](const PanTiltHead& h, In<double, 2> q) {
+          const gazectl::PanTiltFrames f = gazectl::pan_tilt_fk(h, gazectl::PanTiltVector(q(0), q(1)));
+          nb::dict out;
+          out["pan"] = mat4_out(f.pan);
+          out["tilt"] = mat4_out(f.tilt);
+          out["camera"] = mat4_out(f.camera);
+          return out;
+        },
+        "head"_a, "q"_a);
+
+    // N look-ats (points, or directions when `direction`), measured postures none / (2,) / (N, 2).
+    m.def(
+        "pan_tilt_solve_batch",
+        [](const PanTiltHead& h, const InN3& targets, std::optional<InAny> measured, bool direction, int threads) {
+          const size_t n = targets.shape(0);
+          int mode = 0;
+          if (measured) {
+            if (measured->ndim() == 1 && measured->shape(0) == 2)
+              mode = 1;
+            else if (measured->ndim() == 2 && measured->shape(0) == n && measured->shape(1) == 2)
+              mode = 2;
+            else
+              throw std::invalid_argument("measured must have shape (2,) or (N, 2) with N = len(targets)");
+          }
+          const double* mp = measured ? measured->data() : nullptr;
+          double *q, *ge, *dist;
+          std::uint8_t *status, *limited;
+          std::int8_t* branch;
+          auto Q = new_array<double>({n, 2}, &q);
+          auto S = new_array<std::uint8_t>({n}, &status);
+          auto L = new_array<std::uint8_t>({n}, &limited);
+          auto G = new_array<double>({n}, &ge);
+          auto D = new_array<double>({n}, &dist);
+          auto B = new_array<std::int8_t>({n}, &branch);
+          const double* tp = targets.data();
+          parallel_for(n, threads, [&](size_t begin, size_t end) noexcept {
+            gazectl::PanTiltVector mv;
+            for (size_t i = begin; i < end; ++i) {
+              const gazectl::PanTiltVector* mq = nullptr;
+              if (mode != 0) {
+                const double* p = mp + (mode == 2 ? 2 * i : 0);
+                mv << p[0], p[1];
+                mq = &mv;
+              }
+              const Vec3 t(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]);
+              const gazectl::PanTiltResult r =
+                  direction ? gazectl::solve_pan_tilt_direction(h, t, mq) : gazectl::solve_pan_tilt(h, t, mq);
+              q[2 * i] = r.q[0];
+              q[2 * i + 1] = r.q[1];
+              status[i] = static_cast<std::uint8_t>(r.status);
+              limited[i] = r.limited;
+              ge[i] = r.gaze_error;
+              dist[i] = r.distance;
+              branch[i] = static_cast<std::int8_t>(r.branch);
+            }
+          });
+          return nb::make_tuple(Q, S, L, G, D, B);
+        },
+        "head"_a, "targets"_a, "measured"_a = nb::none(), "direction"_a = false, "threads"_a = 0);
+
+    m.def(
+        "pan_tilt_branches",
+        [](const PanTiltHead& h, const InVec3& target, bool direction) {
+          const gazectl::PanTiltBranches b = direction ? gazectl::pan_tilt_direction_branches(h, vec3_in(target))
+                                                       : gazectl::pan_tilt_branches(h, vec3_in(target));
+          double* q;
+          auto Q = new_array<double>({2, 2}, &q);
+          for (int k = 0; k < 2; ++k) {
+            q[2 * k] = b.q[k][0];
+            q[2 * k + 1] = b.q[k][1];
+          }
+          return nb::make_tuple(Q, nb::make_tuple(b.valid[0], b.valid[1]), nb::make_tuple(b.distance[0], b.distance[1]));
+        },
+        "head"_a, "target"_a, "direction"_a = false);
+  }
 
   // ---- the stateful gaze controller (include/gazectl/controller.hpp) -------------------------------
   {
