@@ -5,3 +5,11 @@ target_compile_definitions(bench_ik PRIVATE NDEBUG)
 if(NOT MSVC)
   target_compile_options(bench_ik PRIVATE -O3)
 endif()
+
+# C++ latency benchmark of the pan-tilt look-at (and the iCub solve, same run).
+add_executable(bench_pan_tilt bench_pan_tilt.cpp)
+target_link_libraries(bench_pan_tilt PRIVATE gazectl::gazectl)
+target_compile_definitions(bench_pan_tilt PRIVATE NDEBUG)
+if(NOT MSVC)
+  target_compile_options(bench_pan_tilt PRIVATE -O3)
+endif()

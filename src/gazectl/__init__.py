@@ -25,6 +25,8 @@ from .model import (
 
 from .stereo import STEREO_JOINT_NAMES, StereoHead, icub_stereo
 from .controller import GazeController, Intrinsics
+from .pan_tilt import PAN_TILT_JOINTS, PanTiltHead, make_pan_tilt
+from .urdf import from_mjcf, from_urdf, load_mjcf, load_urdf
 
 __version__ = "0.1.0"
 
@@ -50,5 +52,12 @@ __all__ = [
     "icub_stereo",
     "GazeController",
     "Intrinsics",
+    "PAN_TILT_JOINTS",
+    "PanTiltHead",
+    "make_pan_tilt",
+    "from_urdf",
+    "from_mjcf",
+    "load_urdf",
+    "load_mjcf",
     "__version__",
 ]

@@ -1,7 +1,7 @@
 """The ``gazectl`` command line.
 
     gazectl ik X,Y,Z [X,Y,Z ...] [--targets FILE.csv|FILE.npy] [--model icub|paper|FILE] [--out FILE]
-    gazectl info [--model ...]
+    gazectl info [--model ...] | gazectl info FILE.urdf
     gazectl bench ik [--n N] [--out FILE.json]
     gazectl simulate SCENARIO [--model ...] [--profile paper|tuned] [--gains k=v,...] [--rate HZ]
                      [--duration S] [--out DIR]
@@ -20,10 +20,11 @@ import math
 import re
 import sys
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from . import robot_cli
 from .model import DEFAULT_NECK_PASSES, JOINT_NAMES, BatchResult, HeadModel, NeckRule, Status, icub, load_model, paper_head
 
 
@@ -31,7 +32,7 @@ class CliError(Exception):
     """A user error: printed without a traceback, exit status 2."""
 
 
-def _model(spec: str, eye: str) -> HeadModel:
+def _model(spec: str, eye: str) -> Any:  # a HeadModel, or a PanTiltHead from a robot file
     if spec == "icub":
         return icub(eye)
     if spec == "paper":
@@ -39,7 +40,9 @@ def _model(spec: str, eye: str) -> HeadModel:
     p = Path(spec)
     if p.suffix.lower() in (".json", ".toml"):
         return load_model(p)
-    raise CliError(f"--model must be 'icub', 'paper' or a .json/.toml DH file, got {spec!r}")
+    if robot_cli.is_robot_file(spec):
+        return robot_cli.load(spec, eye).head
+    raise CliError(f"--model must be 'icub', 'paper', a .json/.toml DH file or a .urdf/.xml robot file, got {spec!r}")
 
 
 def _parse_point(text: str, what: str) -> List[float]:
@@ -114,6 +117,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
         targets = np.vstack([targets, _read_targets(Path(args.targets))])
     if targets.shape[0] == 0:
         raise CliError("no targets: give points 'x,y,z' [m] or --targets FILE.csv|FILE.npy")
+    if not isinstance(model, HeadModel):  # a pan-tilt head from a robot file
+        return robot_cli.cmd_ik_pan_tilt(args, model, targets)
     neck = None
     if args.neck is not None:
         neck = np.array(_parse_point(args.neck, "--neck"))
@@ -159,6 +164,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    if args.file or robot_cli.is_robot_file(args.model):
+        return robot_cli.cmd_info_robot(args.file or args.model, args.eye)
     model = _model(args.model, args.eye)
     print(repr(model))
     print(f"provenance: {model.provenance}")
@@ -277,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def model_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("--model", default="icub", help="icub (default), paper, or a .json/.toml DH file")
+        sp.add_argument("--model", default="icub", help="icub (default), paper, a .json/.toml DH file or a .urdf/.xml robot file")
         sp.add_argument("--eye", default="right", choices=["right", "left"], help="which eye (built-in models)")
 
     ik = sub.add_parser("ik", help="solve the gaze IK for targets; writes angles, statuses and errors")
@@ -299,7 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
     ik.add_argument("--out", help="output file (.csv or .json); default standard output")
     ik.set_defaults(func=cmd_ik)
 
-    info = sub.add_parser("info", help="describe a head model")
+    info = sub.add_parser("info", help="describe a head model (or what a URDF/MJCF file holds)")
+    info.add_argument("file", nargs="?", help="a .urdf / .xml robot description: what is recognised, the conditions measured")
     model_args(info)
     info.set_defaults(func=cmd_info)
 

@@ -393,6 +393,14 @@ class HeadModel:
         q, status, limited = _core.neck_ik(self._core, _as_vec(target, 3, "target"), r, roll_f, p, self._up(up))
         return q, Status(status), _limited_names(limited)
 
+    def to_urdf(self, name: Optional[str] = None) -> str:
+        """This head as URDF text (joints neck_pitch .. eye_pan, the camera frame
+        ``eye_optical_frame`` with +z the optical axis, the face frame ``head_center``); loading it
+        with :func:`gazectl.from_urdf` gives back the same kinematics."""
+        from .urdf import head_to_urdf
+
+        return head_to_urdf(self, name)
+
     def eye_ik(self, target: ArrayLike, neck: ArrayLike) -> Tuple[np.ndarray, Status, Tuple[str, ...], float]:
         """Eye_IK alone from given neck angles: (eye angles [rad] (2,), status, clamped joints,
         gaze error [rad])."""
