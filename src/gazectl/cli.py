@@ -42,7 +42,7 @@ def _model(spec: str, eye: str) -> Any:  # a HeadModel, or a PanTiltHead from a 
         return load_model(p)
     if robot_cli.is_robot_file(spec):
         return robot_cli.load(spec, eye).head
-    raise CliError(f"--model must be 'icub', 'paper', a .json/.toml DH file or a .urdf/.xml robot file, got {spec!r}")
+    raise CliError(f"--model must be 'icub', 'paper' or a .json/.toml DH file (or a .urdf/.xml robot file), got {spec!r}")
 
 
 def _parse_point(text: str, what: str) -> List[float]:

@@ -843,8 +843,7 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
             raise ValueError(f"neck_joints must name 2 (pan, tilt) or 3 (pitch, roll, yaw) joints, got {len(neck)}")
     else:
         found3 = {role: _match(tree, pats, role) for role, pats in _NECK3.items()}
-        tilt_eye = _match(tree, _EYE_TILT, "eye tilt")
-        if all(found3.values()) and (tilt_eye or eye_joints):
+        if all(found3.values()):  # a 3-joint neck: it needs eyes (checked below)
             neck = tuple(found3[r] for r in _NECK3)  # type: ignore[misc]
         else:
             found2 = {role: _match(tree, pats, role) for role, pats in _PAN_TILT.items()}

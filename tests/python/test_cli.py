@@ -61,7 +61,7 @@ def test_ik_measured_neck(capsys):
         (["ik", "--targets", "missing.csv"], "does not exist"),
         (["ik", "-1,0,0.4", "--rule", "fixed_roll", "--roll", "3"], "roll must lie within the neck roll limits"),
         (["ik", "-1,0,0.4", "--passes", "0"], "passes must be in [1, 16]"),
-        (["ik", "-1,0,0.4", "--model", "robot.xml"], "--model must be 'icub', 'paper' or a .json/.toml DH file"),
+        (["ik", "-1,0,0.4", "--model", "robot.yaml"], "--model must be 'icub', 'paper' or a .json/.toml DH file"),
         (["ik", "-1,0,0.4", "--format", "xml"], None),
     ],
 )

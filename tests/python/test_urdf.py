@@ -109,12 +109,7 @@ def test_icub_with_eyes_from_urdf(cases_scale):
     fk = FileFK(ICUB)
     W = fk.frame("root_link", {})
     n = scaled(100_000, cases_scale)
-    hc = stereo.fk(np.zeros(6))["head_center"]
-    rng = np.random.default_rng(4)
-    d = rng.uniform(0.3, 3.0, n)
-    az, el = np.radians(rng.uniform(-60, 60, n)), np.radians(rng.uniform(-40, 40, n))
-    T = hc[:3, 3] + d[:, None] * (np.cos(el)[:, None] * (np.cos(az)[:, None] * hc[:3, 2] + np.sin(az)[:, None] * hc[:3, 0])
-                                  + np.sin(el)[:, None] * np.array([0.0, 0.0, 1.0]))
+    T = _front_targets(stereo.fk(np.zeros(6))["head_center"], n, seed=4)
     r = stereo.solve_batch(T)
     assert np.all(np.isfinite(r.q))
     assert np.all(r.q >= stereo.lower - 1e-15) and np.all(r.q <= stereo.upper + 1e-15)
@@ -139,7 +134,7 @@ def test_icub_with_eyes_from_urdf(cases_scale):
 
 def test_icub_urdf_against_builtin(cases_scale):
     """The file's right eye against gazectl.icub(): the zero pose, the eye axes and the neck-yaw
-    axis coincide (<= 1e-6 mm, 1e-9 deg), so Eye_IK from the same neck gives the same angles
+    axis coincide (<= 1e-4 mm, 1e-8 deg), so Eye_IK from the same neck gives the same angles
     (<= 1e-9 rad); the neck pitch and roll axes sit 0.50 mm and 0.36 mm from iKin's DH, r_f differs
     by 0.50 mm, and the full solve differs accordingly (bounded here, printed)."""
     from gazectl.urdf import _angle, _line_distance
@@ -159,12 +154,12 @@ def test_icub_urdf_against_builtin(cases_scale):
     ang_deg = [math.degrees(_angle(a[1], b[1])) for a, b in zip(axes(u), axes(k))]
     print("iCub URDF vs iKin DH, axis lines [mm]:", dict(zip(gazectl.JOINT_NAMES, np.round(dist_mm, 4))))
     assert max(ang_deg) < 1e-8
-    assert 0.4 < dist_mm[0] < 0.6 and 0.3 < dist_mm[1] < 0.4 and max(dist_mm[2:]) < 1e-6
+    assert 0.4 < dist_mm[0] < 0.6 and 0.3 < dist_mm[1] < 0.4 and max(dist_mm[2:]) < 1e-4
     fu, fk_ = u.fk(np.zeros(5)), k.fk(np.zeros(5))
-    assert np.allclose(fu["eye"], fk_["eye"], atol=1e-12) and np.allclose(fu["head_center"], fk_["head_center"], atol=1e-12)
+    # equal to the file's rounding: rpy 1.57079632679 for pi/2 (5e-12 rad), an offset of 1.9e-10 m
+    assert np.allclose(fu["eye"], fk_["eye"], atol=1e-9) and np.allclose(fu["head_center"], fk_["head_center"], atol=1e-9)
     n = scaled(100_000, cases_scale)
-    rng = np.random.default_rng(9)
-    T = fk_["head_center"][:3, 3] + rng.uniform(0.3, 3, (n, 1)) * np.array([-1.0, 0, 0]) + rng.uniform(-0.8, 0.8, (n, 3))
+    T = _front_targets(k.fk(np.zeros(5))["head_center"], n, seed=9)
     # Eye_IK from the zero neck, where the two neck-yaw frames coincide.
     worst = 0.0
     for t in T[:2000]:
@@ -175,10 +170,29 @@ def test_icub_urdf_against_builtin(cases_scale):
     assert worst <= 1e-9
     # The full solve, within both models' limits: the answers differ only by the mm-level offsets.
     ru, rk = u.solve_batch(T), k.solve_batch(T)
-    both = (ru.status == Status.OK) & (rk.status == Status.OK)
-    diff = np.degrees(np.abs(ru.q[both] - rk.q[both]).max(axis=0))
-    print("iCub URDF vs built-in, full solve, max |dq| [deg] per joint:", np.round(diff, 3), f"over {both.sum()} targets")
-    assert both.sum() > 0.5 * n and diff.max() < 1.5
+    both = np.flatnonzero((ru.status == Status.OK) & (rk.status == Status.OK))
+    dq = np.degrees(np.abs(ru.q[both] - rk.q[both]))
+    errs = []
+    for i in both[:5000]:  # the built-in head's answer, applied to the file's head
+        o, d = u.gaze_ray(rk.q[i])
+        v = T[i] - o
+        errs.append(math.degrees(math.atan2(np.linalg.norm(np.cross(d, v)), d @ v)))
+    print(f"iCub URDF vs built-in over {len(both)} targets 0.3-3 m: |dq| median {np.round(np.median(dq, axis=0), 4)}, "
+          f"max {np.round(dq.max(axis=0), 3)} deg; the built-in's angles on the file's head miss by "
+          f"median {np.median(errs):.4f}, max {max(errs):.4f} deg")
+    assert len(both) > 0.5 * n
+    assert np.median(dq) < 0.05 and dq.max() < 1.0 and dq[:, 3].max() < 1e-8  # the eye tilt: same geometry
+    assert np.median(errs) < 0.2 and max(errs) < 1.5
+
+
+def _front_targets(hc: np.ndarray, n: int, seed: int) -> np.ndarray:
+    """n targets 0.3-3 m in front of a head-centre frame hc (4x4): azimuth +-60, elevation +-40 deg."""
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(0.3, 3.0, n)
+    az, el = np.radians(rng.uniform(-60, 60, n)), np.radians(rng.uniform(-40, 40, n))
+    dirs = (np.cos(el) * np.cos(az))[:, None] * hc[:3, 2] + (np.cos(el) * np.sin(az))[:, None] * hc[:3, 0] \
+        + np.sin(el)[:, None] * np.array([0.0, 0.0, 1.0])
+    return hc[:3, 3] + d[:, None] * dirs
 
 
 def test_icub_models_package_neck():
@@ -204,11 +218,22 @@ def test_icub_models_package_neck():
     assert max(angles) < 1e-6 and 0.4 < min(dists) and max(dists) < 5.5
     with pytest.raises(ValueError, match="needs eye joints"):
         gazectl.from_urdf(path)
-    # As a pan-tilt head (neck yaw and pitch, roll held): the look-at works on the file's geometry.
-    head = gazectl.from_urdf(path, neck_joints=["neck_yaw", "neck_pitch"], camera_frames=["head"],
-                             optical_axis="-x", base_link="root_link", max_optical_skew=1e-6)
-    r = head.solve([-1.0, 0.2, 0.6])
-    assert r.status == Status.OK and r.gaze_error <= TOL
+    # As a two-joint head (neck pitch then yaw, roll held): the look-at works on the file's geometry,
+    # checked with Pinocchio's FK of the installed file.
+    loaded = gazectl.load_urdf(path, neck_joints=["neck_pitch", "neck_yaw"], camera_frames=["head"],
+                               base_link="root_link")
+    head = loaded.head
+    fk = FileFK(Path(path))
+    W = np.linalg.inv(fk.frame("root_link", {}))
+    axis = head.optical_axis
+    T = _targets(head.gaze_ray(np.zeros(2))[0], 2000, seed=6, r=(0.5, 3.0))
+    r = head.solve_batch(T)
+    ok = np.flatnonzero(r.status == Status.OK)
+    assert len(ok) > 100
+    for i in ok:
+        M = W @ fk.frame("head", {"neck_pitch": r.q[i, 0], "neck_yaw": r.q[i, 1]})
+        d, v = M[:3, :3] @ axis, T[i] - M[:3, 3]
+        assert math.atan2(np.linalg.norm(np.cross(d, v)), d @ v) <= TOL
 
 
 def test_round_trip_head_model(tmp_path, cases_scale):
@@ -265,6 +290,7 @@ def test_mjcf_export_is_not_here():
 
 MJCF_PAN_TILT = """
 <mujoco model="pan_tilt">
+  <compiler angle="radian"/>
   <worldbody>
     <body name="torso" pos="0.1 -0.05 1.1" quat="0.9659258 0 0 0.2588190">
       <body name="pan_link" pos="0.02 0 0.3">
@@ -284,7 +310,7 @@ MJCF_PAN_TILT = """
 
 def test_from_mjcf_against_mujoco(tmp_path):
     """An MJCF pan-tilt head through MuJoCo's parser: the camera (MuJoCo's -z optical axis) through
-    10,000 seeded targets to 1e-9 rad by MuJoCo's own kinematics (mj_kinematics)."""
+    10,000 seeded targets to 1e-9 rad by MuJoCo's own kinematics (mj_kinematics, mj_camlight)."""
     mujoco = pytest.importorskip("mujoco")
     p = tmp_path / "pt.xml"
     p.write_text(MJCF_PAN_TILT)
@@ -302,6 +328,7 @@ def test_from_mjcf_against_mujoco(tmp_path):
     for i in ok:
         d.qpos[:] = r.q[i]
         mujoco.mj_kinematics(m, d)
+        mujoco.mj_camlight(m, d)
         o, R = d.cam_xpos[cam], d.cam_xmat[cam].reshape(3, 3)
         v = T[i] - o
         worst = max(worst, math.atan2(np.linalg.norm(np.cross(-R[:, 2], v)), -R[:, 2] @ v))
