@@ -20,9 +20,9 @@
 //      r < the optical line's distance from the tilt axis (or s <= 0) is target_too_close again.
 // Both branches are exact; the one within limits (and nearest the measured posture, or the zero
 // posture) is returned. Outside the limits the result is the closest gaze within them (status
-// gaze_unreachable), found by a fixed search of the joint box (bounded time): each edge (33
-// samples, then 40 golden-section steps) and the interior (30 damped Newton steps from the 3 best
-// nodes of a 17 x 17 grid and the 3 best of 64 points on the valley curve, see below) -- the
+// gaze_unreachable), found by a fixed search of the joint box (bounded time): each edge (17
+// samples, then 30 golden-section steps) and the interior (at most 20 damped Newton steps from the 2
+// best nodes of a 9 x 9 grid and the 2 best of 32 points on the valley curve, see below) -- the
 // interior too, because close to the head the gaze angle has interior minima that are not zero
 // (the camera moves with the joints). It is a search, not a proof: for targets 0.3 m or more from
 // the head centre it is never worse than a 401 x 401 grid of the box (tests/cpp/test_pan_tilt.cpp);
@@ -262,13 +262,13 @@ inline double gaze_cos(const PanTiltHead& h, const Vec3& p0, bool is_direction, 
   return n > 1e-12 ? g.dc.dot(d) / n : -1.0;
 }
 
-// The closest gaze within the joint box: the best of its four edges, each searched by 33 samples and
-// 40 golden-section steps around the best one, and of its interior: 30 damped Newton steps
+// The closest gaze within the joint box: the best of its four edges, each searched by 17 samples and
+// 30 golden-section steps around the best one, and of its interior: at most 20 damped Newton steps
 // (finite-difference derivatives, a trust region) from the best starts of a grid and of the valley
 // curve (bounded time).
 inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, bool is_direction,
                                          std::uint8_t* limited) noexcept {
-  constexpr int kSamples = 33, kGolden = 40;
+  constexpr int kSamples = 17, kGolden = 30;
   const double lo[2] = {h.joints[0].lower, h.joints[1].lower}, hi[2] = {h.joints[0].upper, h.joints[1].upper};
   double best = -2.0;
   PanTiltVector qbest(lo[0], lo[1]);
@@ -329,7 +329,7 @@ inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, b
   {  // the interior: damped Newton steps (finite differences) from the best nodes of a grid and of
      // the valley curve (pan, tilt*(pan)): for each pan the tilt that puts the optical line through
      // the target's projection onto the tilt plane, which leaves only the out-of-plane angle.
-    constexpr int kGrid = 17, kValley = 64, kStarts = 6, kNewton = 30;
+    constexpr int kGrid = 9, kValley = 32, kStarts = 4, kNewton = 20;
     const double h0 = (hi[0] - lo[0]) / (kGrid - 1), h1 = (hi[1] - lo[1]) / (kGrid - 1);
     double sf[kStarts], sx[kStarts][2] = {};
     for (double& v : sf) v = -3.0;  // below any cosine
@@ -375,7 +375,7 @@ inline PanTiltVector closest_gaze_on_box(const PanTiltHead& h, const Vec3& p0, b
           d1 = -(H00 * g1 - H01 * g0) / det;
         }
         const double n = std::sqrt(d0 * d0 + d1 * d1);
-        if (!(n > 0.0)) break;
+        if (!(n > 1e-10)) break;  // converged: the angle is quadratic there (~1e-20)
         if (n > radius) {
           d0 *= radius / n;
           d1 *= radius / n;
