@@ -154,6 +154,29 @@ inline void closest_points(const Vec3& p, const Vec3& u, const Vec3& q, const Ve
   *on_second = q + t * v;
 }
 
+// The checks every joint passes, whatever the head: placement, unit axis, finite ordered limits,
+// positive velocity and effort limits, a physical link inertia. `f` names the joint in errors.
+inline void check_joint(const std::string& f, const Joint& j) {
+  check_transform(f + ".placement", j.placement);
+  for (int k = 0; k < 3; ++k) check_finite(f + ".axis", j.axis[k]);
+  if (std::abs(j.axis.norm() - 1.0) > 1e-9) fail(f + ".axis", "must be a unit vector, norm " + std::to_string(j.axis.norm()));
+  check_finite(f + ".lower", j.lower);
+  check_finite(f + ".upper", j.upper);
+  if (!(j.lower < j.upper))
+    fail(f + ".lower/upper", "lower limit must be below upper limit, got [" + std::to_string(j.lower) + ", " +
+                                 std::to_string(j.upper) + "] rad");
+  if (!(j.velocity_limit > 0.0) || !std::isfinite(j.velocity_limit))
+    fail(f + ".velocity_limit", "must be finite and > 0 rad/s, got " + std::to_string(j.velocity_limit));
+  if (!(j.effort_limit > 0.0) || !std::isfinite(j.effort_limit))
+    fail(f + ".effort_limit", "must be finite and > 0 N m, got " + std::to_string(j.effort_limit));
+  if (!(j.link.mass >= 0.0) || !std::isfinite(j.link.mass)) fail(f + ".link.mass", "must be finite and >= 0 kg");
+  for (int k = 0; k < 3; ++k) check_finite(f + ".link.com", j.link.com[k]);
+  for (int k = 0; k < 9; ++k) check_finite(f + ".link.inertia", j.link.inertia.data()[k]);
+  if ((j.link.inertia - j.link.inertia.transpose()).norm() > 1e-12) fail(f + ".link.inertia", "must be symmetric");
+  Eigen::SelfAdjointEigenSolver<Mat3> es(j.link.inertia, Eigen::EigenvaluesOnly);
+  if (es.eigenvalues().minCoeff() < -1e-12) fail(f + ".link.inertia", "must be positive semi-definite");
+}
+
 }  // namespace detail
 
 inline void HeadModel::finalize() {
@@ -162,25 +185,8 @@ inline void HeadModel::finalize() {
   for (int i = 0; i < kJoints; ++i) {
     const std::string f = std::string("joints[") + std::to_string(i) + "] (" + joint_name(i) + ")";
     const Joint& j = joints[i];
-    detail::check_transform(f + ".placement", j.placement);
-    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".axis", j.axis[k]);
-    if (std::abs(j.axis.norm() - 1.0) > 1e-9) fail(f + ".axis", "must be a unit vector, norm " + std::to_string(j.axis.norm()));
-    detail::check_finite(f + ".lower", j.lower);
-    detail::check_finite(f + ".upper", j.upper);
-    if (!(j.lower < j.upper))
-      fail(f + ".lower/upper", "lower limit must be below upper limit, got [" + std::to_string(j.lower) + ", " +
-                                   std::to_string(j.upper) + "] rad");
+    detail::check_joint(f, j);
     if (j.lower < -kPi || j.upper > kPi) fail(f + ".lower/upper", "limits must lie within [-pi, pi] rad");
-    if (!(j.velocity_limit > 0.0) || !std::isfinite(j.velocity_limit))
-      fail(f + ".velocity_limit", "must be finite and > 0 rad/s, got " + std::to_string(j.velocity_limit));
-    if (!(j.effort_limit > 0.0) || !std::isfinite(j.effort_limit))
-      fail(f + ".effort_limit", "must be finite and > 0 N m, got " + std::to_string(j.effort_limit));
-    if (!(j.link.mass >= 0.0) || !std::isfinite(j.link.mass)) fail(f + ".link.mass", "must be finite and >= 0 kg");
-    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".link.com", j.link.com[k]);
-    for (int k = 0; k < 9; ++k) detail::check_finite(f + ".link.inertia", j.link.inertia.data()[k]);
-    if ((j.link.inertia - j.link.inertia.transpose()).norm() > 1e-12) fail(f + ".link.inertia", "must be symmetric");
-    Eigen::SelfAdjointEigenSolver<Mat3> es(j.link.inertia, Eigen::EigenvaluesOnly);
-    if (es.eigenvalues().minCoeff() < -1e-12) fail(f + ".link.inertia", "must be positive semi-definite");
   }
   detail::check_transform("T_pan_eye", T_pan_eye);
   detail::check_transform("T_yaw_head_center", T_yaw_head_center);

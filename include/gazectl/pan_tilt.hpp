@@ -97,26 +97,9 @@ inline void PanTiltHead::finalize() {
     const std::string f = std::string("joints[") + std::to_string(i) + "] (" + (i == 0 ? "pan" : "tilt") + ", '" +
                           joint_names[i] + "')";
     const Joint& j = joints[i];
-    detail::check_transform(f + ".placement", j.placement);
-    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".axis", j.axis[k]);
-    if (std::abs(j.axis.norm() - 1.0) > 1e-9) fail(f + ".axis", "must be a unit vector, norm " + std::to_string(j.axis.norm()));
-    detail::check_finite(f + ".lower", j.lower);
-    detail::check_finite(f + ".upper", j.upper);
-    if (!(j.lower < j.upper))
-      fail(f + ".lower/upper", "lower limit must be below upper limit, got [" + std::to_string(j.lower) + ", " +
-                                   std::to_string(j.upper) + "] rad");
+    detail::check_joint(f, j);
     if (j.lower < -2.0 * kPi || j.upper > 2.0 * kPi || j.upper - j.lower > 2.0 * kPi + 1e-12)
       fail(f + ".lower/upper", "limits must lie within [-2 pi, 2 pi] rad and span at most 2 pi");
-    if (!(j.velocity_limit > 0.0) || !std::isfinite(j.velocity_limit))
-      fail(f + ".velocity_limit", "must be finite and > 0 rad/s, got " + std::to_string(j.velocity_limit));
-    if (!(j.effort_limit > 0.0) || !std::isfinite(j.effort_limit))
-      fail(f + ".effort_limit", "must be finite and > 0 N m, got " + std::to_string(j.effort_limit));
-    if (!(j.link.mass >= 0.0) || !std::isfinite(j.link.mass)) fail(f + ".link.mass", "must be finite and >= 0 kg");
-    for (int k = 0; k < 3; ++k) detail::check_finite(f + ".link.com", j.link.com[k]);
-    for (int k = 0; k < 9; ++k) detail::check_finite(f + ".link.inertia", j.link.inertia.data()[k]);
-    if ((j.link.inertia - j.link.inertia.transpose()).norm() > 1e-12) fail(f + ".link.inertia", "must be symmetric");
-    Eigen::SelfAdjointEigenSolver<Mat3> es(j.link.inertia, Eigen::EigenvaluesOnly);
-    if (es.eigenvalues().minCoeff() < -1e-12) fail(f + ".link.inertia", "must be positive semi-definite");
   }
   detail::check_transform("T_tilt_camera", T_tilt_camera);
   for (int k = 0; k < 3; ++k) detail::check_finite("optical_axis", optical_axis[k]);

@@ -80,6 +80,26 @@ Transform transform_in(const InMat4& a, const char* field) {
   return transform_in_matrix(H, field);
 }
 
+// Joint i of a model built from arrays: placements (n, 4, 4), axes (n, 3), limits (n, 4: lower,
+// upper, velocity, effort), masses (n), coms (n, 3), inertias (n, 3, 3).
+template <class P, class A, class L, class M, class C, class I>
+void joint_from_arrays(gazectl::Joint* j, size_t i, const P& placements, const A& axes, const L& limits, const M& masses,
+                       const C& coms, const I& inertias, const std::string& field) {
+  Mat4 H;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) H(r, c) = placements(i, r, c);
+  j->placement = transform_in_matrix(H, field.c_str());
+  j->axis = Vec3(axes(i, 0), axes(i, 1), axes(i, 2));
+  j->lower = limits(i, 0);
+  j->upper = limits(i, 1);
+  j->velocity_limit = limits(i, 2);
+  j->effort_limit = limits(i, 3);
+  j->link.mass = masses(i);
+  j->link.com = Vec3(coms(i, 0), coms(i, 1), coms(i, 2));
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) j->link.inertia(r, c) = inertias(i, r, c);
+}
+
 gazectl::EyeSide eye_side(const std::string& eye) {
   if (eye == "right") return gazectl::EyeSide::Right;
   if (eye == "left") return gazectl::EyeSide::Left;
@@ -230,19 +250,8 @@ NB_MODULE(_core, m) {
         h.name = name;
         h.eye_side = eye_side_name;
         for (int i = 0; i < 5; ++i) {
-          Mat4 H;
-          for (int r = 0; r < 4; ++r)
-            for (int c = 0; c < 4; ++c) H(r, c) = placements(i, r, c);
-          h.joints[i].placement = Transform::from_matrix(H);
-          h.joints[i].axis = Vec3(axes(i, 0), axes(i, 1), axes(i, 2));
-          h.joints[i].lower = limits(i, 0);
-          h.joints[i].upper = limits(i, 1);
-          h.joints[i].velocity_limit = limits(i, 2);
-          h.joints[i].effort_limit = limits(i, 3);
-          h.joints[i].link.mass = masses(i);
-          h.joints[i].link.com = Vec3(coms(i, 0), coms(i, 1), coms(i, 2));
-          for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) h.joints[i].link.inertia(r, c) = inertias(i, r, c);
+          joint_from_arrays(&h.joints[i], i, placements, axes, limits, masses, coms, inertias,
+                            "placements[" + std::to_string(i) + "]");
           h.joints[i].link.estimated = estimated(i);
         }
         h.T_pan_eye = transform_in(T_pan_eye, "T_pan_eye");
@@ -523,21 +532,9 @@ NB_MODULE(_core, m) {
           PanTiltHead h;
           h.name = name;
           h.joint_names = {pan_name, tilt_name};
-          for (int i = 0; i < 2; ++i) {
-            Mat4 H;
-            for (int r = 0; r < 4; ++r)
-              for (int c = 0; c < 4; ++c) H(r, c) = placements(i, r, c);
-            h.joints[i].placement = transform_in_matrix(H, i == 0 ? "placements[0] (pan)" : "placements[1] (tilt)");
-            h.joints[i].axis = Vec3(axes(i, 0), axes(i, 1), axes(i, 2));
-            h.joints[i].lower = limits(i, 0);
-            h.joints[i].upper = limits(i, 1);
-            h.joints[i].velocity_limit = limits(i, 2);
-            h.joints[i].effort_limit = limits(i, 3);
-            h.joints[i].link.mass = masses(i);
-            h.joints[i].link.com = Vec3(coms(i, 0), coms(i, 1), coms(i, 2));
-            for (int r = 0; r < 3; ++r)
-              for (int c = 0; c < 3; ++c) h.joints[i].link.inertia(r, c) = inertias(i, r, c);
-          }
+          for (int i = 0; i < 2; ++i)
+            joint_from_arrays(&h.joints[i], i, placements, axes, limits, masses, coms, inertias,
+                              i == 0 ? "placements[0] (pan)" : "placements[1] (tilt)");
           h.T_tilt_camera = transform_in(T_tilt_camera, "T_tilt_camera");
           h.optical_axis = vec3_in(optical_axis);
           h.max_optical_skew = max_optical_skew;

@@ -129,20 +129,25 @@ def cmd_ik(args: argparse.Namespace) -> int:
         res = model.solve_batch(targets, neck, rule=NeckRule.parse(args.rule), roll=roll, passes=args.passes)
     except ValueError as e:
         raise CliError(str(e)) from None
-    cols = _columns(args.degrees)
-    rows = _rows(targets, res, args.degrees)
+    header = {"model": model.name, "eye": model.eye_side, "rule": NeckRule.parse(args.rule).value}
+    write_results(args, header, _columns(args.degrees), _rows(targets, res, args.degrees), res.counts(),
+                  f"{model.name} ({model.eye_side} eye)")
+    return 0
+
+
+def write_results(args: argparse.Namespace, header: Dict[str, Any], cols: List[str], rows: List[list],
+                  counts: Dict[str, int], what: str) -> None:
+    """The ik results as CSV or JSON (``--format``, else by ``--out``'s suffix), to ``--out`` or stdout."""
     fmt = args.format or (Path(args.out).suffix.lstrip(".").lower() if args.out else "csv")
     if fmt not in ("csv", "json"):
         raise CliError(f"--format must be 'csv' or 'json', got {fmt!r}")
     if fmt == "json":
         doc = {
-            "model": model.name,
-            "eye": model.eye_side,
-            "rule": NeckRule.parse(args.rule).value,
+            **header,
             "units": {"position": "m", "angle": "deg" if args.degrees else "rad"},
             "columns": cols,
             "results": [dict(zip(cols, r)) for r in rows],
-            "counts": res.counts(),
+            "counts": counts,
         }
         text = json.dumps(doc, indent=2) + "\n"
     else:
@@ -156,11 +161,10 @@ def cmd_ik(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(text)
-        counts = ", ".join(f"{k} {v}" for k, v in res.counts().items() if v)
-        print(f"gazectl ik: {len(res)} targets on {model.name} ({model.eye_side} eye): {counts}; wrote {out}")
+        summary = ", ".join(f"{k} {v}" for k, v in counts.items() if v)
+        print(f"gazectl ik: {len(rows)} targets on {what}: {summary}; wrote {out}")
     else:
         sys.stdout.write(text)
-    return 0
 
 
 def cmd_info(args: argparse.Namespace) -> int:

@@ -5,11 +5,7 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import io
-import json
 import math
-import sys
 from pathlib import Path
 from typing import Any, List
 
@@ -63,26 +59,8 @@ def cmd_ik_pan_tilt(args: argparse.Namespace, head: Any, targets: np.ndarray) ->
         r = res[i]
         rows.append([float(v) for v in targets[i]] + [float(v) * k for v in r.q] +
                     [r.status.label, "+".join(r.limited), r.gaze_error * k, r.distance])
-    fmt = args.format or (Path(args.out).suffix.lstrip(".").lower() if args.out else "csv")
-    if fmt not in ("csv", "json"):
-        raise ValueError(f"--format must be 'csv' or 'json', got {fmt!r}")
-    if fmt == "json":
-        text = json.dumps({"model": head.name, "joints": list(head.joint_names),
-                           "units": {"position": "m", "angle": unit}, "columns": cols,
-                           "results": [dict(zip(cols, r)) for r in rows], "counts": res.counts()}, indent=2) + "\n"
-    else:
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(cols)
-        for r in rows:
-            w.writerow([f"{v:.12g}" if isinstance(v, float) else v for v in r])
-        text = buf.getvalue()
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(text)
-        counts = ", ".join(f"{k} {v}" for k, v in res.counts().items() if v)
-        print(f"gazectl ik: {len(res)} targets on {head.name} (pan-tilt): {counts}; wrote {out}")
-    else:
-        sys.stdout.write(text)
+    from .cli import write_results
+
+    write_results(args, {"model": head.name, "joints": list(head.joint_names)}, cols, rows, res.counts(),
+                  f"{head.name} (pan-tilt)")
     return 0
