@@ -227,7 +227,6 @@ def _tree_from_pinocchio(model: Any, source: str) -> _Tree:
     for j in range(1, model.njoints):
         jm = model.joints[j]
         name = model.names[j]
-        short = jm.shortname()
         jd = jm.createData()
         q0 = pin.neutral(model)[jm.idx_q: jm.idx_q + jm.nq]
         jm.calc(jd, q0)
@@ -254,7 +253,7 @@ def _tree_from_pinocchio(model: Any, source: str) -> _Tree:
             parent=None if parent == 0 else model.names[parent],
             placement=_se3_to_np(model.jointPlacements[j]),
             axis=axis,
-            kind=kind if short else "other",
+            kind=kind,
             lower=lower,
             upper=upper,
             velocity=vel,
@@ -352,7 +351,6 @@ def _tree_from_mujoco(m: Any, source: str) -> _Tree:
             jname = name_of(mujoco.mjtObj.mjOBJ_JOINT, j)
             limited = bool(m.jnt_limited[j])
             lo, hi = (float(m.jnt_range[j][0]), float(m.jnt_range[j][1])) if limited else (-math.pi, math.pi)
-            dof = int(m.jnt_dofadr[j])
             act = [a for a in range(m.nu) if int(m.actuator_trnid[a][0]) == j]
             effort = float(max(abs(m.actuator_forcerange[a]).max() for a in act)) if act and any(
                 m.actuator_forcelimited[a] for a in act) else 0.0
@@ -368,7 +366,6 @@ def _tree_from_mujoco(m: Any, source: str) -> _Tree:
                 mass=float(m.body_mass[b]), com=np.asarray(m.body_ipos[b], dtype=float) - anchor[:3, 3],
                 inertia=I_body,
             )
-            del dof
             carried[b] = (jname, T_j_body)
         else:
             carried[b] = (parent_joint, T_pj_body)
@@ -685,6 +682,8 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
     for j in tuple(neck) + (tilt,) + tuple(pans):
         q[j] = 0.0
     base_name, T_wb = _base_pose(tree, base, q)
+    if neck[0] in tree.ancestors(tree.frames[base_name].joint):
+        raise ValueError(f"{tree.source}: base_link {base_name!r} moves with the head; choose a link before {neck[0]!r}")
     Wb = _inv(T_wb)
     notes: List[str] = []
     sides = [_eye_side(p) for p in pans]

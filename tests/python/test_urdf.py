@@ -358,6 +358,10 @@ def test_bad_input(tmp_path):
         gazectl.from_urdf(ICUB, eye="right", optical_axis="+x")
     with pytest.raises(ValueError, match="camera frame 'eyes_tilt_frame' \\(right\\) is not on the chain"):
         gazectl.from_urdf(ICUB, eye="right", camera_frames=["eyes_tilt_frame"])
+    with pytest.raises(ValueError, match="base_link 'head_tilt_link' moves with the head"):
+        gazectl.from_urdf(PR2, base_link="head_tilt_link")
+    with pytest.raises(ValueError, match="base_link 'head' moves with the head"):
+        gazectl.from_urdf(ICUB, eye="right", base_link="head")
     with pytest.raises(ValueError, match="no link named 'nowhere'"):
         gazectl.from_urdf(PR2, base_link="nowhere")
     with pytest.raises(ValueError, match="fixed_joints names no joint 'elbow'"):
