@@ -97,7 +97,7 @@ def test_pan_tilt_robot(path, pan, tilt, camera, cases_scale):
 def test_icub_with_eyes_from_urdf(cases_scale):
     """iCub (icub-models' model with eyes): recognised as a stereo head; >= 100,000 targets: ok =>
     both optical axes (+z of r_eye / l_eye) through the target to 1e-9 rad by Pinocchio's FK of the
-    file; angles within the file's limits."""
+    file (every reached target); angles within the file's limits."""
     loaded = gazectl.load_urdf(ICUB, base_link="root_link")
     stereo, rec = loaded.head, loaded.recognition
     assert isinstance(stereo, gazectl.StereoHead) and rec.kind == "stereo"
@@ -118,7 +118,7 @@ def test_icub_with_eyes_from_urdf(cases_scale):
     reached = np.flatnonzero((r.status == Status.OK) | (r.status == Status.NECK_LIMITED))
     names = ["neck_pitch", "neck_roll", "neck_yaw", "eyes_tilt"]
     worst = 0.0
-    for i in reached[: scaled(20_000, cases_scale)]:
+    for i in reached:
         q = r.q[i]
         angles = dict(zip(names, q[:4]))
         angles["r_eye_pan_joint"], angles["l_eye_pan_joint"] = q[4] - 0.5 * q[5], q[4] + 0.5 * q[5]
