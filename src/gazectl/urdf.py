@@ -79,7 +79,13 @@ class Condition:
 
     def describe(self) -> str:
         mark = "ok" if self.holds else "VIOLATED"
-        return f"{self.name}: {self.value:.3g} {self.unit} (tolerance {self.tolerance:.3g} {self.unit}) {mark}"
+        if math.isinf(self.tolerance):
+            bound = "any value is handled"
+        elif self.tolerance == 0.0:
+            bound = "must not be 0"
+        else:
+            bound = f"tolerance {self.tolerance:.3g} {self.unit}"
+        return f"{self.name}: {self.value:.3g} {self.unit} ({bound}) {mark}"
 
 
 @dataclass(frozen=True)
@@ -634,10 +640,10 @@ def _build_pan_tilt(tree: _Tree, pan: str, tilt: str, base: Optional[str], camer
         _cond_deg("optical axis perpendicular to the tilt axis", skew,
                   "within the tolerance the look-at solves the projected axis and reports its residual"
                   if max_optical_skew > _EXACT_RAD else "", tol),
-        Condition("pan and tilt axes not parallel (angle between them)", math.degrees(_angle(jp.axis, u)), "deg",
-                  0.0, _angle(jp.axis, u) > 1e-6 and _angle(jp.axis, -u) > 1e-6, "any angle is handled"),
+        Condition("angle between the pan and tilt axes", math.degrees(_angle(jp.axis, u)), "deg",
+                  0.0, _angle(jp.axis, u) > 1e-6 and _angle(jp.axis, -u) > 1e-6),
         Condition("distance between the pan and tilt axes", _line_distance(np.zeros(3), jp.axis, placements[1][:3, 3], u) * 1e3,
-                  "mm", math.inf, True, "any offset is handled"),
+                  "mm", math.inf, True),
     )
     _raise_violated(tree.source, "pan-tilt head", conditions)
     head = make_pan_tilt(
@@ -651,7 +657,7 @@ def _build_pan_tilt(tree: _Tree, pan: str, tilt: str, base: Optional[str], camer
     c = head.conditions
     conditions = conditions + (
         Condition("distance from the tilt axis to the optical line (targets nearer the tilt axis are too close)",
-                  c.line_offset * 1e3, "mm", math.inf, True, "reported"),
+                  c.line_offset * 1e3, "mm", math.inf, True),
     )
     rec = Recognition(tree.source, "pan_tilt", base_name, (pan, tilt), (), (cam,), (axis_note,), held, conditions,
                       tuple(notes))
@@ -707,7 +713,7 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
         fwd_axes.append(a)
         axis_notes.append(note)
     conditions: List[Condition] = []
-    conditions.append(Condition("neck pitch and roll axes not parallel", math.degrees(_angle(w[0], w[1])), "deg", 0.0,
+    conditions.append(Condition("angle between the neck pitch and roll axes", math.degrees(_angle(w[0], w[1])), "deg", 0.0,
                                 _angle(w[0], w[1]) > 1e-6 and _angle(w[0], -w[1]) > 1e-6))
     conditions.append(_cond_mm("neck roll and yaw axes intersect", _line_distance(Tn[1][:3, 3], w[1], Tn[2][:3, 3], w[2])))
     conditions.append(_cond_deg("neck-yaw axis not horizontal at zero (deviation from vertical)", math.degrees(_angle(w[2], up if w[2] @ up > 0 else -up)),
