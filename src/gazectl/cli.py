@@ -168,7 +168,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
     if targets.shape[0] == 0:
         raise CliError("no targets: give points 'x,y,z' [m] or --targets FILE.csv|FILE.npy")
     if not isinstance(model, HeadModel):  # a pan-tilt head from a robot file
-        return robot_cli.cmd_ik_pan_tilt(args, model, targets)
+        write_results(args, *robot_cli.ik_pan_tilt_rows(args, model, targets))
+        return 0
     neck = None
     if args.neck is not None:
         neck = np.array(_parse_point(args.neck, "--neck"))
@@ -218,6 +219,9 @@ def write_results(args: argparse.Namespace, header: Dict[str, Any], cols: List[s
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    if args.file and NUMBER_LIST.match(args.file):
+        raise CliError(f"'gazectl info' takes no points, got {args.file!r}; it describes a head: "
+                       f"--model icub|paper|FILE, or a robot file (.urdf, .xml)")
     if args.file or robot_cli.is_robot_file(args.model):
         return robot_cli.cmd_info_robot(args.file or args.model, args.eye)
     model = _model(args.model, args.eye)

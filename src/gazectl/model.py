@@ -479,6 +479,13 @@ class HeadModel:
         q, status, limited = _core.neck_ik(self._core, _as_vec(target, 3, "target"), r, roll_f, p, self._up(up))
         return q, Status(status), _limited_names(limited)
 
+    def to_mjcf(self, actuator: str = "torque", **options: Any) -> str:
+        """The head as a MuJoCo MJCF document (:func:`gazectl.mjcf.to_mjcf`: bodies, inertias, hinge
+        joints and ranges, visual geoms, the eye camera, actuators); ``from_mjcf`` reads it back."""
+        from .mjcf import to_mjcf
+
+        return to_mjcf(self, actuator, **options)
+
     def to_urdf(self, name: Optional[str] = None) -> str:
         """This head as URDF text (joints neck_pitch .. eye_pan, the camera frame
         ``eye_optical_frame`` with +z the optical axis, the face frame ``head_center``); loading it

@@ -41,8 +41,9 @@ def cmd_info_robot(path: str, eye: str) -> int:
     return 0
 
 
-def cmd_ik_pan_tilt(args: argparse.Namespace, head: Any, targets: np.ndarray) -> int:
-    """``gazectl ik --model FILE.urdf`` for a pan-tilt head: pan, tilt, status, gaze error, distance."""
+def ik_pan_tilt_rows(args: argparse.Namespace, head: Any, targets: np.ndarray) -> tuple:
+    """``gazectl ik --model FILE.urdf`` for a pan-tilt head: (header, columns, rows, counts, what) of
+    pan, tilt, status, gaze error, distance, for the CLI's results writer."""
     measured = None
     if args.neck is not None:
         vals = [float(s) for s in args.neck.replace(";", ",").split(",") if s.strip()]
@@ -59,8 +60,4 @@ def cmd_ik_pan_tilt(args: argparse.Namespace, head: Any, targets: np.ndarray) ->
         r = res[i]
         rows.append([float(v) for v in targets[i]] + [float(v) * k for v in r.q] +
                     [r.status.label, "+".join(r.limited), r.gaze_error * k, r.distance])
-    from .cli import write_results
-
-    write_results(args, {"model": head.name, "joints": list(head.joint_names)}, cols, rows, res.counts(),
-                  f"{head.name} (pan-tilt)")
-    return 0
+    return {"model": head.name, "joints": list(head.joint_names)}, cols, rows, res.counts(), f"{head.name} (pan-tilt)"

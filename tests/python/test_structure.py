@@ -51,9 +51,16 @@ def _imports(path: Path) -> set:
     return out
 
 
+#: Lazy imports allowed to point "up": a model's export methods (HeadModel.to_mjcf / to_urdf,
+#: PanTiltHead.to_urdf) call the exporters, which read the model. Every other lazy import counts.
+EXPORT_EDGES = {("gazectl.model", "gazectl.mjcf"), ("gazectl.model", "gazectl.urdf"),
+                ("gazectl.pan_tilt", "gazectl.urdf")}
+
+
 def _graph() -> dict:
     files = [p for p in PKG.rglob("*.py") if "__pycache__" not in p.parts]
-    return {_module_name(p): _imports(p) for p in files}
+    g = {_module_name(p): _imports(p) for p in files}
+    return {n: {m for m in deps if (n, m) not in EXPORT_EDGES} for n, deps in g.items()}
 
 
 def test_no_import_cycles():

@@ -279,13 +279,29 @@ def test_round_trip_pan_tilt(tmp_path, cases_scale):
         assert np.allclose(back.joint(1)["inertia"], head.joint(1)["inertia"], atol=1e-15)
 
 
-def test_mjcf_export_is_not_here():
-    """The MJCF writer (gazectl.mjcf) belongs to another change; the MJCF round trip is added with it."""
-    import importlib.util
-
-    if importlib.util.find_spec("gazectl.mjcf") is None:
-        pytest.skip("gazectl.mjcf (to_mjcf) not in this tree: MJCF round trip not tested here")
-    raise AssertionError("gazectl.mjcf exists: add the to_mjcf -> from_mjcf round trip test")
+@pytest.mark.parametrize("make", [lambda: gazectl.icub("right"), lambda: gazectl.icub("left"), gazectl.paper_head])
+def test_mjcf_round_trip_gives_the_same_fk(make, tmp_path, cases_scale):
+    """HeadModel.to_mjcf -> file -> from_mjcf (MuJoCo's parser): the optical axis and the face
+    ray are the same to 1e-12 on seeded postures, limits and masses carried over."""
+    pytest.importorskip("mujoco")
+    head = make()
+    path = tmp_path / "head.xml"
+    path.write_text(head.to_mjcf())
+    back = gazectl.from_mjcf(path, neck_joints=["neck_pitch", "neck_roll", "neck_yaw"],
+                             eye_joints=["eye_tilt", "eye_pan"], camera_frames=["eye"])
+    assert isinstance(back, gazectl.HeadModel)
+    np.testing.assert_allclose(back.lower, head.lower, atol=1e-12)
+    np.testing.assert_allclose(back.upper, head.upper, atol=1e-12)
+    assert all(abs(back.joint(i)["mass"] - head.joint(i)["mass"]) < 1e-12 for i in range(5))
+    rng = np.random.default_rng(31)
+    worst = 0.0
+    for _ in range(scaled(500, cases_scale)):
+        q = rng.uniform(head.lower, head.upper)
+        (o1, d1), (o2, d2) = head.gaze_ray(q), back.gaze_ray(q)
+        f1, f2 = head.fk(q)["head_center"], back.fk(q)["head_center"]
+        worst = max(worst, np.abs(o1 - o2).max(), np.abs(d1 - d2).max(), np.abs(f1[:3, 3] - f2[:3, 3]).max(),
+                    np.abs(f1[:3, 2] - f2[:3, 2]).max())
+    assert worst <= 1e-12, worst
 
 
 MJCF_PAN_TILT = """
