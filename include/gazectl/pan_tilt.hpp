@@ -479,8 +479,8 @@ inline PanTiltResult finish_pan_tilt(const PanTiltHead& h, const Vec3& target, b
 // Look at a point `target` [m, base frame]. `measured` (the encoders) picks the branch nearest to
 // it when both are within limits (default: nearest the zero posture) and is held if no line of the
 // camera passes through the target or the target is inside the head (head_radius).
-inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target,
-                                    const PanTiltVector* measured = nullptr) noexcept {
+namespace detail {
+inline PanTiltResult solve_pan_tilt_from(const PanTiltHead& h, const Vec3& target, const PanTiltVector* measured) noexcept {
   if (!detail::finite3(target) || (measured && !measured->allFinite())) {
     PanTiltResult r;
     r.q = detail::rest_posture(h, nullptr);
@@ -496,6 +496,14 @@ inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target,
     return r;
   }
   return detail::finish_pan_tilt(h, target, false, pan_tilt_branches(h, target), measured);
+}
+}  // namespace detail
+
+inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target) noexcept {
+  return detail::solve_pan_tilt_from(h, target, nullptr);
+}
+inline PanTiltResult solve_pan_tilt(const PanTiltHead& h, const Vec3& target, const PanTiltVector& measured) noexcept {
+  return detail::solve_pan_tilt_from(h, target, &measured);
 }
 
 // Both exact solutions for a direction [base frame, any length > 0] (a target at infinity).
@@ -522,8 +530,9 @@ inline PanTiltBranches pan_tilt_direction_branches(const PanTiltHead& h, const V
 }
 
 // Point the optical axis along `direction` [base frame] (a target at infinity).
-inline PanTiltResult solve_pan_tilt_direction(const PanTiltHead& h, const Vec3& direction,
-                                              const PanTiltVector* measured = nullptr) noexcept {
+namespace detail {
+inline PanTiltResult solve_pan_tilt_direction_from(const PanTiltHead& h, const Vec3& direction,
+                                                   const PanTiltVector* measured) noexcept {
   const double n = direction.norm();
   if (!std::isfinite(n) || !(n > 1e-300) || (measured && !measured->allFinite())) {
     PanTiltResult r;
@@ -533,6 +542,15 @@ inline PanTiltResult solve_pan_tilt_direction(const PanTiltHead& h, const Vec3& 
     return r;
   }
   return detail::finish_pan_tilt(h, direction / n, true, pan_tilt_direction_branches(h, direction), measured);
+}
+}  // namespace detail
+
+inline PanTiltResult solve_pan_tilt_direction(const PanTiltHead& h, const Vec3& direction) noexcept {
+  return detail::solve_pan_tilt_direction_from(h, direction, nullptr);
+}
+inline PanTiltResult solve_pan_tilt_direction(const PanTiltHead& h, const Vec3& direction,
+                                              const PanTiltVector& measured) noexcept {
+  return detail::solve_pan_tilt_direction_from(h, direction, &measured);
 }
 
 }  // namespace gazectl

@@ -714,7 +714,7 @@ NB_MODULE(_core, m) {
               }
               const Vec3 t(tp[3 * i], tp[3 * i + 1], tp[3 * i + 2]);
               const gazectl::PanTiltResult r =
-                  direction ? gazectl::solve_pan_tilt_direction(h, t, mq) : gazectl::solve_pan_tilt(h, t, mq);
+                  direction ? gazectl::detail::solve_pan_tilt_direction_from(h, t, mq) : gazectl::detail::solve_pan_tilt_from(h, t, mq);
               q[2 * i] = r.q[0];
               q[2 * i + 1] = r.q[1];
               status[i] = static_cast<std::uint8_t>(r.status);

@@ -189,7 +189,7 @@ void test_invalid_and_errors() {
   const PanTiltResult r = solve_pan_tilt(h, Vec3(std::nan(""), 0, 0));
   CHECK(r.status == Status::InvalidInput && r.q.allFinite() && r.gaze_error == kUndefinedError);
   const PanTiltVector bad(std::numeric_limits<double>::infinity(), 0);
-  CHECK(solve_pan_tilt(h, Vec3(1, 0, 1), &bad).status == Status::InvalidInput);
+  CHECK(solve_pan_tilt(h, Vec3(1, 0, 1), bad).status == Status::InvalidInput);
   CHECK(solve_pan_tilt_direction(h, Vec3::Zero()).status == Status::InvalidInput);
   auto throws_with = [](PanTiltHead m, const char* needle) {
     try {
