@@ -33,6 +33,7 @@ import numpy as np
 
 DURATION_S = 4.0
 RATE_HZ = 1000.0
+SUBSTEPS = 2  # RK4 steps per control period (the simulator's default; --substeps)
 
 
 def _cases():
@@ -54,11 +55,12 @@ def _cases():
     depths = scenarios.stereo_scenario("stereo-depths", stereo)
     ahead = scenarios.torso_scenario("torso-sway-yaw", mono).scenario.target(np.zeros(1))[0]
     tuned = ControllerConfig.tuned()
-    cfg = SimConfig(duration=DURATION_S, rate=RATE_HZ, q0=step.q0.copy())
+    cfg = SimConfig(duration=DURATION_S, rate=RATE_HZ, q0=step.q0.copy(), substeps=SUBSTEPS)
     return [
         ("one-eye", lambda: simulate(mono, step.target, tuned, cfg)),
-        ("stereo", lambda: stereo_sim(stereo, depths.target, tuned, SimConfig(duration=DURATION_S, rate=RATE_HZ))),
-        ("torso", lambda: simulate(mono, ahead, tuned, SimConfig(duration=DURATION_S, rate=RATE_HZ,
+        ("stereo", lambda: stereo_sim(stereo, depths.target, tuned,
+                                      SimConfig(duration=DURATION_S, rate=RATE_HZ, substeps=SUBSTEPS))),
+        ("torso", lambda: simulate(mono, ahead, tuned, SimConfig(duration=DURATION_S, rate=RATE_HZ, substeps=SUBSTEPS,
                                                                  torso=TorsoMotion.sway("yaw", np.radians(10), 1.0)))),
     ]
 
@@ -93,29 +95,34 @@ def measure(repeats: int) -> Dict[str, Any]:
 
 
 def main(argv: List[str] = None) -> int:
+    global SUBSTEPS
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=7, help="runs per case (default 7)")
     ap.add_argument("--baseline-python", help="another environment's python to measure in the same run")
+    ap.add_argument("--substeps", type=int, default=SUBSTEPS, help="RK4 substeps per period (default 2)")
     ap.add_argument("--out", type=Path, default=Path("bench_loop.json"), help="JSON output (default bench_loop.json)")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)  # the child process
     a = ap.parse_args(argv)
     if a.repeats < 1:
         ap.error("--repeats must be >= 1")
+    SUBSTEPS = a.substeps
     if a.measure_only:
         print(json.dumps(measure(a.repeats)))
         return 0
     doc: Dict[str, Any] = {
         "date": _dt.datetime.now().isoformat(timespec="seconds"),
         "machine": {"platform": platform.platform(), "processor": platform.processor()},
-        "duration_s": DURATION_S, "rate_hz": RATE_HZ,
+        "duration_s": DURATION_S, "rate_hz": RATE_HZ, "substeps": a.substeps,
     }
     runs = {}
     if a.baseline_python:  # interleave: baseline, this, baseline again (drift on a shared machine shows)
-        child = [a.baseline_python, str(Path(__file__).resolve()), "--measure-only", "--repeats", str(a.repeats)]
+        child = [a.baseline_python, str(Path(__file__).resolve()), "--measure-only", "--repeats", str(a.repeats),
+                 "--substeps", str(a.substeps)]
         runs["baseline"] = json.loads(subprocess.run(child, check=True, capture_output=True, text=True).stdout)
     runs["this"] = measure(a.repeats)
     doc["runs"] = runs
-    print(f"real-time factor, {DURATION_S} s at {RATE_HZ:.0f} Hz, tuned controller, Pinocchio plant (median of {a.repeats})")
+    print(f"real-time factor, {DURATION_S} s at {RATE_HZ:.0f} Hz, tuned controller, Pinocchio plant, {a.substeps} RK4 "
+          f"substep(s) (median of {a.repeats})")
     for name, c in runs["this"]["cases"].items():
         t = c["per_tick_us"]
         line = (f"  {name:8s} {c['real_time_factor_p50']:7.1f}x (worst {c['real_time_factor_worst']:6.1f}x)  per tick "
