@@ -717,6 +717,7 @@ class BasicGazeController {
     if (!latched_) {
       for (int i = 0; i < N; ++i) hold_[i] = detail::clamp(q_meas_[i], lower(i), upper(i));
       latched_ = true;
+      tick_.q_des = hold_;  // what an unusable first command holds: where the head stands, not the zero posture
     }
   }
 

@@ -859,3 +859,21 @@ def test_wrong_values_raise_value_error_naming_the_field(head):
     for f, field in cases:
         with pytest.raises(ValueError, match=field):
             f()
+
+
+@pytest.mark.parametrize("shape", ["mono", "stereo"])
+def test_an_unusable_first_command_holds_where_the_head_stands(shape):
+    """A first command the IK cannot use (a target inside the head) keeps the references at the
+    first measurement, not at the controller's initial zero posture."""
+    head = gazectl.icub() if shape == "mono" else gazectl.icub_stereo()
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        c = gazectl.GazeController(head)
+        qc = 0.5 * rng.uniform(c.lower, c.upper)
+        one_eye = head if shape == "mono" else head.right
+        centre = one_eye.fk(qc[:5] if shape == "mono" else np.r_[qc[:4], qc[4] - 0.5 * qc[5]])["head_center"][:3, 3]
+        c.look_at_point(centre + rng.uniform(-0.005, 0.005, 3))  # inside the head, where the head stands
+        q = c.to_motors(qc)
+        u = c.update(q, np.zeros(c.n_joints))
+        assert u.ik_held and u.status == gazectl.Status.TARGET_TOO_CLOSE
+        np.testing.assert_allclose(u.q_ref, q, atol=1e-12)
