@@ -267,8 +267,15 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
     rec.tau_saturated[k] = u->saturated;
     rec.at_limit[k] = plant.at_limit(q_true);
     {
+      // motion_done at the controller's measured posture. When that is the true one just recorded
+      // (exact sensing, an accepted measurement, the base pose the controller was given), its gaze
+      // errors are the recorded ones; otherwise the controller evaluates them itself.
       double err[2];
-      c.gaze_errors(c.measured_q(), err);
+      if (Plant::kExactSensing && u->measurement_ok && (!moving_base || opt.compensate)) {
+        for (int e = 0; e < E; ++e) err[e] = rec.gaze_error[E * k + e];
+      } else {
+        c.gaze_errors(c.measured_q(), err);
+      }
       rec.motion_done[k] = c.motion_done_given(err) ? 1 : 0;
     }
     rec.measurement_ok[k] = u->measurement_ok ? 1 : 0;
