@@ -128,6 +128,38 @@ inline JointVector no_effort_limit() noexcept {
   return JointVector::Constant(std::numeric_limits<double>::infinity());
 }
 
+namespace detail {
+
+// The law's torque M acc + bias, clamped at the effort limits (the saturated bits set).
+template <int N>
+inline void torque_from_acceleration(const Eigen::Matrix<double, N, N>& M, const Eigen::Matrix<double, N, 1>& acc,
+                                     const Eigen::Matrix<double, N, 1>& bias,
+                                     const Eigen::Matrix<double, N, 1>& effort_limit, SmcOutputN<N>* out) noexcept {
+  out->tau.noalias() = M * acc;
+  out->tau += bias;
+  for (int i = 0; i < N; ++i) {
+    const double lim = effort_limit[i];
+    if (out->tau[i] > lim) {
+      out->tau[i] = lim;
+      out->saturated |= static_cast<std::uint8_t>(1u << i);
+    } else if (out->tau[i] < -lim) {
+      out->tau[i] = -lim;
+      out->saturated |= static_cast<std::uint8_t>(1u << i);
+    }
+  }
+}
+
+template <int N>
+inline bool law_inputs_finite(const Eigen::Matrix<double, N, 1>& q, const Eigen::Matrix<double, N, 1>& qd,
+                              const Eigen::Matrix<double, N, 1>& q_des, const Eigen::Matrix<double, N, N>& M,
+                              const Eigen::Matrix<double, N, 1>& bias, const Eigen::Matrix<double, N, 1>* qd_des,
+                              const Eigen::Matrix<double, N, 1>* qdd_des) noexcept {
+  return q.allFinite() && qd.allFinite() && q_des.allFinite() && M.allFinite() && bias.allFinite() &&
+         (qd_des == nullptr || qd_des->allFinite()) && (qdd_des == nullptr || qdd_des->allFinite());
+}
+
+}  // namespace detail
+
 // sw(S) of the reaching term; eps > 0 (unused by Sign).
 inline double switch_function(SwitchFunction f, double s, double eps) noexcept {
   switch (f) {
@@ -158,9 +190,7 @@ inline SmcOutputN<N> smc_law_n(const SmcParams& p, const Eigen::Matrix<double, N
                                const Eigen::Matrix<double, N, 1>* qdd_des = nullptr) noexcept {
   using Vector = Eigen::Matrix<double, N, 1>;
   SmcOutputN<N> out;
-  const bool finite = q.allFinite() && qd.allFinite() && q_des.allFinite() && M.allFinite() && bias.allFinite() &&
-                      (qd_des == nullptr || qd_des->allFinite()) && (qdd_des == nullptr || qdd_des->allFinite());
-  if (!finite) {
+  if (!detail::law_inputs_finite<N>(q, qd, q_des, M, bias, qd_des, qdd_des)) {
     out.valid = false;
     return out;
   }
@@ -173,18 +203,44 @@ inline SmcOutputN<N> smc_law_n(const SmcParams& p, const Eigen::Matrix<double, N
     out.S[i] = s;
     acc[i] = (qdd_des ? (*qdd_des)[i] : 0.0) + g.lambda * ed + g.k * switch_function(p.switching, s, g.eps);
   }
-  out.tau.noalias() = M * acc;
-  out.tau += bias;
-  for (int i = 0; i < N; ++i) {
-    const double lim = effort_limit[i];
-    if (out.tau[i] > lim) {
-      out.tau[i] = lim;
-      out.saturated |= static_cast<std::uint8_t>(1u << i);
-    } else if (out.tau[i] < -lim) {
-      out.tau[i] = -lim;
-      out.saturated |= static_cast<std::uint8_t>(1u << i);
-    }
+  detail::torque_from_acceleration<N>(M, acc, bias, effort_limit, &out);
+  return out;
+}
+
+// A computed-torque PD of the same bandwidth as the sliding-mode law, the baseline a control engineer
+// would try first: per joint
+//   tau = M(q) (qdd_ff + kd J~' + kp J~) + b(q, qd),   kp = lambda k / eps,  kd = lambda + k / eps
+// On the exact model the error obeys J~'' + kd J~' + kp J~ = 0: poles at -lambda and -k/eps, the
+// poles the sliding-mode law has inside its boundary layer (S' = -(k/eps) S on S = J~' + lambda J~),
+// so both laws are the same linear controller near the goal. They differ far from it: the
+// sliding-mode law's reaching term saturates at k (a velocity-bounded approach, speed -> k/lambda),
+// the PD's acceleration grows with the error (a large step asks for kp times it and saturates the
+// motors). The same signature and output as smc_law_n; S is reported as J~' + lambda J~.
+template <int N>
+inline SmcOutputN<N> computed_torque_pd_n(const SmcParams& p, const Eigen::Matrix<double, N, 1>& q,
+                                          const Eigen::Matrix<double, N, 1>& qd,
+                                          const Eigen::Matrix<double, N, 1>& q_des,
+                                          const Eigen::Matrix<double, N, N>& M,
+                                          const Eigen::Matrix<double, N, 1>& bias,
+                                          const Eigen::Matrix<double, N, 1>& effort_limit,
+                                          const Eigen::Matrix<double, N, 1>* qd_des = nullptr,
+                                          const Eigen::Matrix<double, N, 1>* qdd_des = nullptr) noexcept {
+  using Vector = Eigen::Matrix<double, N, 1>;
+  SmcOutputN<N> out;
+  if (!detail::law_inputs_finite<N>(q, qd, q_des, M, bias, qd_des, qdd_des)) {
+    out.valid = false;
+    return out;
   }
+  Vector acc;
+  for (int i = 0; i < N; ++i) {
+    const SmcGains& g = i < kNeckJoints ? p.neck : p.eye;
+    const double p2 = g.k / g.eps;
+    const double e = q_des[i] - q[i];
+    const double ed = (qd_des ? (*qd_des)[i] : 0.0) - qd[i];
+    out.S[i] = ed + g.lambda * e;
+    acc[i] = (qdd_des ? (*qdd_des)[i] : 0.0) + (g.lambda + p2) * ed + g.lambda * p2 * e;
+  }
+  detail::torque_from_acceleration<N>(M, acc, bias, effort_limit, &out);
   return out;
 }
 

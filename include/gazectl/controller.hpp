@@ -33,9 +33,13 @@
 //      (`ik_held`). Without a command (idle, or after stop()) the head holds a latched posture:
 //      the first valid measurement's, or the last reference when stop() was called. It never
 //      takes the measured joints as the reference (that lets a head sag under any gravity-model error).
-//   3. With feedforward: qd_des, qdd_des by differencing q_des (one ReferenceDifferentiatorN for
-//      the one controlled chain).
-//   4. update_torques: the sliding-mode law (control.hpp) with the caller's M and bias.
+//   3. The references from that goal (ControllerConfig::reference): the goal itself (Direct; with
+//      feedforward, qd_des and qdd_des by differencing it: one ReferenceDifferentiatorN for the one
+//      controlled chain), or a smooth reference for a servo-driven head: the paper's closed loop
+//      on the nominal model (ClosedLoop) or iCub's minimum-jerk profiles (MinimumJerk).
+//   4. update_torques: with ControllerConfig::delay, the measurement is first predicted forward to
+//      now (before 2.); then the law (the paper's sliding mode, or a computed-torque PD of the same
+//      linear poles: control.hpp) with the caller's M and bias.
 //
 // A moving base: the measurement carries T_world_base (from the torso encoders and an IMU);
 // commands are in the world frame (the base frame when the base does not move: identity). The IK
@@ -71,6 +75,9 @@
 #pragma once
 
 #include "gazectl/control.hpp"
+#include "gazectl/minjerk.hpp"
+
+#include <Eigen/Cholesky>
 #include "gazectl/stereo.hpp"
 
 #include <algorithm>
@@ -120,6 +127,37 @@ enum class Level : std::uint8_t {
   Gravity = 1,  // the world's vertical seen in the measured base frame (a level camera horizon)
 };
 
+// The torque law of update_torques.
+enum class TorqueLaw : std::uint8_t {
+  SlidingMode = 0,       // the paper's (control.hpp smc_law_n)
+  ComputedTorquePd = 1,  // a computed-torque PD with the same linear poles (control.hpp computed_torque_pd_n)
+};
+
+// How the references q_des, qd_des, qdd_des follow the IK's goal posture (the same for update and
+// update_torques; a servo-driven head gets them per motor as q_ref, qd_ref).
+enum class ReferenceMode : std::uint8_t {
+  // q_des is the IK's solution at every tick (a step for a new target); qd_des, qdd_des by
+  // differencing it with `feedforward`, else zero. What the paper's torque loop uses.
+  Direct = 0,
+  // The paper's closed loop as a reference generator: a virtual head with the nominal dynamics
+  // under the law (S' = -k sw(S), S = (g' - r') + lambda (g - r), g the IK goal; g', g'' by
+  // differencing with `feedforward`) integrated at the control rate with the acceleration held
+  // over each period (exact for the double integrator), within the joint limits and velocity
+  // limits. q_des = r: what a torque-controlled head under the paper's law would do, for a
+  // position / velocity servo to follow. qd_des, qdd_des: its velocity and acceleration.
+  ClosedLoop = 1,
+  // iCub's production baseline (minjerk.hpp): each neck joint follows a minimum-jerk profile to
+  // its goal in neck_time. The eyes follow their goal (solved on the measured neck, so they
+  // counter-rotate while the neck turns: a VOR) directly, and every jump of it (a new target: a
+  // step faster than the joint's velocity limit in one tick) is played out as a minimum-jerk
+  // saccade of eye_time: q_des = goal - d, the offset d taking the jump and going to 0 along the
+  // quintic.
+  MinimumJerk = 2,
+};
+
+// The longest measurement delay update_torques can compensate [control ticks].
+constexpr int kMaxDelayTicks = 128;
+
 // The controller's configuration: the law, the feedforward, the neck rule and the measurement checks.
 struct ControllerConfig {
   SmcParams law;                    // gains and switching function (control.hpp; default: the paper's)
@@ -129,6 +167,16 @@ struct ControllerConfig {
   bool eyes_on_measured_neck = true;  // per tick, the eyes from the measured neck (else from the neck reference)
   bool torque_limits = true;        // clamp each motor's torque at its effort limit
   double implausible_speed = 10.0;  // a measured |qd_i| above this many times the velocity limit is rejected
+  TorqueLaw torque_law = TorqueLaw::SlidingMode;
+  ReferenceMode reference = ReferenceMode::Direct;
+  double neck_time = kIcubNeckTrajectoryTime;  // [s] MinimumJerk: the neck's movement time
+  double eye_time = kIcubEyesTrajectoryTime;   // [s] MinimumJerk: the eyes'
+  // [s] a measurement delay to compensate in update_torques (0: none; rounded to whole ticks, at
+  // most kMaxDelayTicks): the measured state, `delay` old, is predicted forward to now through the
+  // caller's M and bias (at the measured state, held over the horizon) and the torques this
+  // controller sent since (acceleration held per tick, as the plant saw them). The law, the IK and
+  // measured_q() then use the prediction.
+  double delay = 0.0;
 };
 
 // A measurement of the motor joints (and the base pose on a moving base).
@@ -328,6 +376,17 @@ class BasicGazeController {
     if (config_.neck.passes < 1 || config_.neck.passes > kMaxNeckPasses)
       fail("neck.passes", config_.neck.passes, "an integer in [1, " + std::to_string(kMaxNeckPasses) + "]");
     dt_ = 1.0 / rate;
+    const auto law = static_cast<unsigned>(config_.torque_law), ref = static_cast<unsigned>(config_.reference);
+    if (law > 1u) fail("torque_law", law, "0 (sliding mode) or 1 (computed-torque PD)");
+    if (ref > 2u) fail("reference", ref, "0 (direct), 1 (closed loop) or 2 (minimum jerk)");
+    if (!(std::isfinite(config_.neck_time) && config_.neck_time > 0.0))
+      fail("neck_time", config_.neck_time, "a finite number > 0 [s]");
+    if (!(std::isfinite(config_.eye_time) && config_.eye_time > 0.0))
+      fail("eye_time", config_.eye_time, "a finite number > 0 [s]");
+    for (int i = 0; i < N; ++i) mj_[i].set_duration(i < kNeckJoints ? config_.neck_time : config_.eye_time);
+    if (!(std::isfinite(config_.delay) && config_.delay >= 0.0 && config_.delay * rate <= kMaxDelayTicks + 0.5))
+      fail("delay", config_.delay, "a finite number in [0, " + std::to_string(kMaxDelayTicks) + " / rate] [s]");
+    delay_ticks_ = static_cast<int>(std::lround(config_.delay * rate));
     for (int i = 0; i < NM; ++i) {
       const Joint& j = Shape::motor(head, i);
       const std::string f = std::string("motor[") + std::to_string(i) + "] (" + Shape::motor_name(i) + ")";
@@ -504,17 +563,27 @@ class BasicGazeController {
 
   // The references and the law's motor torques, with the mass matrix M (both triangles) and the
   // bias C(q, qd) qd + G(q) of the motor joints at the measured state [N m].
+  // With ControllerConfig::delay, the measurement is first predicted forward (see there).
   const Tick& update_torques(const Measurement& m, const MotorMatrix& M, const MotorVector& bias) noexcept {
-    if (!plausible(m) || !M.allFinite() || !bias.allFinite()) return reject();
+    if (!plausible(m) || !M.allFinite() || !bias.allFinite()) {
+      reject();
+      remember_torque();  // the plant gets the last output again
+      return tick_;
+    }
     accept(m);
-    references();
     const Vector b = Shape::torque_to_control(bias);
     const auto Mc = Shape::mass_to_control(M);
+    if (delay_ticks_ > 0) predict(Mc, b);
+    references();
     const Vector inf = Vector::Constant(std::numeric_limits<double>::infinity());
-    const SmcOutputN<N> u = config_.feedforward
-                                ? smc_law_n<N>(config_.law, q_meas_, qd_meas_, tick_.q_des, Mc, b, inf, &tick_.qd_des,
-                                               &tick_.qdd_des)
-                                : smc_law_n<N>(config_.law, q_meas_, qd_meas_, tick_.q_des, Mc, b, inf);
+    // The generators' own velocity and acceleration are always fed forward; Direct's only with `feedforward`.
+    const bool ff = config_.feedforward || config_.reference != ReferenceMode::Direct;
+    const Vector* qd_ff = ff ? &tick_.qd_des : nullptr;
+    const Vector* qdd_ff = ff ? &tick_.qdd_des : nullptr;
+    const SmcOutputN<N> u =
+        config_.torque_law == TorqueLaw::SlidingMode
+            ? smc_law_n<N>(config_.law, q_meas_, qd_meas_, tick_.q_des, Mc, b, inf, qd_ff, qdd_ff)
+            : computed_torque_pd_n<N>(config_.law, q_meas_, qd_meas_, tick_.q_des, Mc, b, inf, qd_ff, qdd_ff);
     tick_.S = u.S;
     tick_.tau = Shape::torque_to_motors(u.tau);
     tick_.saturated = 0;
@@ -528,6 +597,7 @@ class BasicGazeController {
       }
     }
     tick_.tau_control = Shape::torque_to_control(tick_.tau);
+    remember_torque();
     return tick_;
   }
 
@@ -717,8 +787,105 @@ class BasicGazeController {
     if (!latched_) {
       for (int i = 0; i < N; ++i) hold_[i] = detail::clamp(q_meas_[i], lower(i), upper(i));
       latched_ = true;
-      tick_.q_des = hold_;  // what an unusable first command holds: where the head stands, not the zero posture
+      tick_.q_des = goal_q_ = hold_;  // what an unusable first command holds: where the head stands, not the zero posture
+      r_ = hold_;                      // the generators start at rest where the head stands
+      rd_.setZero();
+      ra_.setZero();
+      for (int i = 0; i < N; ++i) mj_[i].reset(i < kNeckJoints ? hold_[i] : 0.0);
+      mj_goal_ = hold_;
     }
+  }
+
+  // MinimumJerk (see ReferenceMode): the neck's filters track the goal; the eyes' track the offset d.
+  void minimum_jerk_reference() noexcept {
+    const ReferenceDerivativesN<N> gd = diff_.update(goal_q_, dt_, max_step_);  // the goal's smooth motion
+    for (int i = 0; i < N; ++i) {
+      MinJerkFilter& f = mj_[i];
+      if (i < kNeckJoints) {
+        f.update(goal_q_[i], dt_);  // finite: an IK solution or the latched posture
+        tick_.q_des[i] = f.state().q;
+        tick_.qd_des[i] = f.state().qd;
+        tick_.qdd_des[i] = f.state().qdd;
+        continue;
+      }
+      const double jump = goal_q_[i] - mj_goal_[i];
+      if (!(std::abs(jump) <= max_step_[i])) {  // a saccade: the offset takes the jump, from its current motion
+        const MinJerkState s = f.state();
+        f.reset(s.q + jump, s.qd, s.qdd);
+      }
+      f.update(0.0, dt_);
+      tick_.q_des[i] = goal_q_[i] - f.state().q;
+      tick_.qd_des[i] = gd.qd[i] - f.state().qd;
+      tick_.qdd_des[i] = gd.qdd[i] - f.state().qdd;
+    }
+    mj_goal_ = goal_q_;
+  }
+
+  // ClosedLoop: advance the virtual head by the acceleration held over the last period, then the
+  // law's acceleration toward the goal for the next one (see ReferenceMode).
+  void closed_loop_reference() noexcept {
+    if (generator_started_) {
+      for (int i = 0; i < N; ++i) {
+        double r = r_[i] + dt_ * rd_[i] + 0.5 * dt_ * dt_ * ra_[i];
+        double rd = rd_[i] + dt_ * ra_[i];
+        const double vmax = max_step_[i] / dt_;
+        rd = detail::clamp(rd, -vmax, vmax);
+        if (r < lower(i) || r > upper(i)) {  // an inelastic stop, as the plant's
+          r = detail::clamp(r, lower(i), upper(i));
+          rd = 0.0;
+        }
+        r_[i] = r;
+        rd_[i] = rd;
+      }
+    }
+    generator_started_ = true;
+    Vector gd = Vector::Zero(), gdd = Vector::Zero();
+    if (config_.feedforward) {
+      const ReferenceDerivativesN<N> d = diff_.update(goal_q_, dt_, max_step_);
+      gd = d.qd;
+      gdd = d.qdd;
+    }
+    for (int i = 0; i < N; ++i) {
+      const SmcGains& g = i < kNeckJoints ? config_.law.neck : config_.law.eye;
+      const double e = goal_q_[i] - r_[i], ed = gd[i] - rd_[i];
+      ra_[i] = gdd[i] + g.lambda * ed + g.k * switch_function(config_.law.switching, ed + g.lambda * e, g.eps);
+    }
+    tick_.q_des = r_;
+    tick_.qd_des = rd_;
+    tick_.qdd_des = ra_;
+  }
+
+  // The torque just sent (control coordinates), for the delay compensation.
+  void remember_torque() noexcept {
+    if (delay_ticks_ == 0) return;
+    sent_[sent_next_] = tick_.tau_control;
+    sent_next_ = (sent_next_ + 1) % kMaxDelayTicks;
+    if (sent_count_ < kMaxDelayTicks) ++sent_count_;
+  }
+
+  // The delayed measurement (q_meas_, qd_meas_ of delay_ticks_ ago) predicted to now: Mc qdd + b = tau
+  // with the torques sent since (oldest first), each held over one period, Mc and b held at the
+  // measured state; within the joint limits. Fewer torques than the delay: only those sent (the
+  // plant's first samples are its initial state).
+  void predict(const Eigen::Matrix<double, N, N>& Mc, const Vector& b) noexcept {
+    const int n = std::min(delay_ticks_, sent_count_);
+    if (n == 0) return;
+    const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(Mc);
+    if (ldlt.info() != Eigen::Success) return;
+    Vector q = q_meas_, qd = qd_meas_;
+    for (int j = n; j >= 1; --j) {
+      const Vector qdd = ldlt.solve(sent_[(sent_next_ - j + kMaxDelayTicks) % kMaxDelayTicks] - b);
+      q += dt_ * qd + (0.5 * dt_ * dt_) * qdd;
+      qd += dt_ * qdd;
+    }
+    if (!(q.allFinite() && qd.allFinite())) return;
+    for (int i = 0; i < N; ++i)
+      if (q[i] < lower(i) || q[i] > upper(i)) {
+        q[i] = detail::clamp(q[i], lower(i), upper(i));
+        qd[i] = 0.0;
+      }
+    q_meas_ = q;
+    qd_meas_ = qd;
   }
 
   // The point a direction command stands for, seen from the cyclopean point at the measured posture.
@@ -750,23 +917,34 @@ class BasicGazeController {
       last_ = solve(config_.eyes_on_measured_neck ? &neck : nullptr);
       tick_.status = last_.status;
       if (Shape::usable(last_)) {
-        tick_.q_des = last_.q;
+        goal_q_ = last_.q;
         tick_.ik_held = false;
       } else {
-        tick_.ik_held = true;  // keep the last valid references
+        tick_.ik_held = true;  // keep the last valid goal
       }
     } else {
       tick_.status = Status::InvalidInput;
       tick_.ik_held = false;
-      tick_.q_des = hold_;
+      goal_q_ = hold_;
     }
-    if (config_.feedforward) {
-      const ReferenceDerivativesN<N> d = diff_.update(tick_.q_des, dt_, max_step_);
-      tick_.qd_des = d.qd;
-      tick_.qdd_des = d.qdd;
-    } else {
-      tick_.qd_des.setZero();
-      tick_.qdd_des.setZero();
+    switch (config_.reference) {
+      case ReferenceMode::Direct:
+        tick_.q_des = goal_q_;
+        if (config_.feedforward) {
+          const ReferenceDerivativesN<N> d = diff_.update(tick_.q_des, dt_, max_step_);
+          tick_.qd_des = d.qd;
+          tick_.qdd_des = d.qdd;
+        } else {
+          tick_.qd_des.setZero();
+          tick_.qdd_des.setZero();
+        }
+        break;
+      case ReferenceMode::ClosedLoop:
+        closed_loop_reference();
+        break;
+      case ReferenceMode::MinimumJerk:
+        minimum_jerk_reference();
+        break;
     }
     tick_.q_ref = Shape::to_motors(tick_.q_des);
     tick_.qd_ref = Shape::to_motors(tick_.qd_des);
@@ -837,6 +1015,13 @@ class BasicGazeController {
   MotorVector effort_ = MotorVector::Zero(), motor_speed_ = MotorVector::Zero();
   MotorVector motor_lower_ = MotorVector::Zero(), motor_upper_ = MotorVector::Zero();
   ReferenceDifferentiatorN<N> diff_;
+  Vector goal_q_ = Vector::Zero();                                // the IK's goal posture (or the hold)
+  Vector r_ = Vector::Zero(), rd_ = Vector::Zero(), ra_ = Vector::Zero();  // ClosedLoop's virtual head
+  bool generator_started_ = false;
+  MinJerkFilter mj_[N];                                            // MinimumJerk: neck q, eyes' offset d
+  Vector mj_goal_ = Vector::Zero();                               // the goal at the last tick
+  int delay_ticks_ = 0, sent_count_ = 0, sent_next_ = 0;
+  Vector sent_[kMaxDelayTicks];                                   // the last torques sent (a ring)
   Tick tick_;
   long rejected_ = 0;
 };

@@ -54,11 +54,18 @@ Transform transform_of(const std::optional<Eigen::Matrix4d>& H) {
 
 gazectl::ControllerConfig config_of(const Vec3& neck, const Vec3& eye, int switching, bool feedforward, int rule,
                                     double roll, int passes, int level, bool eyes_on_measured_neck, bool torque_limits,
-                                    double implausible_speed) {
+                                    double implausible_speed, int torque_law, int reference, double neck_time,
+                                    double eye_time, double delay) {
   if (switching < 0 || switching > 2)
     throw std::invalid_argument("switch must be 0 (sign), 1 (sat) or 2 (paper), got " + std::to_string(switching));
   if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
   if (level != 0 && level != 1) throw std::invalid_argument("level must be 0 (base) or 1 (gravity)");
+  if (torque_law != 0 && torque_law != 1)
+    throw std::invalid_argument("torque_law must be 0 (sliding mode) or 1 (computed-torque PD), got " +
+                                std::to_string(torque_law));
+  if (reference < 0 || reference > 2)
+    throw std::invalid_argument("reference must be 0 (direct), 1 (closed loop) or 2 (minimum jerk), got " +
+                                std::to_string(reference));
   gazectl::ControllerConfig c;
   c.law.neck = gazectl::SmcGains{neck[0], neck[1], neck[2]};
   c.law.eye = gazectl::SmcGains{eye[0], eye[1], eye[2]};
@@ -71,6 +78,11 @@ gazectl::ControllerConfig config_of(const Vec3& neck, const Vec3& eye, int switc
   c.eyes_on_measured_neck = eyes_on_measured_neck;
   c.torque_limits = torque_limits;
   c.implausible_speed = implausible_speed;
+  c.torque_law = static_cast<gazectl::TorqueLaw>(torque_law);
+  c.reference = static_cast<gazectl::ReferenceMode>(reference);
+  c.neck_time = neck_time;
+  c.eye_time = eye_time;
+  c.delay = delay;
   return c;
 }
 
@@ -201,7 +213,9 @@ void bind_one(nb::module_& m, const char* name, const char* tick_name) {
 void bind_controller(nb::module_& m) {
   nb::class_<gazectl::ControllerConfig>(m, "ControllerConfig");
   m.def("controller_config", &config_of, "neck"_a, "eye"_a, "switch"_a, "feedforward"_a, "rule"_a, "roll"_a,
-        "passes"_a, "level"_a, "eyes_on_measured_neck"_a, "torque_limits"_a, "implausible_speed"_a);
+        "passes"_a, "level"_a, "eyes_on_measured_neck"_a, "torque_limits"_a, "implausible_speed"_a,
+        "torque_law"_a = 0, "reference"_a = 0, "neck_time"_a = gazectl::kIcubNeckTrajectoryTime,
+        "eye_time"_a = gazectl::kIcubEyesTrajectoryTime, "delay"_a = 0.0);
   bind_one<gazectl::MonoGazeController>(m, "MonoGazeController", "MonoControlTick");
   bind_one<gazectl::StereoGazeController>(m, "StereoGazeController", "StereoControlTick");
 }

@@ -43,6 +43,8 @@ __all__ = [
     "NECK_JOINTS",
     "SWITCH_FUNCTIONS",
     "LEVELS",
+    "LAWS",
+    "REFERENCES",
     "DEFAULT_NECK_EPS",
     "DEFAULT_EYE_EPS",
     "smc_law",
@@ -51,6 +53,12 @@ __all__ = [
 NECK_JOINTS: Tuple[str, ...] = ("neck_pitch", "neck_roll", "neck_yaw")
 #: Switching functions of the reaching term, by name -> code of the C++ core.
 SWITCH_FUNCTIONS: Dict[str, int] = {"sign": 0, "sat": 1, "paper": 2}
+#: Torque laws of update_torques, by name -> code of the C++ core (``gazectl::TorqueLaw``).
+LAWS: Dict[str, int] = {"smc": 0, "ctpd": 1}
+#: Reference generators, by name -> code of the C++ core (``gazectl::ReferenceMode``).
+REFERENCES: Dict[str, int] = {"direct": 0, "closed_loop": 1, "minjerk": 2}
+#: The longest measurement delay the controller compensates [control ticks].
+MAX_DELAY_TICKS: int = 128
 #: What "no side tilt" levels against on a moving base, by name -> code of the C++ core.
 LEVELS: Dict[str, int] = {"torso": 0, "gravity": 1}
 #: Boundary-layer half-widths of the default/paper profile [rad/s] (justified in control.hpp).
@@ -135,6 +143,22 @@ class ControllerConfig:
         rule: how Neck_IK resolves the neck's redundancy: ``"no_side_tilt"`` (the paper) or
             ``"fixed_roll"``.
         roll: the held neck roll for ``"fixed_roll"`` [rad].
+        law: the torque law of ``update_torques``: ``"smc"`` (the paper's sliding mode) or
+            ``"ctpd"``, a computed-torque PD with the same linear poles: tau = M (qdd_ff + kd e' +
+            kp e) + b, kp = lambda k / eps, kd = lambda + k / eps (poles at -lambda and -k/eps, those
+            of the sliding-mode law inside its boundary layer; far from the goal the PD's
+            acceleration grows with the error where the sliding mode's saturates at k).
+        reference: how the references follow the IK's goal: ``"direct"`` (the goal itself, a step
+            for a new target: the paper's torque loop), ``"closed_loop"`` (the paper's closed-loop
+            dynamics on the nominal model, integrated at the control rate: a smooth reference for a
+            position / velocity servo, what the torque loop would do) or ``"minjerk"`` (iCub's
+            baseline: a minimum-jerk profile per joint toward the moving goal). The generators'
+            velocity and acceleration are fed forward. The eyes' goal is solved on the measured
+            neck every tick, so they counter-rotate while the neck moves.
+        neck_time, eye_time: the minimum-jerk movement times [s] (iCub: 0.75 and 0.25).
+        delay_compensation: the measurement delay to compensate [s] (0: none; whole control ticks,
+            at most 128): ``update_torques`` predicts the delayed measurement forward to now with the
+            caller's M, bias and the torques it sent since.
     """
 
     neck_lambda: float = 3.5
@@ -147,6 +171,11 @@ class ControllerConfig:
     feedforward: bool = False
     rule: str = "no_side_tilt"
     roll: float = 0.0
+    law: str = "smc"
+    reference: str = "direct"
+    neck_time: float = 0.75
+    eye_time: float = 0.25
+    delay_compensation: float = 0.0
 
     @classmethod
     def paper(cls) -> "ControllerConfig":
@@ -177,6 +206,13 @@ class ControllerConfig:
         return cls(neck_lambda=5.0, neck_k=15.0, neck_eps=0.1, eye_lambda=150.0, eye_k=1350.0, eye_eps=4.5,
                    switch="sat", feedforward=True)
 
+    @classmethod
+    def minimum_jerk(cls, neck_time: float = 0.75, eye_time: float = 0.25) -> "ControllerConfig":
+        """iCub's production baseline for a head on position / velocity servos: minimum-jerk
+        references (iKinGazeCtrl's default times: neck 0.75 s, eyes 0.25 s), the eyes' goal on the
+        measured neck every tick (so they counter-rotate while the neck moves)."""
+        return cls(reference="minjerk", neck_time=neck_time, eye_time=eye_time)
+
     def validate(self, model: Optional[Union[HeadModel, StereoHead]] = None) -> None:
         """Raises TypeError (a wrong type) or ValueError (a wrong value) naming the field, the value
         and what is allowed. With a model, also checks a ``fixed_roll`` roll against its limits."""
@@ -189,6 +225,17 @@ class ControllerConfig:
             allowed = ", ".join(repr(s) for s in SWITCH_FUNCTIONS)
             raise ValueError(f"switch must be one of {allowed}, got {self.switch!r}")
         _bool("feedforward", self.feedforward)
+        for name, allowed in (("law", LAWS), ("reference", REFERENCES)):
+            v = getattr(self, name)
+            if not isinstance(v, str):
+                raise TypeError(f"{name} must be a str, got {type(v).__name__}")
+            if v not in allowed:
+                raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {v!r}")
+        _finite_positive("neck_time", self.neck_time, "[s]")
+        _finite_positive("eye_time", self.eye_time, "[s]")
+        d = _number("delay_compensation", self.delay_compensation, "[s]")
+        if not (math.isfinite(d) and d >= 0.0):
+            raise ValueError(f"delay_compensation must be a finite number >= 0 [s], got {_fmt(self.delay_compensation)}")
         rule = NeckRule.parse(self.rule)
         roll = _number("roll", self.roll, "[rad]")
         if not math.isfinite(roll):
@@ -327,7 +374,10 @@ class GazeController:
                                       float(self.config.roll), _core.DEFAULT_NECK_PASSES, LEVELS[level],
                                       _bool("eyes_on_measured_neck", eyes_on_measured_neck),
                                       _bool("torque_limits", torque_limits),
-                                      _finite_positive("implausible_speed", implausible_speed, "(times the velocity limit)"))
+                                      _finite_positive("implausible_speed", implausible_speed, "(times the velocity limit)"),
+                                      LAWS[self.config.law], REFERENCES[self.config.reference],
+                                      float(self.config.neck_time), float(self.config.eye_time),
+                                      self._delay(rate))
         self.stereo = isinstance(head, StereoHead)
         cls = _core.StereoGazeController if self.stereo else _core.MonoGazeController
         self._c = cls(head._core, cfg, rate)
@@ -335,6 +385,13 @@ class GazeController:
         self.motor_names: Tuple[str, ...] = MOTOR_NAMES_STEREO if self.stereo else head.joint_names
         self.eyes: Tuple[str, ...] = ("right", "left") if self.stereo else (head.eye_side,)
         self.n_joints = len(self.joint_names)
+
+    def _delay(self, rate: float) -> float:
+        d = float(self.config.delay_compensation)
+        if d * rate > MAX_DELAY_TICKS + 0.5:
+            raise ValueError(f"delay_compensation = {d:g} s is {d * rate:g} ticks at {rate:g} Hz; allowed: at most "
+                             f"{MAX_DELAY_TICKS} ticks ({MAX_DELAY_TICKS / rate:g} s)")
+        return d
 
     # ---- commands -------------------------------------------------------------------------------
 

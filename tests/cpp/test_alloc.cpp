@@ -35,13 +35,21 @@ static void controller_ticks_allocation_free(double scale) {
   const typename R::Head h = R::make();
   ControllerConfig ff;
   ff.feedforward = true;
-  typename R::Controller point(h), angles(h, ff), direction(h, ff), idle(h, ff);
+  ControllerConfig gen = ff, mj;  // the reference generators, the PD, the delay compensation
+  gen.reference = ReferenceMode::ClosedLoop;
+  gen.torque_law = TorqueLaw::ComputedTorquePd;
+  gen.delay = 0.005;
+  mj.reference = ReferenceMode::MinimumJerk;
+  mj.delay = 0.002;
+  typename R::Controller point(h), angles(h, ff), direction(h, ff), idle(h, ff), closed(h, gen), minjerk(h, mj);
   point.block_neck(2, 0.1);
   point.bind_neck(1, -0.05, 0.05);
   point.look_at_point(Vec3(-1, 0.3, 0.5));
   angles.look_at_angles(deg2rad(10), deg2rad(-5), deg2rad(8));
   direction.look_at_direction(Vec3(-1, 0.2, 0.1));
-  typename R::Controller* all[] = {&point, &angles, &direction, &idle};
+  closed.look_at_point(Vec3(-1, -0.2, 0.3));
+  minjerk.look_at_point(Vec3(-1, 0.1, 0.6));
+  typename R::Controller* all[] = {&point, &angles, &direction, &idle, &closed, &minjerk};
   std::mt19937_64 rng(15);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   const long n = check::scaled(500, scale);

@@ -580,6 +580,163 @@ static void test_look_at_direction(const typename R::Head& h, double scale) {
   std::printf("%s look_at_direction: %ld/%ld reached, worst axis angle %.2e rad\n", R::kName, n_ok, n, worst);
 }
 
+// Delay compensation: on a plant whose M and b are constant (a linear double integrator, simulated
+// here with the torque held over each period) and whose measurement is `d` ticks old, the
+// controller's measured_q() / measured_qd() (its prediction) equal the plant's CURRENT state, on
+// random M, b, starts and targets; with fewer than d ticks sent, the prediction uses those sent.
+template <class R>
+static void test_delay_prediction(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const long cases = check::scaled(40, scale);
+  const double rate = 1000.0, dt = 1.0 / rate;
+  double worst = 0.0;
+  long compared = 0, outside = 0;
+  for (long c = 0; c < cases; ++c) {
+    const int d = 1 + static_cast<int>(c % 8);
+    ControllerConfig cfg;
+    cfg.feedforward = (c % 2) == 0;
+    cfg.torque_law = (c % 3) == 0 ? TorqueLaw::ComputedTorquePd : TorqueLaw::SlidingMode;
+    cfg.delay = d * dt;
+    typename R::Controller ctl(h, cfg, rate);
+    const Vec3 t = R::model(h, 0).ik.c1 + Vec3(-1.0, 0.3 * U(rng), 0.2 * U(rng));
+    ctl.look_at_point(t);
+    // Heavy joints (the effort limits then bound the accelerations: the state stays near its start,
+    // within the limits, where the prediction is not clamped).
+    const MotorMat<R> M = random_spd<R::NM>(rng, 1.0);
+    const MotorVec<R> b = MotorVec<R>::Constant(0.01 * U(rng));
+    const Eigen::LDLT<MotorMat<R>> ldlt(M);
+    std::vector<MotorVec<R>> q{motors<R>(random_posture<R>(rng, h, 0.3))}, qd{MotorVec<R>::Zero()};
+    for (int k = 0; k < 40; ++k) {
+      const int j = std::max(0, k - d);  // the sample the plant's sensor gives: d ticks old (the first at start)
+      MeasurementN<R::NM> m;
+      m.q = q[j];
+      m.qd = qd[j];
+      const auto& u = ctl.update_torques(m, M, b);
+      const Vec<R> qc = control<R>(q[k]);
+      bool inside = true;  // this test plant has no stops; the prediction stops at the limits, as a head does
+      for (int i = 0; i < R::N; ++i) inside &= qc[i] >= R::lower(h, i) && qc[i] <= R::upper(h, i);
+      ++compared;
+      if (inside) {
+        const double err = std::max((ctl.measured_q() - qc).cwiseAbs().maxCoeff(),
+                                    dt * (ctl.measured_qd() - control<R>(qd[k])).cwiseAbs().maxCoeff());
+        worst = std::max(worst, err);
+      } else {
+        ++outside;
+      }
+      const MotorVec<R> a = ldlt.solve(u.tau - b);  // the plant: the torque held over [t_k, t_k+1)
+      q.push_back(q[k] + dt * qd[k] + 0.5 * dt * dt * a);
+      qd.push_back(qd[k] + dt * a);
+    }
+  }
+  CHECK_MSG(worst < 1e-9, "%s: the delay prediction misses the current state by %.3g rad", R::kName, worst);
+  CHECK_MSG(outside * 10 < compared, "%s: %ld of %ld ticks beyond the limits (the test must stay inside)", R::kName, outside,
+            compared);
+  std::printf("%s delay compensation: prediction within %.2e rad of the current state (%ld cases, 1-8 ticks, %ld of %ld "
+              "ticks inside the limits)\n", R::kName, worst, cases, compared - outside, compared);
+}
+
+// The computed-torque PD: the torques are tau_c = Mc (qdd_ff + (lambda + k/eps) e' + lambda k/eps e) + b_c,
+// checked by hand on random states and gains, through the motor map.
+template <class R>
+static void test_ctpd(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(32);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const long n = check::scaled(500, scale);
+  double worst = 0.0;
+  for (long i = 0; i < n; ++i) {
+    ControllerConfig cfg;
+    cfg.torque_law = TorqueLaw::ComputedTorquePd;
+    cfg.feedforward = (i % 2) == 0;
+    cfg.law.neck = SmcGains{1.0 + 9.0 * U(rng), 5.0 + 50.0 * U(rng), 0.05 + U(rng)};
+    cfg.law.eye = SmcGains{5.0 + 200.0 * U(rng), 20.0 + 2000.0 * U(rng), 0.05 + 5.0 * U(rng)};
+    cfg.torque_limits = false;
+    typename R::Controller c(h, cfg);
+    c.look_at_point(R::model(h, 0).ik.c1 + Vec3(-1.0, U(rng) - 0.5, U(rng) - 0.5));
+    const Vec<R> q = random_posture<R>(rng, h, 0.5);
+    Vec<R> qd;
+    for (int j = 0; j < R::N; ++j) qd[j] = 0.3 * (U(rng) - 0.5);
+    const MeasurementN<R::NM> m = meas<R>(q, qd);
+    const MotorMat<R> M = random_spd<R::NM>(rng, 1e-3);
+    const MotorVec<R> bias = MotorVec<R>::Constant(0.02 * U(rng));
+    const auto& u = c.update_torques(m, M, bias);
+    Vec<R> acc;
+    for (int j = 0; j < R::N; ++j) {
+      const SmcGains& g = j < 3 ? cfg.law.neck : cfg.law.eye;
+      const double kp = g.lambda * g.k / g.eps, kd = g.lambda + g.k / g.eps;
+      acc[j] = u.qdd_des[j] + kd * (u.qd_des[j] - qd[j]) + kp * (u.q_des[j] - q[j]);
+    }
+    const auto T = R::T();
+    const Vec<R> tau_c = T.transpose() * M * T * acc + T.transpose() * bias;
+    const MotorVec<R> tau_m = T.transpose().inverse() * tau_c;
+    worst = std::max(worst, (tau_m - u.tau).cwiseAbs().maxCoeff() / (1e-12 + tau_m.cwiseAbs().maxCoeff()));
+  }
+  CHECK_MSG(worst < 1e-12, "%s: computed-torque PD off the formula by %.3g (relative)", R::kName, worst);
+}
+
+// The reference generators, with a perfect servo (the measurement is the last reference): every
+// reference within the joint limits; at rest on the
+// goal (the IK's solution for the target from the goal neck) at the end, the target fixated; no steps;
+// the closed-loop neck within its velocity limits; the minimum-jerk neck, whose goal stays put,
+// follows the quintic q0 + (g - q0) s(t / T) (s = 10 x^3 - 15 x^4 + 6 x^5) to 1e-9.
+template <class R>
+static void test_generators(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(33);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const long cases = check::scaled(12, scale);
+  const double rate = 1000.0, dt = 1.0 / rate;
+  double worst_quintic = 0.0, worst_end = 0.0, worst_jump = 0.0, worst_limit = 0.0, worst_speed = 0.0;
+  for (long c = 0; c < cases; ++c) {
+    const bool minjerk = (c % 2) == 1;
+    ControllerConfig cfg;
+    cfg.reference = minjerk ? ReferenceMode::MinimumJerk : ReferenceMode::ClosedLoop;
+    if (!minjerk && (c % 4) == 0) {  // the tuned profile's gains, feedforward on
+      cfg.law.neck = SmcGains{5.0, 15.0, 0.1};
+      cfg.law.eye = SmcGains{150.0, 1350.0, 4.5};
+      cfg.feedforward = true;
+    }
+    cfg.neck_time = 0.5 + 0.5 * (U(rng) + 1.0);
+    cfg.eye_time = 0.2 + 0.075 * (U(rng) + 1.0);
+    typename R::Controller ctl(h, cfg, rate);
+    const Vec3 t = R::model(h, 0).ik.c1 + Vec3(-1.0, 0.5 * U(rng), 0.3 * U(rng));
+    const Vec<R> q0 = random_posture<R>(rng, h, 0.2);
+    ctl.update(meas<R>(q0));  // latches at q0
+    ctl.look_at_point(t);
+    Vec<R> q = q0, qd = Vec<R>::Zero();
+    const Vec<R> g_neck = ctl.goal().q;
+    const int ticks = static_cast<int>(6.0 * rate);
+    for (int k = 1; k <= ticks; ++k) {
+      const auto& u = ctl.update(meas<R>(q, qd));
+      for (int i = 0; i < R::N; ++i) {
+        // at most the coordinate's speed limit for a tick (two eyes: vergence twice a pan's), plus
+        // the acceleration held over the tick
+        const double vmax = (R::N == 6 && i == 5) ? 2.0 * R::motor(h, 4).velocity_limit : R::motor(h, std::min(i, 4)).velocity_limit;
+        worst_jump = std::max(worst_jump, std::abs(u.q_des[i] - q[i]) - vmax * dt - 1e-3);
+        worst_limit = std::max({worst_limit, R::lower(h, i) - u.q_des[i], u.q_des[i] - R::upper(h, i)});
+        if (!minjerk && i < 3) worst_speed = std::max(worst_speed, std::abs(u.qd_des[i]) - R::motor(h, i).velocity_limit);
+      }
+      if (minjerk) {
+        const double x = std::min(1.0, k * dt / cfg.neck_time);  // the quintic starts at the command
+        const double sx = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+        for (int i = 0; i < 3; ++i)
+          worst_quintic = std::max(worst_quintic, std::abs(u.q_des[i] - (q0[i] + (g_neck[i] - q0[i]) * sx)));
+      }
+      q = u.q_des;
+      qd = u.qd_des;
+    }
+    worst_end = std::max({worst_end, (q - ctl.goal().q).cwiseAbs().maxCoeff(), qd.cwiseAbs().maxCoeff()});
+    CHECK_MSG(gaze_error<R>(h, q, t) < 1e-6, "%s %s: gaze error %.3g rad at the end", R::kName,
+              minjerk ? "minjerk" : "closed loop", gaze_error<R>(h, q, t));
+  }
+  CHECK_MSG(worst_quintic < 1e-9, "%s: minimum-jerk neck off the quintic by %.3g rad", R::kName, worst_quintic);
+  CHECK_MSG(worst_end < 1e-6, "%s: generators not at rest on the goal after 6 s (%.3g)", R::kName, worst_end);
+  CHECK_MSG(worst_jump <= 0.0, "%s: a reference step %.3g rad beyond the speed limit in one tick", R::kName, worst_jump);
+  CHECK_MSG(worst_speed <= 0.0, "%s: a closed-loop neck reference %.3g rad/s beyond its velocity limit", R::kName, worst_speed);
+  CHECK_MSG(worst_limit <= 0.0, "%s: a reference beyond the joint limits by %.3g rad", R::kName, worst_limit);
+  std::printf("%s generators: min-jerk neck on the quintic within %.2e rad; at rest on the goal within %.2e\n", R::kName,
+              worst_quintic, worst_end);
+}
+
 template <class R>
 static void run_all(double scale) {
   const typename R::Head h = R::make();
@@ -595,6 +752,9 @@ static void run_all(double scale) {
   test_stop_before_first_tick<R>(h, scale);
   test_rejected_measurement<R>(h, scale);
   test_look_at_direction<R>(h, scale);
+  test_delay_prediction<R>(h, scale);
+  test_ctpd<R>(h, scale);
+  test_generators<R>(h, scale);
 }
 
 int main(int argc, char** argv) {
