@@ -32,6 +32,17 @@ The proportional and damping terms act inside MuJoCo's step (an affine actuator)
 is updated once per ``advance``, at the control rate, like a servo board's loop, and clamped so
 that it alone never asks for more than the effort limit (anti-windup).
 
+Divergence. MuJoCo does not return NaN when its state blows up: when ``qpos``, ``qvel`` or
+``qacc`` holds a NaN or a magnitude beyond ``mjMAXVAL`` (1e10) it counts a warning
+(``mjWARN_BADQPOS`` / ``BADQVEL`` / ``BADQACC`` in ``data.warning``), resets the data to ``qpos0``
+(time 0) and goes on stepping, so a loop would silently continue from the reset posture. Long
+before that a head leaves its physical range: an unstable loop with bounded torques (huge gains
+with a delay) spins a joint far beyond its motor's speed. After every ``advance`` the plant checks
+both, MuJoCo's warnings and each joint's speed against ``divergence_speed`` times its velocity
+limit; on either it stops (``divergence`` says why, ``advance`` no longer steps) and ``truth()``
+and ``read()`` return NaN, so the loop ends the run with its ``diverged`` event and keeps every
+row before it.
+
 Needs the ``mujoco`` extra: ``pip install gazectl[mujoco]``.
 """
 
@@ -49,7 +60,11 @@ from ..model import HeadModel
 from ..stereo import StereoHead
 from .imperfections import Imperfections
 
-__all__ = ["MujocoPlant", "Imperfections", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
+#: A joint faster than this many times its velocity limit ends the run as diverged (the
+#: controller's own bound for a plausible measurement is the same factor).
+DIVERGENCE_SPEED: float = 10.0
+
+__all__ = ["MujocoPlant", "DIVERGENCE_SPEED", "Imperfections", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
 
 Head = Union[HeadModel, StereoHead]
 
@@ -66,15 +81,21 @@ class MujocoPlant:
         seed: seeds the noise, the jitter and the COM-offset directions.
         gains: servo gains (position/velocity); default :func:`default_servo_gains`.
         integrator: MuJoCo's integrator (default RK4).
+        divergence_speed: a joint faster than this many times its velocity limit ends the
+            simulation as diverged (see the module docstring); ``math.inf``: only MuJoCo's own
+            bad-state warnings do. Default 10, the controller's bound for a plausible measurement.
 
     Attributes:
         model, data: MuJoCo's MjModel and MjData (read them; the plant owns the stepping).
         mjcf: the MJCF text the model was built from.
+        velocity_limit: each joint's velocity limit [rad/s] (the head model's).
+        divergence: None, or why the simulation stopped (a MuJoCo warning, or the joint, its speed
+            and its bound).
     """
 
     def __init__(self, head: Head, actuator: str = "torque", imperfections: Optional[Imperfections] = None,
                  timestep: Optional[float] = None, seed: int = 0, *, gains: Optional[ServoGains] = None,
-                 integrator: str = DEFAULT_INTEGRATOR) -> None:
+                 integrator: str = DEFAULT_INTEGRATOR, divergence_speed: float = DIVERGENCE_SPEED) -> None:
         mujoco = _import_mujoco()
         self._mj = mujoco
         if actuator not in ACTUATORS:
@@ -84,6 +105,10 @@ class MujocoPlant:
         imp = Imperfections() if imperfections is None else imperfections
         if not isinstance(imp, Imperfections):
             raise TypeError(f"imperfections must be an Imperfections, got {type(imp).__name__}")
+        if isinstance(divergence_speed, bool) or not isinstance(divergence_speed, (int, float)) \
+                or math.isnan(divergence_speed) or divergence_speed <= 1.0:
+            raise ValueError(f"divergence_speed must be a number > 1 (times the velocity limits; inf: off), "
+                             f"got {divergence_speed!r}")
         ts = DEFAULT_TIMESTEP if timestep is None else timestep
         if actuator != "torque" and gains is None:
             gains = default_servo_gains(head, actuator, imp)
@@ -102,6 +127,24 @@ class MujocoPlant:
         self._lower = self.model.jnt_range[:, 0].copy()
         self._upper = self.model.jnt_range[:, 1].copy()
         self.effort_limit: np.ndarray = np.abs(self.model.actuator_forcerange[:, 1]) * self.model.actuator_gear[:, 0]
+        if isinstance(head, StereoHead):
+            vl = np.append(head.right.velocity_limit, head.left.velocity_limit[4])
+        else:
+            vl = np.asarray(head.velocity_limit, dtype=np.float64)
+        self.velocity_limit: np.ndarray = np.array(vl, dtype=np.float64)
+        self.divergence_speed: float = float(divergence_speed)
+        self._speed_bound = self.divergence_speed * self.velocity_limit
+        self._speed_min2 = float(np.min(self._speed_bound)) ** 2
+        self.divergence: Optional[str] = None
+        self._warnings = self.data.warning
+        w = mujoco.mjtWarning
+        self._bad_state = tuple(self._warnings[int(x)] for x in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC))
+        self._nan = np.full(self.n_joints, np.nan)
+        # per-tick constants (fewer attribute lookups in write / advance / _sample)
+        self._torque_noise = float(imp.torque_noise)
+        self._inv_gear = 1.0 / float(imp.gear)
+        self._quantum = float(imp.quantum)
+        self._exact_sensing = not (imp.encoder_counts or imp.q_noise or imp.qd_noise or imp.delay or imp.delay_ticks)
         ss = np.random.SeedSequence(int(seed)).spawn(3)
         self._rng_meas, self._rng_torque, self._rng_jitter = (np.random.default_rng(s) for s in ss)
         if gains is not None:
@@ -178,20 +221,27 @@ class MujocoPlant:
         self._qd_ref = np.zeros(self.n_joints)
         self._x_ref = q.copy()  # the velocity servo's integrated reference
         self._integral = np.zeros(self.n_joints)
+        self.divergence = None
         self._fifo.clear()
         self._sample()
 
     def truth(self) -> Tuple[np.ndarray, np.ndarray]:
-        """The true (q [rad], qd [rad/s]), physical joints."""
-        return self.data.qpos.copy(), self.data.qvel.copy()
+        """The true (q [rad], qd [rad/s]), physical joints; NaN once the simulation diverged."""
+        if self.divergence is not None:
+            return self._nan.copy(), self._nan.copy()
+        return self._qpos.copy(), self._qvel.copy()
 
     # ---- measurement -------------------------------------------------------------------------
     def _sample(self) -> None:
-        imp = self.imperfections
         q = self._qpos.copy()
         qd = self._qvel.copy()
+        if self._exact_sensing:  # no quantisation, noise or delay: the newest sample is the reading
+            self._fifo.clear()
+            self._fifo.append((0.0, q, qd))
+            return
+        imp = self.imperfections
         if imp.encoder_counts:
-            step = imp.quantum
+            step = self._quantum
             q = np.round(q / step) * step
         if imp.q_noise:
             q += imp.q_noise * self._rng_meas.standard_normal(self.n_joints)
@@ -211,7 +261,10 @@ class MujocoPlant:
                 self._fifo.popleft()
 
     def read(self) -> Tuple[np.ndarray, np.ndarray]:
-        """The measured (q [rad], qd [rad/s]) a controller sees: quantised, delayed, noisy."""
+        """The measured (q [rad], qd [rad/s]) a controller sees: quantised, delayed, noisy; NaN once
+        the simulation diverged."""
+        if self.divergence is not None:
+            return self._nan.copy(), self._nan.copy()
         _, q, qd = self._fifo[0]
         return q.copy(), qd.copy()
 
@@ -230,10 +283,12 @@ class MujocoPlant:
             if qd_ref is not None:
                 raise ValueError("qd_ref applies to the position and velocity servos, not to torque mode")
             tau = self._vec(u, "u")
-            if self.imperfections.torque_noise:
-                tau = tau + self.imperfections.torque_noise * self._rng_torque.standard_normal(self.n_joints)
-            gear = self.imperfections.gear
-            self._ctrl[:] = tau if gear == 1.0 else tau / gear
+            if self._torque_noise:
+                tau = tau + self._torque_noise * self._rng_torque.standard_normal(self.n_joints)
+            if self._inv_gear == 1.0:
+                self._ctrl[:] = tau
+            else:
+                np.multiply(tau, self._inv_gear, out=self._ctrl)
             return
         if mode == "position":
             self._q_ref = self._vec(u, "q_ref").copy()
@@ -244,8 +299,11 @@ class MujocoPlant:
     def advance(self, dt: float) -> None:
         """Step MuJoCo by the control period ``dt`` [s] (jittered; see the module docstring), the
         command held, then take the encoders' sample."""
-        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
+        if not (type(dt) is float and 0.0 < dt < math.inf):  # the loop's case, tested once
+            if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
+                raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
+        if self.divergence is not None:
+            return  # stopped: the state stays NaN
         real = float(dt)
         if self.imperfections.jitter:
             real = min(max(real + self.imperfections.jitter * self._rng_jitter.standard_normal(), 0.0), 2.0 * real)
@@ -259,16 +317,53 @@ class MujocoPlant:
             np.clip(self._x_ref, self._qpos - self._i_max, self._qpos + self._i_max, out=self._x_ref)
             self._ctrl[:] = self._qd_ref + self._ki * (self._x_ref - self._qpos) / self._kv
         self._t_goal += real
-        span = self._t_goal - d.time
-        n = int(span / self.timestep + 1e-9)
+        ts = self.timestep
+        n = int((self._t_goal - d.time) / ts + 1e-9)
+        bad = self._bad_state
         if n > 0:
             self._mj.mj_step(self.model, d, n)
+            if bad[0].number or bad[1].number or bad[2].number:  # MuJoCo reset its data: a bad state
+                self._diverged()
+                return
         rest = self._t_goal - d.time
-        if rest > 1e-9 * self.timestep:  # the period is not a whole number of steps: one short step
-            self.model.opt.timestep = rest
-            self._mj.mj_step(self.model, d)
-            self.model.opt.timestep = self.timestep
+        if rest > 1e-9 * ts:  # the period is not a whole number of steps: one short step
+            m = self.model
+            m.opt.timestep = rest
+            self._mj.mj_step(m, d)
+            m.opt.timestep = ts
+            if bad[0].number or bad[1].number or bad[2].number:
+                self._diverged()
+                return
+        qv = self._qvel
+        # |qd|^2 within the smallest bound squared: every joint within its own (NaN fails too)
+        if not float(np.dot(qv, qv)) <= self._speed_min2 and not np.all(np.abs(qv) <= self._speed_bound):
+            self._diverged()
+            return
         self._sample()
+
+    def _diverged(self) -> None:
+        """Stop: say why (MuJoCo's bad-state warnings, else the fastest joint beyond its bound)."""
+        counts = self._warnings.number
+        bad = [(name, int(counts[int(getattr(self._mj.mjtWarning, name))]))
+               for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")]
+        bad = [f"{name} x{k}" for name, k in bad if k]
+        t = self._t_goal
+        if bad:
+            self.divergence = (f"MuJoCo reported a bad state ({', '.join(bad)}: a NaN or a value beyond 1e10) and "
+                               f"reset its data to qpos0 within the period ending at t = {t:.6g} s")
+        else:
+            ratio = np.abs(self._qvel) / self._speed_bound
+            ratio[np.isnan(ratio)] = np.inf
+            i = int(np.argmax(ratio))
+            self.divergence = (f"joint {self.joint_names[i]} moves at {abs(float(self._qvel[i])):.4g} rad/s at t = {t:.6g} s, "
+                               f"beyond {self.divergence_speed:g} x its velocity limit ({self.velocity_limit[i]:.4g} "
+                               f"rad/s): the loop is unstable")
+
+    def describe(self) -> dict:
+        """What the loop records of this plant (``SimResult.plant``): actuator, imperfections, time
+        step, and why it diverged (None if it did not)."""
+        return {"engine": "mujoco", "actuator": self.command_mode, "imperfections": self.imperfections.describe(),
+                "timestep_s": self.timestep, "divergence": self.divergence}
 
     def __repr__(self) -> str:
         return (f"MujocoPlant({self.head.right.name if isinstance(self.head, StereoHead) else self.head.name!r}, "

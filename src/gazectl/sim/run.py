@@ -163,6 +163,9 @@ def simulate(
         if hasattr(plant, "reset"):
             plant.reset(q0m, qd0m)
         rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity))
+        reason = getattr(plant, "divergence", None)  # a plant that knows why it diverged (MujocoPlant)
+        if isinstance(reason, str):
+            events = [dict(e, message=f"{e['message']}: {reason}") if e.get("kind") == "diverged" else e for e in events]
         plant_info = {"kind": type(plant).__name__, "command_mode": str(plant.command_mode)}
         describe = getattr(plant, "describe", None)
         if callable(describe):

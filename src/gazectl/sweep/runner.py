@@ -14,13 +14,13 @@ import time
 import traceback
 import warnings
 from dataclasses import dataclass
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
 from .spec import STEP, RunSpec
 
-__all__ = ["RunRow", "run_one", "STATUSES", "TIMING_COLUMNS"]
+__all__ = ["RunRow", "run_one", "run_guarded", "describe", "measure", "STATUSES", "TIMING_COLUMNS"]
 
 #: A run's outcome: the gaze within 0.5 deg to the end of its last phase; not; a diverged
 #: simulation (non-finite state); an exception inside the run (its text in ``error``).
@@ -167,13 +167,20 @@ def run_one(run: RunSpec) -> RunRow:
     """Runs one closed-loop simulation and its metrics; never raises for a failing run (the row
     then has status ``error`` and the exception's text), only for an interruption
     (KeyboardInterrupt, SystemExit)."""
+    return run_guarded(run, _fill)
+
+
+def run_guarded(run: RunSpec, fill: Callable[[RunRow, RunSpec], None]) -> RunRow:
+    """A row for ``run`` filled by ``fill(row, run)`` (which simulates and measures): the warnings
+    it raised collected in ``row.warning``, an exception turned into status ``error`` with its text
+    (only an interruption propagates), the wall time measured."""
     t0 = time.perf_counter()
     row = RunRow(run.run_id, run.index, run.seed, run.head, run.model, run.imperfections, run.profile,
                  run.scenario, run.azimuth, run.elevation, run.distance, duration_s=run.duration, rate_hz=run.rate)
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            _fill(row, run)
+            fill(row, run)
         msgs = sorted({str(w.message) for w in caught})
         row.warning = "; ".join(msgs) if msgs else None
     except Exception as e:  # noqa: BLE001 - a failing run is a result of the sweep, not its end
@@ -186,23 +193,33 @@ def run_one(run: RunSpec) -> RunRow:
 
 
 def _fill(row: RunRow, run: RunSpec) -> None:
-    from .. import metrics as M
-    from ..model import Status
     from ..sim import simulate
 
     head = _head(run.head)
     controller = _controller(run)
+    target, config, phases, _ = _plan(run, head)
+    describe(row, head, controller, config, target(np.zeros(1))[0] if callable(target) else target)
+    measure(row, simulate(head, target, controller, config), phases)
+
+
+def describe(row: RunRow, head: Any, controller: Any, config: Any, target0: Any) -> None:
+    """Fills ``row``'s controller (a ControllerConfig), duration (from the SimConfig), target at
+    t = 0 [m] and the gaze shift's amplitude from ``head``'s initial gaze."""
     for name in ("neck_lambda", "neck_k", "neck_eps", "eye_lambda", "eye_k", "eye_eps"):
         setattr(row, name, float(getattr(controller, name)))
     row.feedforward = bool(controller.feedforward)
-    target, config, phases, _ = _plan(run, head)
     row.duration_s = float(config.duration)
-    p0 = np.asarray(target(np.zeros(1))[0] if callable(target) else target, dtype=np.float64)
+    p0 = np.asarray(target0, dtype=np.float64)
     row.target_x_m, row.target_y_m, row.target_z_m = (float(v) for v in p0)
     origin, direction = head.gaze_ray(np.asarray(config.q0, dtype=np.float64))
     row.amplitude_rad = _angle(np.asarray(direction), p0 - np.asarray(origin))
 
-    result = simulate(head, target, controller, config)
+
+def measure(row: RunRow, result: Any, phases: List[Any]) -> None:
+    """Fills ``row``'s metrics and status from a finished run (a :class:`gazectl.sim.SimResult`)
+    and its phases: the sweep's runs and any other closed-loop run measured the same way."""
+    from .. import metrics as M
+    from ..model import Status
 
     ttg = M.time_to_gaze(result, phases)
     first = ttg[0]
