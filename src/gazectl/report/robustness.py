@@ -1,0 +1,588 @@
+"""The robustness report (``gazectl robustness``): controllers on a MuJoCo plant with a real head's
+imperfections, each alone and all together, on the paper's step, its moving target and a 25 deg
+gaze shift.
+
+Every cell of the grid (scenario x imperfection x controller) is one closed-loop run of
+:func:`gazectl.sim.simulate` against a :class:`gazectl.sim.mujoco_plant.MujocoPlant` built with
+the imperfection (the controller's model never sees it), measured as a sweep's run is
+(:func:`gazectl.sweep.runner.measure`: time to gaze within 0.5 deg for good, final gaze error,
+pursuit RMS over the moving phases after their transient, the torque's total variation per
+second (chattering), position-limit and torque-limit hits, and the status ``reached`` /
+``not_reached`` / ``diverged`` / ``error``). The cells run in parallel on the sweep's local
+process pool.
+
+Controllers are a registry (:data:`CONTROLLERS`, :func:`register`): a name, a factory of the
+:class:`gazectl.control.ControllerConfig` (given the plant's :class:`Imperfections`, what a
+calibrated robot knows of itself, e.g. its measurement delay; a factory may ignore it) and the
+plant's actuator (``torque``, ``position`` or ``velocity``). Every registered entry runs in the
+quick grid of the tests, so a new entry is tested by being registered.
+
+Outputs under ``--out DIR``: ``robustness.md`` (tables per scenario, what each imperfection costs
+each controller, and one generated line per losing controller naming the metric it lost on and by
+how much), ``robustness.json`` (the grid and every cell's row) and ``figures/robustness-*.png``
+(heatmaps, imperfection x controller, per metric). Needs the ``mujoco`` extra.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..control import ControllerConfig
+from ..scenarios import Phase, Scenario, Segment, get_scenario, paper_frame
+from ..sim.imperfections import Imperfections
+from ..sweep.runner import RunRow, describe, measure, run_guarded
+from ..sweep.spec import RunSpec, run_id_of
+
+__all__ = [
+    "ControllerEntry",
+    "CONTROLLERS",
+    "register",
+    "ImperfectionCase",
+    "IMPERFECTIONS",
+    "SCENARIOS",
+    "GAZE_SHIFT",
+    "Grid",
+    "RobustnessReport",
+    "scenario_for",
+    "imperfections_of",
+    "run_cell",
+    "run_robustness",
+]
+
+ACTUATORS: Tuple[str, ...] = ("torque", "position", "velocity")
+
+
+# ---- controllers ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """A controller of the report.
+
+    Attributes:
+        name: its name in the tables (no commas).
+        config: ``config(imperfections) -> ControllerConfig``; the imperfections are the plant's
+            (what a calibrated robot knows, e.g. its delay); most factories ignore them.
+        actuator: the plant's actuator the controller drives: ``"torque"`` (motor torques),
+            ``"position"`` or ``"velocity"`` (servo references).
+        description: one line for the report.
+    """
+
+    name: str
+    config: Callable[[Imperfections], ControllerConfig]
+    actuator: str
+    description: str
+
+
+#: The registered controllers, by name, in the order of the tables.
+CONTROLLERS: Dict[str, ControllerEntry] = {}
+
+
+def register(name: str, config: Callable[[Imperfections], ControllerConfig], actuator: str,
+             description: str) -> ControllerEntry:
+    """Adds a controller to :data:`CONTROLLERS` (see :class:`ControllerEntry`) and returns it.
+
+    Raises:
+        TypeError: ``config`` is not callable. ValueError: an empty, duplicate or comma-holding
+            name, or an unknown actuator.
+    """
+    if not isinstance(name, str) or not name.strip() or "," in name:
+        raise ValueError(f"controller name must be a non-empty string without commas, got {name!r}")
+    if name in CONTROLLERS:
+        raise ValueError(f"controller {name!r} is already registered")
+    if actuator not in ACTUATORS:
+        raise ValueError(f"controller {name!r}: actuator must be one of {list(ACTUATORS)}, got {actuator!r}")
+    if not callable(config):
+        raise TypeError(f"controller {name!r}: config must be callable (imperfections -> ControllerConfig)")
+    entry = ControllerEntry(name, config, actuator, description)
+    CONTROLLERS[name] = entry
+    return entry
+
+
+register("paper", lambda imp: ControllerConfig.paper(), "torque",
+         "the paper's law and gains (neck lambda 3.5, k 15; eyes 7, 30), no feedforward; torque motors")
+register("tuned", lambda imp: ControllerConfig.tuned(), "torque",
+         "feedforward, eyes lambda 150 1/s, k 1350 rad/s^2, neck lambda 5 (ControllerConfig.tuned); torque motors")
+
+# ---- controllers still to register ---------------------------------------------------------------
+# Here, once ControllerConfig has its computed-torque law, its reference generators and its delay
+# compensation, three more entries (each a `register(...)` line like the two above):
+#   "tuned+delay-compensation"  the tuned profile predicting the measured state over the plant's
+#                               delay (the factory reads it from the imperfections), torque motors;
+#   "ctpd"                      the computed-torque PD of the same bandwidth, torque motors;
+#   "minjerk-position"          the minimum-jerk reference generator on position servos.
+# Nothing else changes: the tables, figures and loser lines take every registered entry, and the
+# quick-grid tests (tests/python/test_robustness.py) run each one.
+
+
+# ---- imperfections -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ImperfectionCase:
+    """A row of the grid: a label and the plant's imperfections as :meth:`Imperfections.parse`
+    text (``""``: the ideal plant)."""
+
+    label: str
+    text: str
+
+    @property
+    def imperfections(self) -> Imperfections:
+        return imperfections_of(self.text)
+
+
+def imperfections_of(text: str) -> Imperfections:
+    """:meth:`Imperfections.parse` of ``text``; ``""`` and ``"ideal"`` are the ideal plant."""
+    return Imperfections() if text in ("", "ideal") else Imperfections.parse(text)
+
+
+_SINGLE: Tuple[ImperfectionCase, ...] = (
+    ImperfectionCase("mass +30 %", "mass=1.3"),
+    ImperfectionCase("friction 0.02 N m", "friction=0.02"),
+    ImperfectionCase("damping 1e-3 N m s/rad", "damping=0.001"),
+    ImperfectionCase("delay 5 ms", "delay=5ms"),
+    ImperfectionCase("encoder 4096/turn", "encoder=4096"),
+    ImperfectionCase("meas. noise 1e-4 rad, 0.01 rad/s", "noise=1e-4,qd_noise=0.01"),
+    ImperfectionCase("torque noise 0.01 N m", "torque_noise=0.01"),
+    ImperfectionCase("jitter 100 us", "jitter=100us"),
+)
+#: The full grid's rows: the ideal plant, each imperfection alone at a realistic level for a small
+#: head (the eyes' effort limit is 0.5 N m, their inertia ~1.5e-6 kg m^2: 1e-3 N m s/rad is a
+#: 1.5 ms time constant, within RK4's bound at 1 ms), and all of them together.
+IMPERFECTIONS: Tuple[ImperfectionCase, ...] = (
+    (ImperfectionCase("ideal", ""),) + _SINGLE + (ImperfectionCase("all together", ",".join(c.text for c in _SINGLE)),)
+)
+
+# ---- scenarios -----------------------------------------------------------------------------------
+
+#: The gaze shift: from rest at the zero posture to a target 25 deg to the right of the gaze
+#: frame's forward axis, 1 m from the head centre.
+GAZE_SHIFT: str = "gaze-shift-25"
+GAZE_SHIFT_AZIMUTH: float = math.radians(25.0)
+#: The scenarios with their full and quick durations [s].
+SCENARIOS: Dict[str, Tuple[float, float]] = {"paper-step": (4.0, 0.3), "paper-moving": (4.0, 0.8),
+                                             GAZE_SHIFT: (1.0, 0.3)}
+
+
+def scenario_for(name: str, head: Any) -> Scenario:
+    """A scenario of the grid (:data:`SCENARIOS`) for ``head``."""
+    if name == GAZE_SHIFT:
+        from ..sweep.targets import gaze_frame
+
+        d = SCENARIOS[GAZE_SHIFT][0]
+        p = gaze_frame(head).point(GAZE_SHIFT_AZIMUTH, 0.0, 1.0)
+        return Scenario(GAZE_SHIFT, "From rest at the zero posture to a target 25 deg to the right, 1 m away.", d,
+                        (Segment("fixed", 0.0, d, p),), ("shift",), np.zeros(5), np.zeros(5), "base", paper_frame(head))
+    if name not in SCENARIOS:
+        raise ValueError(f"unknown robustness scenario {name!r}; allowed: {list(SCENARIOS)}")
+    return get_scenario(name, head)
+
+
+def _phases(sc: Scenario, duration: float) -> List[Phase]:
+    """The scenario's phases cut to ``duration`` [s]."""
+    return [Phase(p.label, p.kind, p.start, min(p.end, duration)) for p in sc.phases if p.start < duration]
+
+
+# ---- the grid ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Grid:
+    """What the report runs.
+
+    Attributes:
+        controllers: names in :data:`CONTROLLERS`.
+        imperfections: the rows (:class:`ImperfectionCase`).
+        scenarios: names in :data:`SCENARIOS`, with their durations [s] in ``durations``.
+        head: ``"icub"`` or ``"paper"`` (the built-in heads).
+        rate: control rate [Hz]. seed: the plant's noise and jitter seed (the same in every cell:
+            controllers meet the same noise).
+    """
+
+    controllers: Tuple[str, ...]
+    imperfections: Tuple[ImperfectionCase, ...]
+    scenarios: Tuple[str, ...]
+    durations: Dict[str, float]
+    head: str = "icub"
+    rate: float = 1000.0
+    seed: int = 0
+    quick: bool = False
+
+    @classmethod
+    def full(cls, controllers: Optional[Sequence[str]] = None, scenarios: Optional[Sequence[str]] = None,
+             **kw: Any) -> "Grid":
+        """Every registered controller (or ``controllers``), every imperfection, the scenarios'
+        full durations."""
+        sc = tuple(scenarios or SCENARIOS)
+        return cls(tuple(controllers or CONTROLLERS), IMPERFECTIONS, sc, {s: SCENARIOS[s][0] for s in sc if s in SCENARIOS},
+                   **kw).checked()
+
+    @classmethod
+    def quick_grid(cls, controllers: Optional[Sequence[str]] = None, scenarios: Optional[Sequence[str]] = None,
+                   **kw: Any) -> "Grid":
+        """For tests: every registered controller (or ``controllers``), the ideal plant, the 5 ms
+        delay and all imperfections together, short runs."""
+        sc = tuple(scenarios or SCENARIOS)
+        rows = tuple(c for c in IMPERFECTIONS if c.label in ("ideal", "delay 5 ms", "all together"))
+        return cls(tuple(controllers or CONTROLLERS), rows, sc, {s: SCENARIOS[s][1] for s in sc if s in SCENARIOS},
+                   quick=True, **kw).checked()
+
+    def checked(self) -> "Grid":
+        """Raises ValueError for an unknown controller, scenario or head, a bad rate or seed, or
+        an imperfection out of range (naming it); returns self."""
+        for c in self.controllers:
+            if c not in CONTROLLERS:
+                raise ValueError(f"unknown controller {c!r}; registered: {list(CONTROLLERS)}")
+        for s in self.scenarios:
+            if s not in SCENARIOS:
+                raise ValueError(f"unknown robustness scenario {s!r}; allowed: {list(SCENARIOS)}")
+        if not self.controllers or not self.scenarios or not self.imperfections:
+            raise ValueError("the grid needs at least one controller, scenario and imperfection row")
+        if self.head not in ("icub", "paper"):
+            raise ValueError(f"head must be 'icub' or 'paper', got {self.head!r}")
+        if not (isinstance(self.rate, (int, float)) and math.isfinite(self.rate) and self.rate > 0):
+            raise ValueError(f"rate must be a positive number [Hz], got {self.rate!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        for case in self.imperfections:
+            case.imperfections  # noqa: B018 - parses: an out-of-range value raises, naming it
+        return self
+
+    def runs(self) -> List[RunSpec]:
+        """One :class:`RunSpec` per cell (``model`` = ``mujoco-<actuator>``, ``imperfections`` =
+        the case's text, ``profile`` = the controller's name)."""
+        out: List[RunSpec] = []
+        for s in self.scenarios:
+            for case in self.imperfections:
+                for c in self.controllers:
+                    params = dict(head=self.head, model=f"mujoco-{CONTROLLERS[c].actuator}",
+                                  imperfections=case.text or "ideal", profile=c, scenario=s, azimuth=None,
+                                  elevation=None, distance=None, gains={}, duration=self.durations[s], rate=self.rate)
+                    out.append(RunSpec(run_id_of(params), self.seed, len(out), self.head, params["model"],
+                                       params["imperfections"], c, s, None, None, None, (), self.durations[s],
+                                       float(self.rate)))
+        return out
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {
+            "controllers": [{"name": c, "actuator": CONTROLLERS[c].actuator, "description": CONTROLLERS[c].description}
+                            for c in self.controllers],
+            "imperfections": [{"label": c.label, "text": c.text or "ideal"} for c in self.imperfections],
+            "scenarios": [{"name": s, "duration_s": self.durations[s]} for s in self.scenarios],
+            "head": self.head, "rate_hz": float(self.rate), "seed": self.seed, "quick": self.quick,
+        }
+
+
+def run_cell(run: RunSpec) -> RunRow:
+    """One cell: the controller against the MuJoCo plant with the imperfections, measured like a
+    sweep's run. Never raises for a failing run (status ``error``); a diverged run's reason is in
+    ``row.warning``."""
+    return run_guarded(run, _fill_cell)
+
+
+def _fill_cell(row: RunRow, run: RunSpec) -> None:
+    from ..sim import SimConfig, simulate
+    from ..sim.mujoco_plant import MujocoPlant
+    from ..sweep.runner import _head
+
+    head = _head(run.head)
+    entry = CONTROLLERS[run.profile]
+    imp = imperfections_of(run.imperfections)
+    controller = entry.config(imp)
+    sc = scenario_for(run.scenario, head)
+    d = float(run.duration) if run.duration is not None else sc.duration
+    config = SimConfig(duration=d, rate=run.rate, q0=sc.q0.copy(), qd0=sc.qd0.copy())
+    describe(row, head, controller, config, sc.target(np.zeros(1))[0])
+    plant = MujocoPlant(head, entry.actuator, imp, seed=run.seed)
+    result = simulate(head, sc.target, controller, config, plant=plant)
+    measure(row, result, _phases(sc, d))
+    if plant.divergence:
+        warnings.warn(f"diverged: {plant.divergence}", RuntimeWarning)
+
+
+# ---- the report ----------------------------------------------------------------------------------
+
+
+def _ms(x: Optional[float]) -> str:
+    return "—" if x is None else f"{1e3 * x:.0f}"
+
+
+def _deg(x: Optional[float], nd: int = 3) -> str:
+    return "—" if x is None else f"{math.degrees(x):.{nd}g}"
+
+
+def _num(x: Optional[float]) -> str:
+    return "—" if x is None else f"{x:.3g}"
+
+
+def _moving(scenario: str) -> bool:
+    return scenario == "paper-moving"
+
+
+@dataclass
+class RobustnessReport:
+    """The grid's results.
+
+    Attributes:
+        grid: what ran. rows: one :class:`RunRow` per cell (``profile``: the controller,
+            ``imperfections``: the case's text). wall_time: the grid's wall time [s]; workers:
+            the processes it ran on.
+    """
+
+    grid: Grid
+    rows: List[RunRow]
+    wall_time: float
+    workers: int
+    files: List[Path] = field(default_factory=list)
+
+    def cell(self, scenario: str, imperfection: str, controller: str) -> RunRow:
+        """The row of a cell, by scenario name, imperfection label and controller name."""
+        text = next(c.text or "ideal" for c in self.grid.imperfections if c.label == imperfection)
+        for r in self.rows:
+            if r.scenario == scenario and r.imperfections == text and r.profile == controller:
+                return r
+        raise KeyError((scenario, imperfection, controller))
+
+    # ---- rankings and explanations ----
+    @staticmethod
+    def _key(r: RunRow, moving: bool) -> Tuple[int, float, float]:
+        rank = {"reached": 0, "not_reached": 1, "diverged": 2, "error": 3}.get(r.status, 3)
+        primary = r.pursuit_rms_rad if moving else r.time_to_gaze_05_s
+        return rank, math.inf if primary is None else primary, math.inf if r.final_gaze_error_rad is None else r.final_gaze_error_rad
+
+    def losers(self) -> List[Dict[str, str]]:
+        """Per scenario and imperfection with more than one controller: the best (by status, then
+        pursuit RMS on the moving target or time to gaze otherwise, then final error) and one
+        line per other controller saying what it lost on, with the numbers."""
+        out = []
+        for s in self.grid.scenarios:
+            moving = _moving(s)
+            for case in self.grid.imperfections:
+                cells = [self.cell(s, case.label, c) for c in self.grid.controllers]
+                if len(cells) < 2:
+                    continue
+                best = min(cells, key=lambda r: self._key(r, moving))
+                for r in cells:
+                    if r is not best:
+                        out.append({"scenario": s, "imperfection": case.label, "controller": r.profile,
+                                    "winner": best.profile, "line": _explain(r, best, moving)})
+        return out
+
+    def costs(self, controller: str) -> List[Dict[str, Any]]:
+        """What each imperfection costs ``controller``: per scenario and imperfection, the time to
+        gaze [s], final gaze error [rad] and pursuit RMS [rad] beside the ideal plant's."""
+        out = []
+        for s in self.grid.scenarios:
+            ideal = self.cell(s, "ideal", controller) if any(c.label == "ideal" for c in self.grid.imperfections) else None
+            for case in self.grid.imperfections:
+                r = self.cell(s, case.label, controller)
+                out.append({"scenario": s, "imperfection": case.label, "status": r.status,
+                            "time_to_gaze_s": r.time_to_gaze_05_s, "final_gaze_error_rad": r.final_gaze_error_rad,
+                            "pursuit_rms_rad": r.pursuit_rms_rad,
+                            "ideal_time_to_gaze_s": None if ideal is None else ideal.time_to_gaze_05_s,
+                            "ideal_final_gaze_error_rad": None if ideal is None else ideal.final_gaze_error_rad,
+                            "ideal_pursuit_rms_rad": None if ideal is None else ideal.pursuit_rms_rad})
+        return out
+
+    # ---- outputs ----
+    def to_dict(self) -> Dict[str, Any]:
+        return {"grid": self.grid.to_dict(), "wall_time_s": self.wall_time, "workers": self.workers,
+                "cells": [_clean(r.to_dict()) for r in self.rows], "losers": self.losers(),
+                "costs": {c: [_clean(x) for x in self.costs(c)] for c in self.grid.controllers}}
+
+    def markdown(self) -> str:
+        g = self.grid
+        lines = [f"# Robustness on a MuJoCo plant ({g.head}{', quick grid' if g.quick else ''})", "",
+                 f"{len(self.rows)} closed-loop runs at {g.rate:g} Hz (plant seed {g.seed}) in {self.wall_time:.1f} s "
+                 f"on {self.workers} worker(s). Time to gaze: the gaze within 0.5° for good (first phase); final "
+                 "error at the last tick; pursuit RMS over the moving phases after 0.5 s; torque TV: the torque's "
+                 "total variation per second (chattering); limits: joints that touched a position limit.", "",
+                 "Controllers:", ""]
+        lines += [f"- **{c}** ({CONTROLLERS[c].actuator}): {CONTROLLERS[c].description}" for c in g.controllers]
+        lines += ["", "Imperfections (`--imperfect` syntax):", ""]
+        lines += [f"- {c.label}: `{c.text or 'ideal'}`" for c in g.imperfections]
+        for s in g.scenarios:
+            lines += ["", f"## {s} ({g.durations[s]:g} s)", "",
+                      "| imperfection | controller | status | time to gaze [ms] | final error [°] | pursuit RMS [°] "
+                      "| torque TV neck / eyes [N m/s] | limits |",
+                      "|---|---|---|---:|---:|---:|---:|---|"]
+            for case in g.imperfections:
+                for c in g.controllers:
+                    r = self.cell(s, case.label, c)
+                    lines.append(f"| {case.label} | {c} | {r.status} | {_ms(r.time_to_gaze_05_s)} | "
+                                 f"{_deg(r.final_gaze_error_rad)} | {_deg(r.pursuit_rms_rad)} | "
+                                 f"{_num(r.torque_tv_neck_Nm_s)} / {_num(r.torque_tv_eyes_Nm_s)} | {r.limit_hits or ''} |")
+        lines += ["", "## What each imperfection costs", ""]
+        for c in g.controllers:
+            lines += [f"**{c}** (Δ against the ideal plant)", "",
+                      "| scenario | imperfection | time to gaze [ms] (Δ) | final error [°] (Δ) | pursuit RMS [°] (Δ) |",
+                      "|---|---|---:|---:|---:|"]
+            for x in self.costs(c):
+                lines.append(f"| {x['scenario']} | {x['imperfection']} | "
+                             f"{_ms(x['time_to_gaze_s'])} ({_delta(x['time_to_gaze_s'], x['ideal_time_to_gaze_s'], 1e3, 'ms')}) | "
+                             f"{_deg(x['final_gaze_error_rad'])} ({_delta(x['final_gaze_error_rad'], x['ideal_final_gaze_error_rad'], 180 / math.pi, '°')}) | "
+                             f"{_deg(x['pursuit_rms_rad'])} ({_delta(x['pursuit_rms_rad'], x['ideal_pursuit_rms_rad'], 180 / math.pi, '°')}) |")
+            lines.append("")
+        lo = self.losers()
+        if lo:
+            lines += ["## The losers, cell by cell", "",
+                      "Best per scenario and imperfection: status first, then pursuit RMS (moving target) or time to "
+                      "gaze, then final error.", ""]
+            lines += [f"- {x['scenario']}, {x['imperfection']}: {x['line']}" for x in lo]
+        diverged = [r for r in self.rows if r.status in ("diverged", "error")]
+        if diverged:
+            lines += ["", "## Diverged or failed runs", ""]
+            lines += [f"- {r.scenario}, {self._label(r)}, {r.profile}: {r.error or r.warning or r.status}" for r in diverged]
+        return "\n".join(lines) + "\n"
+
+    def _label(self, r: RunRow) -> str:
+        return next(c.label for c in self.grid.imperfections if (c.text or "ideal") == r.imperfections)
+
+    def write(self, out_dir: Path) -> List[Path]:
+        """Writes robustness.md, robustness.json and figures/robustness-<scenario>.png."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        files = [out / "robustness.md", out / "robustness.json"]
+        files[0].write_text(self.markdown())
+        files[1].write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
+        files += plot_heatmaps(self, out / "figures")
+        self.files = files
+        return files
+
+
+def _clean(d: Dict[str, Any]) -> Dict[str, Any]:
+    """NaN/inf floats as None (JSON)."""
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+def _delta(x: Optional[float], ref: Optional[float], scale: float, unit: str) -> str:
+    if x is None or ref is None:
+        return "—"
+    return f"{scale * (x - ref):+.3g} {unit}"
+
+
+def _ratio(a: float, b: float) -> str:
+    return f"{a / b:.3g}×" if b > 0 else "∞×"
+
+
+def _explain(r: RunRow, best: RunRow, moving: bool) -> str:
+    """One line: why ``r`` ranks below ``best``, from the numbers."""
+    who = f"**{r.profile}** loses to **{best.profile}**"
+    if r.status == "error":
+        return f"{who}: the run failed ({r.error})"
+    if r.status == "diverged":
+        why = (r.warning or "").split("diverged: ", 1)[-1] if r.warning and "diverged: " in r.warning else "non-finite state"
+        return f"{who}: diverged ({why}); {best.profile} {best.status}"
+    fe, fb = r.final_gaze_error_rad, best.final_gaze_error_rad
+    if r.status == "not_reached" and best.status == "reached":
+        return (f"{who}: never stays within 0.5° (final error {_deg(fe)}° against {_deg(fb)}°"
+                + (f", {_ratio(fe, fb)}" if fe is not None and fb is not None else "") + ")")
+    if moving and r.pursuit_rms_rad is not None and best.pursuit_rms_rad is not None:
+        a, b = r.pursuit_rms_rad, best.pursuit_rms_rad
+        return f"{who}: pursuit RMS {_deg(a)}° against {_deg(b)}° ({_ratio(a, b)})"
+    a, b = r.time_to_gaze_05_s, best.time_to_gaze_05_s
+    if a is not None and b is not None and a != b:
+        return f"{who}: time to gaze {_ms(a)} ms against {_ms(b)} ms ({1e3 * (a - b):+.0f} ms, {_ratio(a, b)})"
+    if fe is not None and fb is not None:
+        return f"{who}: final error {_deg(fe)}° against {_deg(fb)}° ({_ratio(fe, fb)})"
+    return f"{who}: status {r.status} against {best.status}"
+
+
+# ---- figures -------------------------------------------------------------------------------------
+
+_PANELS = (("time_to_gaze_05_s", "time to gaze [ms]", 1e3), ("final_gaze_error_rad", "final gaze error [°]", 180 / math.pi),
+           ("pursuit_rms_rad", "pursuit RMS [°]", 180 / math.pi), ("torque_tv_eyes_Nm_s", "eye torque TV [N m/s]", 1.0))
+
+
+def plot_heatmaps(report: RobustnessReport, out_dir: Path) -> List[Path]:
+    """One PNG per scenario: a heatmap per metric (imperfection x controller, log colour scale),
+    each cell annotated; diverged cells dark and marked ``div``, a time to gaze never reached
+    ``n/r``."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    g = report.grid
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = []
+    for s in g.scenarios:
+        panels = [p for p in _PANELS if p[0] != "pursuit_rms_rad" or _moving(s)]
+        fig, axes = plt.subplots(1, len(panels), figsize=(2.2 + 1.3 * len(g.controllers) * len(panels),
+                                                          1.2 + 0.42 * len(g.imperfections)), squeeze=False)
+        for ax, (key, title, scale) in zip(axes[0], panels):
+            vals = np.full((len(g.imperfections), len(g.controllers)), np.nan)
+            status = np.empty(vals.shape, dtype=object)
+            for i, case in enumerate(g.imperfections):
+                for j, c in enumerate(g.controllers):
+                    r = report.cell(s, case.label, c)
+                    v = getattr(r, key)
+                    vals[i, j] = np.nan if v is None else scale * v
+                    status[i, j] = r.status
+            pos = vals[np.isfinite(vals) & (vals > 0)]
+            norm = LogNorm(vmin=pos.min(), vmax=max(pos.max(), pos.min() * 1.0001)) if pos.size else None
+            ax.imshow(np.where(vals > 0, vals, np.nan), cmap="viridis_r", norm=norm, aspect="auto")
+            for i in range(vals.shape[0]):
+                for j in range(vals.shape[1]):
+                    if status[i, j] in ("diverged", "error"):
+                        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, color="#404040"))
+                        text = "div" if status[i, j] == "diverged" else "err"
+                    elif not np.isfinite(vals[i, j]):
+                        text = "n/r" if key == "time_to_gaze_05_s" else "—"
+                    else:
+                        text = f"{vals[i, j]:.3g}"
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7,
+                            color="white" if status[i, j] in ("diverged", "error") else "black")
+            ax.set_xticks(range(len(g.controllers)), g.controllers, rotation=30, ha="right", fontsize=8)
+            ax.set_yticks(range(len(g.imperfections)), [c.label for c in g.imperfections] if ax is axes[0][0] else [],
+                          fontsize=8)
+            ax.set_title(title, fontsize=9)
+        fig.suptitle(f"{s} on MuJoCo ({g.head})", fontsize=10)
+        fig.tight_layout()
+        path = out_dir / f"robustness-{s}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+    return files
+
+
+# ---- running it ----------------------------------------------------------------------------------
+
+
+def run_robustness(grid: Grid, out_dir: Optional[Path] = None, workers: int = 1,
+                   progress: Optional[Callable[[int, int], None]] = None) -> RobustnessReport:
+    """Runs every cell of ``grid`` on ``workers`` local processes (1: in this process), then, with
+    ``out_dir``, writes the report's files.
+
+    Raises:
+        ValueError: an invalid grid or worker count (before anything runs).
+    """
+    from ..sweep.backends import execute
+
+    grid.checked()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    runs = grid.runs()
+    workers = min(workers, len(runs))
+    t0 = time.perf_counter()
+    rows: List[RunRow] = []
+    # longest runs first: the workers finish close together
+    order = sorted(runs, key=lambda r: -(r.duration or 0.0))
+    for batch in execute(run_cell, [[r] for r in order], "local", workers):
+        rows.extend(batch)
+        if progress:
+            progress(len(rows), len(runs))
+    rows.sort(key=lambda r: r.run_index)
+    report = RobustnessReport(grid, rows, time.perf_counter() - t0, workers)
+    if out_dir is not None:
+        report.write(Path(out_dir))
+    return report
