@@ -8,6 +8,8 @@
     gazectl sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR]
     gazectl sweep --plot DIR
     gazectl export mjcf [--model icub|paper|icub-stereo] [--actuator torque|position|velocity] --out FILE
+    gazectl simulate SCENARIO --plant mujoco [--actuator torque|position|velocity] [--imperfect k=v,...]
+    gazectl robustness [--out DIR] [--quick] [--workers N] [--controllers a,b] [--scenarios a,b]
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
 Points may start with a minus wherever they appear (on iCub "ahead" is -x): ``gazectl ik
@@ -29,7 +31,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import robot_cli
+from . import robot_cli, robustness_cli
 from .model import DEFAULT_NECK_PASSES, JOINT_NAMES, BatchResult, HeadModel, NeckRule, Status, icub, load_model, paper_head
 
 
@@ -259,6 +261,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     from .scenarios import stereo_scenario, stereo_scenario_names
 
+    make_plant = robustness_cli.plant_option(args)  # --plant mujoco: checked before anything runs
+    if make_plant and (args.scenario in stereo_scenario_names() or args.scenario in torso_scenario_names()):
+        raise CliError("--plant mujoco runs the one-eye scenarios on a fixed base (not the stereo or moving-torso ones)")
     if args.scenario in stereo_scenario_names():  # both eyes: the 6-joint stereo head
         from .stereo import icub_stereo
 
@@ -306,7 +311,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise CliError("--no-compensation and --level apply to the moving-torso scenarios only")
     run = paper.run_scenario(scenario, model, controller, profile=args.profile, rate=args.rate,
                              duration=args.duration, out_dir=out, figures=not args.no_figures, torso=torso,
-                             compensate=not args.no_compensation, level=args.level, jobs=args.jobs)
+                             compensate=not args.no_compensation, level=args.level, jobs=args.jobs,
+                             plant=make_plant(model) if make_plant else None)
     print(paper.format_run(run, out))
     return 0
 
@@ -429,6 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="moving-torso scenarios: the IK ignores the base motion (the plant still moves)")
     sim.add_argument("--level", default="gravity", choices=["gravity", "torso"],
                      help="moving-torso scenarios: level the eye baseline to gravity (default) or to the torso")
+    robustness_cli.add_plant_arguments(sim)
     sim.set_defaults(func=cmd_simulate)
 
     exp = sub.add_parser("export", help="write the head model in another format (see 'gazectl export mjcf')")
@@ -463,6 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--figures", metavar="DIR", help="where --plot writes (default DIR/figures)")
     sw.add_argument("--formats", default="png,svg", help="figure formats for --plot (default png,svg)")
     sw.set_defaults(func=cmd_sweep)
+    robustness_cli.add_robustness_parser(sub)
     return p
 
 

@@ -135,7 +135,7 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
                  rate: float = 1000.0, duration: Optional[float] = None, out_dir: Optional[Path] = None,
                  figures: bool = True, progress: Optional["Progress"] = None, torso: Any = None,
                  compensate: bool = True, level: str = "gravity", jobs: Optional[int] = None,
-                 deferred: Optional[List[Job]] = None) -> RunOutput:
+                 deferred: Optional[List[Job]] = None, plant: Any = None) -> RunOutput:
     """Simulate ``scenario`` and, with ``out_dir``, write ``timeseries.csv``, ``metrics.json`` and the
     figures (``figures/*.png|svg``).
 
@@ -147,6 +147,7 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
         deferred: if given, the time-series and figure jobs are appended to it instead of run
             (the caller runs them, e.g. with other runs' jobs in one pool); ``files`` then lists
             metrics.json only.
+        plant: the plant (:func:`gazectl.sim.simulate`'s; None: the Pinocchio plant).
     """
     sim = simulator()
     loader = None
@@ -161,7 +162,7 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
     controller.validate(model)
     if progress:
         progress.step(f"{scenario.name} ({profile}): simulating")
-    result = sim.simulate(model, scenario.target, controller=controller, config=config)
+    result = sim.simulate(model, scenario.target, controller=controller, config=config, plant=plant)
     if progress:
         progress.step(f"{scenario.name} ({profile}): metrics")
     met = M.evaluate(result, scenario.phases, model)
@@ -174,6 +175,7 @@ def run_scenario(scenario: Scenario, model: HeadModel, controller: Any, *, profi
         "config": _jsonable(getattr(result, "config", config)),
         "wall_time": _jsonable(getattr(result, "wall_time", None)),
         "timing": _jsonable(getattr(result, "timing", {})),
+        "plant": _jsonable(getattr(result, "plant", None)),
         "metrics": met,
         "events": _jsonable(list(getattr(result, "events", []) or [])[:200]),
     }

@@ -151,12 +151,13 @@ _SINGLE: Tuple[ImperfectionCase, ...] = (
     ImperfectionCase("delay 5 ms", "delay=5ms"),
     ImperfectionCase("encoder 4096/turn", "encoder=4096"),
     ImperfectionCase("meas. noise 1e-4 rad, 0.01 rad/s", "noise=1e-4,qd_noise=0.01"),
-    ImperfectionCase("torque noise 0.01 N m", "torque_noise=0.01"),
+    ImperfectionCase("torque noise 2e-3 N m", "torque_noise=0.002"),
     ImperfectionCase("jitter 100 us", "jitter=100us"),
 )
 #: The full grid's rows: the ideal plant, each imperfection alone at a realistic level for a small
 #: head (the eyes' effort limit is 0.5 N m, their inertia ~1.5e-6 kg m^2: 1e-3 N m s/rad is a
-#: 1.5 ms time constant, within RK4's bound at 1 ms), and all of them together.
+#: 1.5 ms time constant, within RK4's bound at 1 ms; torque noise 2e-3 N m is 0.4 % of the eyes'
+#: effort limit, 0.04 % of the neck's), and all of them together.
 IMPERFECTIONS: Tuple[ImperfectionCase, ...] = (
     (ImperfectionCase("ideal", ""),) + _SINGLE + (ImperfectionCase("all together", ",".join(c.text for c in _SINGLE)),)
 )
@@ -402,8 +403,9 @@ class RobustnessReport:
         g = self.grid
         lines = [f"# Robustness on a MuJoCo plant ({g.head}{', quick grid' if g.quick else ''})", "",
                  f"{len(self.rows)} closed-loop runs at {g.rate:g} Hz (plant seed {g.seed}) in {self.wall_time:.1f} s "
-                 f"on {self.workers} worker(s). Time to gaze: the gaze within 0.5° for good (first phase); final "
-                 "error at the last tick; pursuit RMS over the moving phases after 0.5 s; torque TV: the torque's "
+                 f"on {self.workers} worker(s). Status: `reached` when the gaze is within 0.5° to the end of the "
+                 "last phase, `diverged` when the plant left its physical range (see the list at the end). Time to "
+                 "gaze: the gaze within 0.5° for good in the first phase; final error at the last tick; pursuit RMS over the moving phases after 0.5 s; torque TV: the torque's "
                  "total variation per second (chattering); limits: joints that touched a position limit.", "",
                  "Controllers:", ""]
         lines += [f"- **{c}** ({CONTROLLERS[c].actuator}): {CONTROLLERS[c].description}" for c in g.controllers]
@@ -540,8 +542,9 @@ def plot_heatmaps(report: RobustnessReport, out_dir: Path) -> List[Path]:
                         text = "n/r" if key == "time_to_gaze_05_s" else "—"
                     else:
                         text = f"{vals[i, j]:.3g}"
-                    ax.text(j, i, text, ha="center", va="center", fontsize=7,
-                            color="white" if status[i, j] in ("diverged", "error") else "black")
+                    dark = status[i, j] in ("diverged", "error") or (
+                        norm is not None and np.isfinite(vals[i, j]) and vals[i, j] > 0 and norm(vals[i, j]) > 0.6)
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "black")
             ax.set_xticks(range(len(g.controllers)), g.controllers, rotation=30, ha="right", fontsize=8)
             ax.set_yticks(range(len(g.imperfections)), [c.label for c in g.imperfections] if ax is axes[0][0] else [],
                           fontsize=8)
