@@ -1,0 +1,263 @@
+"""The robustness report (gazectl robustness) and the MuJoCo options of gazectl simulate."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import gazectl
+from gazectl.cli import main
+from gazectl.control import ControllerConfig
+
+mujoco = pytest.importorskip("mujoco")
+
+from gazectl.report import robustness as R  # noqa: E402
+from gazectl.sim import SimConfig, simulate  # noqa: E402
+from gazectl.sim.imperfections import Imperfections  # noqa: E402
+from gazectl.sim.mujoco_plant import MujocoPlant  # noqa: E402
+
+STATUSES = ("reached", "not_reached", "diverged")
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """The quick grid through the command line, on 2 worker processes."""
+    out = tmp_path_factory.mktemp("robustness")
+    assert main(["robustness", "--quick", "--out", str(out), "--workers", "2"]) == 0
+    return out, json.loads((out / "robustness.json").read_text())
+
+
+def _case(doc, label):
+    return next(c["text"] for c in doc["grid"]["imperfections"] if c["label"] == label)
+
+
+def test_quick_grid_writes_every_cell_finite_or_diverged(quick):
+    out, doc = quick
+    grid = R.Grid.quick_grid()
+    assert [c["name"] for c in doc["grid"]["controllers"]] == list(R.CONTROLLERS)  # every registered entry ran
+    cells = doc["cells"]
+    assert len(cells) == len(R.CONTROLLERS) * len(grid.imperfections) * len(grid.scenarios)
+    keys = {(c["scenario"], c["imperfections"], c["profile"]) for c in cells}
+    assert len(keys) == len(cells)
+    for c in cells:
+        assert c["status"] in STATUSES, c
+        if c["status"] == "diverged":
+            assert "diverged" in (c["warning"] or ""), c
+            continue
+        for k in ("final_gaze_error_rad", "torque_tv_neck_Nm_s", "torque_tv_eyes_Nm_s", "amplitude_rad"):
+            assert isinstance(c[k], float) and math.isfinite(c[k]), (k, c)
+        assert c["at_limit_ticks"] >= 0 and c["tau_saturated_ticks"] >= 0
+        if c["scenario"] == "paper-moving":
+            assert math.isfinite(c["pursuit_rms_rad"]), c
+        else:
+            assert c["pursuit_rms_rad"] is None
+        if c["status"] == "reached" or c["time_to_gaze_05_s"] is not None:
+            assert 0.0 <= c["time_to_gaze_05_s"] <= c["duration_s"]
+    md = (out / "robustness.md").read_text()
+    for s in grid.scenarios:
+        assert f"## {s}" in md
+        assert (out / "figures" / f"robustness-{s}.png").stat().st_size > 10_000
+    rows = [line for line in md.splitlines() if line.startswith("| ") and " | " in line and line.split(" | ")[1] in R.CONTROLLERS]
+    assert len(rows) == len(cells)
+    # one generated line per losing controller in every (scenario, imperfection) group
+    n_groups = len(grid.scenarios) * len(grid.imperfections)
+    assert len(doc["losers"]) == n_groups * (len(R.CONTROLLERS) - 1)
+    for x in doc["losers"]:
+        assert x["controller"] != x["winner"] and x["line"] in md
+        assert any(w in x["line"] for w in ("time to gaze", "final error", "pursuit RMS", "diverged", "never stays"))
+    # the 25 deg gaze shift is one
+    shift = [c for c in cells if c["scenario"] == R.GAZE_SHIFT]
+    assert all(math.isclose(math.degrees(c["amplitude_rad"]), 25.0, abs_tol=5.0) for c in shift)
+
+
+def test_a_cell_agrees_with_one_simulate_run_measured_here(quick):
+    """The cell's numbers against one direct run on the same plant, measured from the arrays."""
+    _, doc = quick
+    head = gazectl.icub()
+    checked = 0
+    for scenario, label, name in ((R.GAZE_SHIFT, "all together", "tuned"), ("paper-moving", "delay 5 ms", "paper"),
+                                  (R.GAZE_SHIFT, "ideal", "tuned")):
+        text = _case(doc, label)
+        cell = next(c for c in doc["cells"] if (c["scenario"], c["imperfections"], c["profile"]) == (scenario, text, name))
+        d = cell["duration_s"]
+        if scenario == R.GAZE_SHIFT:
+            from gazectl.sweep.targets import gaze_frame
+
+            target = gaze_frame(head).point(math.radians(25.0), 0.0, 1.0)
+        else:
+            from gazectl.scenarios import get_scenario
+
+            target = get_scenario(scenario, head).target
+        imp = Imperfections() if text == "ideal" else Imperfections.parse(text)
+        cfg = ControllerConfig.tuned() if name == "tuned" else ControllerConfig.paper()
+        res = simulate(head, target, cfg, SimConfig(duration=d), plant=MujocoPlant(head, "torque", imp, seed=0))
+        err = res.gaze_error
+        assert cell["final_gaze_error_rad"] == pytest.approx(float(err[-1]), rel=1e-12, abs=1e-15)
+        off = np.flatnonzero(~(err < math.radians(0.5)))
+        k = 0 if off.size == 0 else int(off[-1]) + 1
+        ttg = float(res.t[k]) if k < len(err) else None
+        assert cell["time_to_gaze_05_s"] == (None if ttg is None else pytest.approx(ttg, abs=1e-12))
+        tv_eyes = float(np.abs(np.diff(res.tau[:, 3:5], axis=0)).sum() / (res.t[-1] - res.t[0]))
+        assert cell["torque_tv_eyes_Nm_s"] == pytest.approx(tv_eyes, rel=1e-9)
+        if scenario == "paper-moving":
+            sel = res.t >= 0.5 - 1e-12
+            assert cell["pursuit_rms_rad"] == pytest.approx(float(np.sqrt(np.mean(err[sel] ** 2))), rel=1e-9)
+        checked += 1
+    assert checked == 3
+
+
+def test_registered_controllers_make_valid_configs():
+    head = gazectl.icub()
+    assert {"paper", "tuned"} <= set(R.CONTROLLERS)
+    for entry in R.CONTROLLERS.values():
+        for imp in (Imperfections(), Imperfections.parse("delay=5ms,mass=1.3")):
+            cfg = entry.config(imp)
+            assert isinstance(cfg, ControllerConfig)
+            cfg.validate(head)
+        assert entry.actuator in ("torque", "position", "velocity") and entry.description
+
+
+@pytest.mark.parametrize("kwargs, needle", [
+    (dict(name="paper", config=lambda imp: ControllerConfig(), actuator="torque", description="x"), "already registered"),
+    (dict(name="new", config=lambda imp: ControllerConfig(), actuator="spring", description="x"), "actuator must be one of"),
+    (dict(name="a,b", config=lambda imp: ControllerConfig(), actuator="torque", description="x"), "without commas"),
+])
+def test_register_refuses_bad_entries(kwargs, needle):
+    before = dict(R.CONTROLLERS)
+    with pytest.raises(ValueError, match=needle):
+        R.register(**kwargs)
+    with pytest.raises(TypeError, match="callable"):
+        R.register("other", ControllerConfig(), "torque", "x")
+    assert R.CONTROLLERS == before
+
+
+def test_grid_refuses_bad_input_before_running():
+    with pytest.raises(ValueError, match="unknown controller 'nope'.*registered"):
+        R.Grid.full(["nope"])
+    with pytest.raises(ValueError, match="unknown robustness scenario 'paper-circle'.*allowed"):
+        R.Grid.quick_grid(None, ["paper-circle"])
+    with pytest.raises(ValueError, match="mass_scale.*outside its physical range"):
+        R.Grid(("tuned",), (R.ImperfectionCase("heavy", "mass=5"),), (R.GAZE_SHIFT,), {R.GAZE_SHIFT: 0.1}).checked()
+    with pytest.raises(ValueError, match="workers"):
+        R.run_robustness(R.Grid.quick_grid(), workers=0)
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--plant", "mujoco", "--imperfect", "mass=3"], "'mass_scale' = 3.0 is outside its physical range [0.5, 2]"),
+    (["--plant", "mujoco", "--imperfect", "springiness=1"], "unknown imperfection 'springiness'; allowed:"),
+    (["--plant", "mujoco", "--imperfect", "delay=5 parsecs"], "'delay' must be a time such as 5ms"),
+    (["--plant", "mujoco", "--imperfect", "jitter=9ms"], "'jitter' = 0.009 is outside its physical range [0, 0.005] s"),
+    (["--plant", "mujoco", "--imperfect", "friction"], "must be written key=value"),
+    (["--imperfect", "mass=1.3"], "--imperfect applies to --plant mujoco only"),
+    (["--actuator", "position"], "--actuator applies to --plant mujoco only"),
+])
+def test_simulate_refuses_bad_plant_options_before_the_run(tmp_path, capsys, argv, needle):
+    out = tmp_path / "run"
+    assert main(["simulate", "paper-step", "--no-figures", "--out", str(out), *argv]) == 2
+    assert needle in capsys.readouterr().err
+    assert not out.exists()  # refused before anything ran
+
+
+def test_simulate_refuses_unknown_plant_and_actuator(capsys):
+    for argv in (["--plant", "gazebo"], ["--plant", "mujoco", "--actuator", "spring"]):
+        with pytest.raises(SystemExit) as e:
+            main(["simulate", "paper-step", *argv])
+        assert e.value.code == 2
+        assert "invalid choice" in capsys.readouterr().err
+
+
+def test_simulate_on_mujoco_records_the_plant(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["simulate", "paper-step", "--plant", "mujoco", "--actuator", "velocity", "--imperfect",
+               "mass=1.3,delay=5ms,encoder=4096", "--duration", "0.2", "--no-figures", "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["plant"]["engine"] == "mujoco" and doc["plant"]["actuator"] == "velocity"
+    assert doc["plant"]["imperfections"] == "mass_scale=1.3,encoder_counts=4096,delay=0.005"
+    assert doc["config"]["duration"] == 0.2
+
+
+def test_robustness_cli_refuses_unknown_names(tmp_path, capsys):
+    assert main(["robustness", "--quick", "--controllers", "tuned,nope", "--out", str(tmp_path / "r")]) == 2
+    assert "unknown controller 'nope'" in capsys.readouterr().err
+    assert main(["robustness", "--quick", "--workers", "0", "--out", str(tmp_path / "r")]) == 2
+    assert "--workers must be" in capsys.readouterr().err
+
+
+# ---- an unstable loop ends cleanly -----------------------------------------------------------------
+
+
+def _unstable_run(head, plant):
+    """Eye gains twice the tuned profile's with a 5 ms delay: the eye loop goes unstable."""
+    cfg = ControllerConfig(**{**ControllerConfig.tuned().to_dict(), "eye_lambda": 300.0, "eye_k": 2700.0, "eye_eps": 9.0})
+    return simulate(head, np.array([-1.0, 0.3, 0.5]), cfg, SimConfig(duration=0.5), plant=plant)
+
+
+def _check_clean_end(res, k):
+    n = len(res)
+    assert 0 < k < n
+    for name in ("q", "qd", "tau", "q_motor", "tau_motor", "gaze_errors", "q_meas"):
+        a = getattr(res, name)
+        assert np.all(np.isfinite(a[:k])), name
+        assert np.all(np.isnan(a[k:])), name
+    assert np.all(np.isfinite(res.t))
+
+
+def test_unstable_gains_with_delay_end_the_run_with_the_diverged_event():
+    head = gazectl.icub()
+    plant = MujocoPlant(head, "torque", Imperfections.parse("delay=5ms"))
+    res = _unstable_run(head, plant)
+    div = [e for e in res.events if e["kind"] == "diverged"]
+    assert len(div) == 1
+    k = div[0]["tick"]
+    _check_clean_end(res, k)
+    assert "velocity limit" in div[0]["message"] and "eye_" in div[0]["message"]
+    assert res.plant["divergence"] == plant.divergence
+    # the last finite row is below the bound, the plant's own speed beyond it
+    assert np.all(np.abs(res.q_meas[:k]) < 1e3)
+
+
+def test_mujoco_resetting_a_bad_state_is_reported_as_divergence():
+    """MuJoCo answers |qvel| > 1e10 by resetting its data to qpos0 (a warning, no NaN): the plant
+    reports it, through the loop too."""
+    head = gazectl.icub()
+    p = MujocoPlant(head)
+    p.write(np.zeros(5))
+    p.advance(1e-3)
+    p.data.qvel[2] = 1e11
+    p.advance(1e-3)
+    assert p.data.warning[int(mujoco.mjtWarning.mjWARN_BADQVEL)].number == 1
+    assert "mjWARN_BADQVEL" in p.divergence
+    assert np.all(np.isnan(p.truth()[0])) and np.all(np.isnan(p.read()[1]))
+    t = p.data.time
+    p.advance(1e-3)  # stopped: no more steps
+    assert p.data.time == t
+    p.reset(np.zeros(5))
+    assert p.divergence is None and np.all(np.isfinite(p.truth()[0]))
+
+    class Kicked(MujocoPlant):
+        """A state MuJoCo cannot integrate, injected at t = 30 ms."""
+
+        def advance(self, dt):
+            if abs(self.time - 0.03) < 1e-9:
+                self.data.qvel[4] = 1e12
+            super().advance(dt)
+
+    res = simulate(head, np.array([-1.0, 0.2, 0.4]), ControllerConfig.tuned(), SimConfig(duration=0.1),
+                   plant=Kicked(head))
+    div = [e for e in res.events if e["kind"] == "diverged"]
+    assert len(div) == 1 and "mjWARN_BADQVEL" in div[0]["message"]
+    _check_clean_end(res, div[0]["tick"])
+    assert div[0]["tick"] == 31
+
+
+def test_divergence_speed_is_checked():
+    head = gazectl.icub()
+    for bad in (1.0, -3.0, float("nan"), "10", True):
+        with pytest.raises(ValueError, match="divergence_speed"):
+            MujocoPlant(head, divergence_speed=bad)
+    p = MujocoPlant(head, divergence_speed=math.inf)
+    np.testing.assert_array_equal(p.velocity_limit, head.velocity_limit)
