@@ -9,12 +9,22 @@ convergence of the generated MJCF's time step.
    same run: MuJoCo's own ``mj_step`` with no Python around it (what the plant adds), and the
    Pinocchio plant of ``gazectl._sim`` (C++, RK4, 2 substeps per tick, the closed-loop
    simulator's default) called once per tick from Python the same way.
-2. Convergence. Under seeded smooth held torques (the inverse dynamics of slow sinusoids about
+2. Closed loop. The real-time factor of ``gazectl.sim.simulate`` at 1 kHz control (the tuned
+   profile on the paper's step, 2 s) with the MuJoCo plant (torque motors; ideal, and with the
+   imperfections above) beside the same run on the Pinocchio plant (the C++ loop), in the same run
+   of this script; the loop's own split of the time (controller, dynamics, integration = the
+   plant's write + advance, other).
+3. Python overhead per tick. Each of the adapter's calls (``read``, ``write``, ``advance``, two
+   ``truth``) timed inside one loop against ``mj_step`` alone on the same states (the ctrl written
+   directly): what the plant's Python adds to MuJoCo per control period.
+4. The robustness grid (``gazectl robustness``): its wall time, ``--quick`` on 1 and 2 workers and
+   (with ``--grid full``) the full grid on 2 workers.
+5. Convergence. Under seeded smooth held torques (the inverse dynamics of slow sinusoids about
    mid-range, one per tick), 0.3 s of open-loop motion from MuJoCo at each integrator and time
    step against Pinocchio's plant (``gazectl._sim``) at a 64-substep RK4 (1/64 ms): the largest
    joint-angle difference [rad].
 
-    python benchmarks/bench_mujoco.py [--repeats 5] [--ticks 2000] [--out bench_mujoco.json]
+    python benchmarks/bench_mujoco.py [--repeats 5] [--ticks 2000] [--grid none|quick|full] [--out bench_mujoco.json]
 
 Nothing here asserts; the target is a real-time factor >= 50 at 1 kHz on one core. The machine's
 load average is saved beside the numbers: shared machines are noisy, compare ratios in one run.
@@ -125,6 +135,97 @@ def time_pinocchio_plant(head, repeats: int, ticks: int, substeps: int = 2) -> D
             "real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))}}
 
 
+def time_closed_loop(head, repeats: int, duration: float = 2.0) -> Dict[str, Any]:
+    """simulate() at 1 kHz, tuned profile, paper step: MuJoCo (ideal, imperfect) and Pinocchio."""
+    from gazectl.control import ControllerConfig
+    from gazectl.scenarios import get_scenario
+    from gazectl.sim import SimConfig, simulate
+
+    sc = get_scenario("paper-step", head)
+    cfg = SimConfig(duration=duration)
+    out: Dict[str, Any] = {"scenario": "paper-step", "profile": "tuned", "duration_s": duration, "rate_hz": 1.0 / DT}
+    cases = {"pinocchio": lambda: None, "mujoco_ideal": lambda: MujocoPlant(head),
+             "mujoco_imperfect": lambda: MujocoPlant(head, "torque", Imperfections.parse(IMPERFECT))}
+    for name, make in cases.items():
+        rtf, split = [], []
+        for _ in range(repeats + 1):
+            plant = make()
+            t0 = time.perf_counter()
+            res = simulate(head, sc.target, ControllerConfig.tuned(), cfg, plant=plant)
+            wall = time.perf_counter() - t0
+            rtf.append(duration / wall)
+            split.append({k: v / res.timing["total"] for k, v in res.timing.items() if k != "total"})
+        rtf, split = rtf[1:], split[1:]  # the first is a warm-up
+        out[name] = {"real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))},
+                     "per_tick_us_median": 1e6 * DT / float(np.median(rtf)),
+                     "time_split": {k: float(np.median([s[k] for s in split])) for k in split[0]}}
+    base = out["pinocchio"]["real_time_factor"]["median"]
+    for name in ("mujoco_ideal", "mujoco_imperfect"):
+        out[name]["rtf_ratio_to_pinocchio"] = out[name]["real_time_factor"]["median"] / base
+    return out
+
+
+def time_overhead(head, repeats: int, ticks: int, plant_class: Any = MujocoPlant, imperfect: bool = False) -> Dict[str, Any]:
+    """Per tick: each adapter call [us] (median over the ticks of every repeat), and mj_step alone
+    on the same states (the same torques written to ctrl directly)."""
+    import mujoco
+
+    imp = Imperfections.parse(IMPERFECT) if imperfect else None
+    plant = plant_class(head, "torque", imp)
+    U = _commands(head, plant, ticks)
+    mid = 0.5 * (head.lower + head.upper)
+    calls: Dict[str, List[float]] = {"read": [], "write": [], "advance": [], "truth_x2": [], "mj_step_alone": []}
+    clock = time.perf_counter
+    for rep in range(repeats + 1):
+        plant.reset(mid)
+        rows = np.empty((ticks, 5))
+        for k in range(ticks):
+            t0 = clock()
+            plant.read()
+            t1 = clock()
+            plant.write(U[k])
+            t2 = clock()
+            plant.advance(DT)
+            t3 = clock()
+            plant.truth()
+            plant.truth()
+            t4 = clock()
+            rows[k] = (t1 - t0, t2 - t1, t3 - t2, t4 - t3, 0.0)
+        plant.reset(mid)
+        n = int(round(DT / plant.timestep))
+        for k in range(ticks):
+            plant.data.ctrl[:] = U[k]
+            t0 = clock()
+            mujoco.mj_step(plant.model, plant.data, n)
+            rows[k, 4] = clock() - t0
+        if rep:
+            for i, key in enumerate(calls):
+                calls[key] += list(rows[:, i] * 1e6)
+    med = {k: float(np.median(v)) for k, v in calls.items()}
+    adapter = med["read"] + med["write"] + med["advance"] + med["truth_x2"]
+    return {"imperfections": IMPERFECT if imperfect else "ideal", "per_call_us_median": med,
+            "per_call_us_p99": {k: float(np.percentile(v, 99)) for k, v in calls.items()},
+            "adapter_calls_us": adapter, "python_overhead_us": adapter - med["mj_step_alone"]}
+
+
+def time_grid(which: str) -> List[Dict[str, Any]]:
+    """Wall time of the robustness grid: quick on 1 and 2 workers; full on 2 (``which="full"``)."""
+    from gazectl.report.robustness import Grid, run_robustness
+
+    rows = []
+    plans = [("quick", 1), ("quick", 2)] + ([("full", 2)] if which == "full" else [])
+    for name, workers in plans:
+        grid = Grid.quick_grid() if name == "quick" else Grid.full()
+        t0 = time.perf_counter()
+        rep = run_robustness(grid, workers=workers)
+        wall = time.perf_counter() - t0
+        simulated = sum(r.duration_s or 0.0 for r in rep.rows)
+        rows.append({"grid": name, "workers": workers, "runs": len(rep.rows), "simulated_s": simulated,
+                     "wall_time_s": wall, "simulated_s_per_wall_s": simulated / wall,
+                     "statuses": {s: sum(r.status == s for r in rep.rows) for s in ("reached", "not_reached", "diverged", "error")}})
+    return rows
+
+
 def _held_torques(head, seed: int, ticks: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q0, qd0, torques (ticks, 5)): the inverse dynamics of seeded slow sinusoids about
     mid-range, one torque per tick (held), so the open-loop motion stays inside the limits."""
@@ -175,7 +276,7 @@ def convergence(head, seeds=(0, 1, 2), duration: float = 0.3) -> Tuple[List[Dict
     return rows, inside, float(max(np.abs(c[3] - c[0]).max() for c in cases))
 
 
-def run(repeats: int, ticks: int) -> Dict[str, Any]:
+def run(repeats: int, ticks: int, grid: str = "quick") -> Dict[str, Any]:
     import mujoco
 
     head = gazectl.icub()
@@ -196,6 +297,10 @@ def run(repeats: int, ticks: int) -> Dict[str, Any]:
     base = out["pinocchio_plant"]["real_time_factor"]["median"]
     for row in out["plant"]:
         row["rtf_ratio_to_pinocchio_plant"] = row["real_time_factor"]["median"] / base
+    out["closed_loop"] = time_closed_loop(head, repeats)
+    out["python_overhead"] = [time_overhead(head, repeats, ticks, imperfect=imp) for imp in (False, True)]
+    if grid != "none":
+        out["robustness_grid"] = time_grid(grid)
     rows, inside, moved = convergence(head)
     out["convergence"] = {"reference": "gazectl._sim Pinocchio plant, RK4, 64 substeps per 1 ms", "duration_s": 0.3,
                           "reference_inside_limits": inside, "largest_motion_rad": moved, "rows": rows}
@@ -207,9 +312,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--ticks", type=int, default=2000)
+    ap.add_argument("--grid", default="quick", choices=["none", "quick", "full"],
+                    help="time the robustness grid: quick (1 and 2 workers), also full (2 workers), or none")
     ap.add_argument("--out", help="write the results as JSON")
     args = ap.parse_args()
-    res = run(args.repeats, args.ticks)
+    res = run(args.repeats, args.ticks, args.grid)
     print(f"{'timestep':>9} {'actuator':>9} {'imperfections':>14} {'p50 us':>8} {'p99 us':>8} {'RTF':>7} {'x pin':>6}")
     for r in res["plant"]:
         print(f"{r['timestep_s'] * 1e3:7.2f}ms {r['actuator']:>9} {('imperfect' if r['imperfections'] != 'ideal' else 'ideal'):>14} "
@@ -221,6 +328,22 @@ def main() -> int:
     p = res["pinocchio_plant"]
     print(f"Pinocchio plant (_sim.rollout per tick, {p['substeps']} RK4 substeps): {p['per_tick_us']['p50']:.1f} us, "
           f"RTF {p['real_time_factor']['median']:.1f}")
+    cl = res["closed_loop"]
+    print(f"closed loop (simulate, tuned, paper step {cl['duration_s']:g} s at 1 kHz), real-time factor (median / worst):")
+    for name in ("pinocchio", "mujoco_ideal", "mujoco_imperfect"):
+        r = cl[name]
+        ratio = f", x{r['rtf_ratio_to_pinocchio']:.2f} of Pinocchio's" if "rtf_ratio_to_pinocchio" in r else ""
+        split = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["time_split"].items())
+        print(f"  {name:>17}: {r['real_time_factor']['median']:7.1f} / {r['real_time_factor']['worst']:7.1f}"
+              f" ({r['per_tick_us_median']:.1f} us per tick{ratio}; {split})")
+    for r in res["python_overhead"]:
+        m = r["per_call_us_median"]
+        print(f"per tick [us, median], {r['imperfections']}: read {m['read']:.2f}, write {m['write']:.2f}, advance "
+              f"{m['advance']:.2f}, truth x2 {m['truth_x2']:.2f}; mj_step alone {m['mj_step_alone']:.2f}; "
+              f"Python overhead {r['python_overhead_us']:.2f}")
+    for r in res.get("robustness_grid", []):
+        print(f"robustness grid {r['grid']} on {r['workers']} worker(s): {r['runs']} runs, {r['simulated_s']:.1f} s "
+              f"simulated in {r['wall_time_s']:.1f} s wall ({r['simulated_s_per_wall_s']:.1f}x)")
     print("convergence (max joint error [rad] against a 64-substep Pinocchio RK4):")
     for r in res["convergence"]["rows"]:
         print(f"  {r['integrator']:>12} {r['timestep_s'] * 1e3:6.2f} ms  {r['max_joint_error_rad']:.2e}")

@@ -50,9 +50,9 @@ def plant_option(args: argparse.Namespace) -> Optional[Callable[[Any], Any]]:
     actuator = args.actuator or "torque"
 
     def make(head: Any) -> Any:
-        from .sim.mujoco_plant import MujocoPlant
+        from .sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant
 
-        return MujocoPlant(head, actuator, imp, seed=args.plant_seed)
+        return MujocoPlant(head, actuator, imp, seed=args.plant_seed, divergence_speed=DIVERGENCE_SPEED)
 
     return make
 

@@ -17,7 +17,7 @@ mujoco = pytest.importorskip("mujoco")
 from gazectl.report import robustness as R  # noqa: E402
 from gazectl.sim import SimConfig, simulate  # noqa: E402
 from gazectl.sim.imperfections import Imperfections  # noqa: E402
-from gazectl.sim.mujoco_plant import MujocoPlant  # noqa: E402
+from gazectl.sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant  # noqa: E402
 
 STATUSES = ("reached", "not_reached", "diverged")
 
@@ -208,7 +208,7 @@ def _check_clean_end(res, k):
 
 def test_unstable_gains_with_delay_end_the_run_with_the_diverged_event():
     head = gazectl.icub()
-    plant = MujocoPlant(head, "torque", Imperfections.parse("delay=5ms"))
+    plant = MujocoPlant(head, "torque", Imperfections.parse("delay=5ms"), divergence_speed=DIVERGENCE_SPEED)
     res = _unstable_run(head, plant)
     div = [e for e in res.events if e["kind"] == "diverged"]
     assert len(div) == 1
@@ -259,5 +259,8 @@ def test_divergence_speed_is_checked():
     for bad in (1.0, -3.0, float("nan"), "10", True):
         with pytest.raises(ValueError, match="divergence_speed"):
             MujocoPlant(head, divergence_speed=bad)
-    p = MujocoPlant(head, divergence_speed=math.inf)
+    p = MujocoPlant(head)
+    assert p.divergence_speed == math.inf  # open loop: only MuJoCo's own bad-state warnings
     np.testing.assert_array_equal(p.velocity_limit, head.velocity_limit)
+    s = MujocoPlant(gazectl.icub_stereo(), "position", divergence_speed=DIVERGENCE_SPEED)
+    assert s.velocity_limit.shape == (6,) and s.velocity_limit[5] == s.velocity_limit[4]

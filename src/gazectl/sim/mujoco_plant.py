@@ -38,8 +38,8 @@ Divergence. MuJoCo does not return NaN when its state blows up: when ``qpos``, `
 (time 0) and goes on stepping, so a loop would silently continue from the reset posture. Long
 before that a head leaves its physical range: an unstable loop with bounded torques (huge gains
 with a delay) spins a joint far beyond its motor's speed. After every ``advance`` the plant checks
-both, MuJoCo's warnings and each joint's speed against ``divergence_speed`` times its velocity
-limit; on either it stops (``divergence`` says why, ``advance`` no longer steps) and ``truth()``
+MuJoCo's warnings and, if ``divergence_speed`` is finite (closed-loop runs use
+:data:`DIVERGENCE_SPEED` = 10), each joint's speed against that many times its velocity limit; on either it stops (``divergence`` says why, ``advance`` no longer steps) and ``truth()``
 and ``read()`` return NaN, so the loop ends the run with its ``diverged`` event and keeps every
 row before it.
 
@@ -60,8 +60,8 @@ from ..model import HeadModel
 from ..stereo import StereoHead
 from .imperfections import Imperfections
 
-#: A joint faster than this many times its velocity limit ends the run as diverged (the
-#: controller's own bound for a plausible measurement is the same factor).
+#: In closed loop, a joint faster than this many times its velocity limit ends the run as
+#: diverged (the controller's own bound for a plausible measurement is the same factor).
 DIVERGENCE_SPEED: float = 10.0
 
 __all__ = ["MujocoPlant", "DIVERGENCE_SPEED", "Imperfections", "default_servo_gains", "full_mass_matrix", "NECK_BANDWIDTH", "EYE_BANDWIDTH"]
@@ -82,8 +82,10 @@ class MujocoPlant:
         gains: servo gains (position/velocity); default :func:`default_servo_gains`.
         integrator: MuJoCo's integrator (default RK4).
         divergence_speed: a joint faster than this many times its velocity limit ends the
-            simulation as diverged (see the module docstring); ``math.inf``: only MuJoCo's own
-            bad-state warnings do. Default 10, the controller's bound for a plausible measurement.
+            simulation as diverged (see the module docstring). Default ``math.inf``: only
+            MuJoCo's own bad-state warnings do (open-loop use may spin a light eye far beyond its
+            motor's speed); closed-loop runs (``gazectl simulate --plant mujoco``, the robustness
+            report) use :data:`DIVERGENCE_SPEED`.
 
     Attributes:
         model, data: MuJoCo's MjModel and MjData (read them; the plant owns the stepping).
@@ -95,7 +97,7 @@ class MujocoPlant:
 
     def __init__(self, head: Head, actuator: str = "torque", imperfections: Optional[Imperfections] = None,
                  timestep: Optional[float] = None, seed: int = 0, *, gains: Optional[ServoGains] = None,
-                 integrator: str = DEFAULT_INTEGRATOR, divergence_speed: float = DIVERGENCE_SPEED) -> None:
+                 integrator: str = DEFAULT_INTEGRATOR, divergence_speed: float = math.inf) -> None:
         mujoco = _import_mujoco()
         self._mj = mujoco
         if actuator not in ACTUATORS:
