@@ -220,9 +220,10 @@ def test_unstable_gains_with_delay_end_the_run_with_the_diverged_event():
     assert np.all(np.abs(res.q_meas[:k]) < 1e3)
 
 
-def test_mujoco_resetting_a_bad_state_is_reported_as_divergence():
+def test_mujoco_resetting_a_bad_state_is_reported_as_divergence(tmp_path, monkeypatch):
     """MuJoCo answers |qvel| > 1e10 by resetting its data to qpos0 (a warning, no NaN): the plant
     reports it, through the loop too."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT in the working directory
     head = gazectl.icub()
     p = MujocoPlant(head)
     p.write(np.zeros(5))

@@ -146,6 +146,8 @@ class MujocoPlant:
         self._torque_noise = float(imp.torque_noise)
         self._inv_gear = 1.0 / float(imp.gear)
         self._quantum = float(imp.quantum)
+        self._jitter = float(imp.jitter)
+        self._opt = self.model.opt
         self._exact_sensing = not (imp.encoder_counts or imp.q_noise or imp.qd_noise or imp.delay or imp.delay_ticks)
         ss = np.random.SeedSequence(int(seed)).spawn(3)
         self._rng_meas, self._rng_torque, self._rng_jitter = (np.random.default_rng(s) for s in ss)
@@ -244,7 +246,7 @@ class MujocoPlant:
         imp = self.imperfections
         if imp.encoder_counts:
             step = self._quantum
-            q = np.round(q / step) * step
+            q = (q / step).round() * step
         if imp.q_noise:
             q += imp.q_noise * self._rng_meas.standard_normal(self.n_joints)
         if imp.qd_noise:
@@ -307,8 +309,8 @@ class MujocoPlant:
         if self.divergence is not None:
             return  # stopped: the state stays NaN
         real = float(dt)
-        if self.imperfections.jitter:
-            real = min(max(real + self.imperfections.jitter * self._rng_jitter.standard_normal(), 0.0), 2.0 * real)
+        if self._jitter:
+            real = min(max(real + self._jitter * self._rng_jitter.standard_normal(), 0.0), 2.0 * real)
         d = self.data
         if self.command_mode == "position":
             self._integral += (self._q_ref - self._qpos) * real
@@ -329,10 +331,10 @@ class MujocoPlant:
                 return
         rest = self._t_goal - d.time
         if rest > 1e-9 * ts:  # the period is not a whole number of steps: one short step
-            m = self.model
-            m.opt.timestep = rest
-            self._mj.mj_step(m, d)
-            m.opt.timestep = ts
+            opt = self._opt  # cached: model.opt builds a new wrapper on every access
+            opt.timestep = rest
+            self._mj.mj_step(self.model, d)
+            opt.timestep = ts
             if bad[0].number or bad[1].number or bad[2].number:
                 self._diverged()
                 return
