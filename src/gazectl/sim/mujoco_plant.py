@@ -137,6 +137,7 @@ class MujocoPlant:
         self.divergence_speed: float = float(divergence_speed)
         self._speed_bound = self.divergence_speed * self.velocity_limit
         self._speed_min2 = float(np.min(self._speed_bound)) ** 2
+        self._check_speed = math.isfinite(self._speed_min2)
         self.divergence: Optional[str] = None
         self._warnings = self.data.warning
         w = mujoco.mjtWarning
@@ -148,6 +149,7 @@ class MujocoPlant:
         self._quantum = float(imp.quantum)
         self._jitter = float(imp.jitter)
         self._opt = self.model.opt
+        self._step = mujoco.mj_step
         self._exact_sensing = not (imp.encoder_counts or imp.q_noise or imp.qd_noise or imp.delay or imp.delay_ticks)
         ss = np.random.SeedSequence(int(seed)).spawn(3)
         self._rng_meas, self._rng_torque, self._rng_jitter = (np.random.default_rng(s) for s in ss)
@@ -325,7 +327,7 @@ class MujocoPlant:
         n = int((self._t_goal - d.time) / ts + 1e-9)
         bad = self._bad_state
         if n > 0:
-            self._mj.mj_step(self.model, d, n)
+            self._step(self.model, d, n)
             if bad[0].number or bad[1].number or bad[2].number:  # MuJoCo reset its data: a bad state
                 self._diverged()
                 return
@@ -333,16 +335,17 @@ class MujocoPlant:
         if rest > 1e-9 * ts:  # the period is not a whole number of steps: one short step
             opt = self._opt  # cached: model.opt builds a new wrapper on every access
             opt.timestep = rest
-            self._mj.mj_step(self.model, d)
+            self._step(self.model, d)
             opt.timestep = ts
             if bad[0].number or bad[1].number or bad[2].number:
                 self._diverged()
                 return
-        qv = self._qvel
-        # |qd|^2 within the smallest bound squared: every joint within its own (NaN fails too)
-        if not float(np.dot(qv, qv)) <= self._speed_min2 and not np.all(np.abs(qv) <= self._speed_bound):
-            self._diverged()
-            return
+        if self._check_speed:
+            qv = self._qvel
+            # |qd|^2 within the smallest bound squared: every joint within its own (NaN fails too)
+            if not float(np.dot(qv, qv)) <= self._speed_min2 and not np.all(np.abs(qv) <= self._speed_bound):
+                self._diverged()
+                return
         self._sample()
 
     def _diverged(self) -> None:
