@@ -26,6 +26,8 @@ how much), ``robustness.json`` (the grid and every cell's row) and ``figures/rob
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 import math
 import time
@@ -113,15 +115,16 @@ register("paper", lambda imp: ControllerConfig.paper(), "torque",
 register("tuned", lambda imp: ControllerConfig.tuned(), "torque",
          "feedforward, eyes lambda 150 1/s, k 1350 rad/s^2, neck lambda 5 (ControllerConfig.tuned); torque motors")
 
-# ---- controllers still to register ---------------------------------------------------------------
-# Here, once ControllerConfig has its computed-torque law, its reference generators and its delay
-# compensation, three more entries (each a `register(...)` line like the two above):
-#   "tuned+delay-compensation"  the tuned profile predicting the measured state over the plant's
-#                               delay (the factory reads it from the imperfections), torque motors;
-#   "ctpd"                      the computed-torque PD of the same bandwidth, torque motors;
-#   "minjerk-position"          the minimum-jerk reference generator on position servos.
-# Nothing else changes: the tables, figures and loser lines take every registered entry, and the
-# quick-grid tests (tests/python/test_robustness.py) run each one.
+register("tuned+delay-compensation",
+         lambda imp: dataclasses.replace(ControllerConfig.tuned(), delay_compensation=imp.delay), "torque",
+         "the tuned profile predicting the measured state over the plant's known delay (Imperfections.delay) "
+         "from its model and the torques it sent; torque motors")
+register("ctpd", lambda imp: dataclasses.replace(ControllerConfig.tuned(), law="ctpd"), "torque",
+         "a computed-torque PD with the tuned profile's linear poles (kp = lambda k / eps, kd = lambda + k / eps), "
+         "feedforward; torque motors")
+register("minjerk-position", lambda imp: ControllerConfig.minimum_jerk(), "position",
+         "iCub's baseline: minimum-jerk references (neck 0.75 s, eye saccades 0.25 s, the eyes on the measured neck), "
+         "position servos (default gains)")
 
 
 # ---- imperfections -------------------------------------------------------------------------------
@@ -147,7 +150,7 @@ def imperfections_of(text: str) -> Imperfections:
 
 _SINGLE: Tuple[ImperfectionCase, ...] = (
     ImperfectionCase("mass +30 %", "mass=1.3"),
-    ImperfectionCase("friction 0.02 N m", "friction=0.02"),
+    ImperfectionCase("friction 0.2 mN m", "friction=2e-4"),
     ImperfectionCase("damping 1e-3 N m s/rad", "damping=0.001"),
     ImperfectionCase("delay 5 ms", "delay=5ms"),
     ImperfectionCase("encoder 4096/turn", "encoder=4096"),
@@ -159,8 +162,13 @@ _SINGLE: Tuple[ImperfectionCase, ...] = (
 #: head (the eyes' effort limit is 0.5 N m, their inertia ~1.5e-6 kg m^2: 1e-3 N m s/rad is a
 #: 1.5 ms time constant, within RK4's bound at 1 ms; torque noise 2e-3 N m is 0.4 % of the eyes'
 #: effort limit, 0.04 % of the neck's), and all of them together.
+#: Coulomb friction 0.2 mN m is ~10 % of the largest torque the tuned law's reaching term asks of an
+#: eye (M k ~ 2 mN m); 0.02 N m, ten times that torque, holds the eyes still (the neck alone then
+#: turns the gaze) and is measured beside, outside "all together".
 IMPERFECTIONS: Tuple[ImperfectionCase, ...] = (
-    (ImperfectionCase("ideal", ""),) + _SINGLE + (ImperfectionCase("all together", ",".join(c.text for c in _SINGLE)),)
+    (ImperfectionCase("ideal", ""),) + _SINGLE
+    + (ImperfectionCase("friction 0.02 N m (holds the eyes)", "friction=0.02"),
+       ImperfectionCase("all together", ",".join(c.text for c in _SINGLE)))
 )
 
 # ---- scenarios -----------------------------------------------------------------------------------
