@@ -423,8 +423,11 @@ def build_parser() -> argparse.ArgumentParser:
                           "(torso-sway-yaw, torso-sway-pitch, torso-sway-roll, torso-walk), a stereo scenario "
                           "(stereo-depths, stereo-approach), or a .toml/.json file")
     model_args(sim)
-    sim.add_argument("--profile", default="paper", choices=["paper", "tuned"],
-                     help="controller profile: the paper's law and gains, or feedforward with tuned gains")
+    sim.add_argument("--profile", default="paper", choices=["paper", "tuned", "minjerk"],
+                     help="controller profile: the paper's law and gains, feedforward with tuned gains, or "
+                          "minimum-jerk references for servo heads (with --actuator position); reference "
+                          "generators, the PD law and delay compensation via --gains reference=closed_loop,"
+                          "law=ctpd,delay_compensation=0.005")
     sim.add_argument("--gains", help="override controller fields, e.g. neck_lambda=3.5,neck_k=15,switch=sat")
     sim.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     sim.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")

@@ -57,14 +57,17 @@ def simulator() -> Any:
 
 
 def controller_for(profile: str, gains: Optional[Mapping[str, Any]] = None) -> Any:
-    """``ControllerConfig.paper()`` or ``.tuned()``, with some fields replaced, validated."""
+    """``ControllerConfig.paper()``, ``.tuned()`` or ``.minimum_jerk()`` (servo references), with
+    some fields replaced, validated."""
     sim = simulator()
     if profile == "paper":
         base = sim.ControllerConfig.paper()
     elif profile == "tuned":
         base = sim.ControllerConfig.tuned()
+    elif profile == "minjerk":
+        base = sim.ControllerConfig.minimum_jerk()
     else:
-        raise ValueError(f"profile must be 'paper' or 'tuned', got {profile!r}")
+        raise ValueError(f"profile must be 'paper', 'tuned' or 'minjerk', got {profile!r}")
     if gains:
         allowed = [f.name for f in dataclasses.fields(base)]
         unknown = sorted(set(gains) - set(allowed))
