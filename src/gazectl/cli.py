@@ -8,6 +8,7 @@
     gazectl sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR]
     gazectl sweep --plot DIR
     gazectl export mjcf [--model icub|paper|icub-stereo] [--actuator torque|position|velocity] --out FILE
+    gazectl view [RUN_DIR] [--model ...] [--stereo] [--plant pinocchio|mujoco] [--port N] [--host H] [--duration S]
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
 Points may start with a minus wherever they appear (on iCub "ahead" is -x): ``gazectl ik
@@ -378,6 +379,15 @@ def cmd_export_mjcf(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    from .view.app import ViewError, view_from_args
+
+    try:
+        return view_from_args(args, _model, _parse_point)
+    except ViewError as e:
+        raise CliError(str(e)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gazectl", description="Algebraic gaze control for humanoid robot heads.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -463,6 +473,10 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--figures", metavar="DIR", help="where --plot writes (default DIR/figures)")
     sw.add_argument("--formats", default="png,svg", help="figure formats for --plot (default png,svg)")
     sw.set_defaults(func=cmd_sweep)
+
+    from .view.app import add_view_parser  # gazectl view (viser imported only when it runs)
+
+    add_view_parser(sub, model_args, cmd_view)
     return p
 
 
