@@ -5,9 +5,12 @@ Each chunk is one call ``simulate(controller, target, config=SimConfig(duration=
 qd0=qd), plant=plant)`` with the same :class:`gazectl.GazeController` (``simulate`` leaves it in
 its end state, so its state carries on) and the previous chunk's last TRUE state as ``q0`` /
 ``qd0``. The loop records the true state at the chunk's last tick without advancing the plant
-past it, so consecutive chunks join exactly: chunk k + 1 starts where chunk k ends. (The
-controller is updated twice at that shared instant; the first of the two commands is never
-applied.) No integrator or loop of its own.
+past it, so consecutive chunks join exactly: chunk k + 1 starts where chunk k ends. The
+controller is updated twice at that shared instant (the first of the two commands is never
+applied): with the paper profile the chunked run equals one long run bit for bit; the tuned
+profile's feedforward differences see the repeated tick, which moves the posture by up to
+~1.5e-5 rad mid-motion with 20 ms chunks (tests/python/test_view.py). No integrator or loop of
+its own.
 """
 
 from __future__ import annotations
