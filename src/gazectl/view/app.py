@@ -225,7 +225,7 @@ class LiveViewer:
         if s.profile != self.profile.value:
             self.profile.value = s.profile
         if not self.status.value.startswith("target not taken") or s.chunks % 50 == 0:
-            self.status.value = (f"t = {s.t:.2f} s · {self.update_rate():.0f} updates/s · "
+            self.status.value = (f"{s.profile} · t = {s.t:.2f} s · {self.update_rate():.0f} updates/s · "
                                  f"compute x{s.compute_rtf:.1f} real time" + (f" · {s.lag:.2f} s late" if s.lag > 0.1 else ""))
         if now - self._last_plot > 0.2 and len(s.error_history[0]) >= 2:
             self._last_plot = now

@@ -1,0 +1,185 @@
+"""``gazectl view`` in a real browser: Debian's ``chromium``, headless, driven by Playwright's
+Python API with the system browser (no browser download). The viewer runs as a subprocess on a
+free local port; the test reads the page as a person would: the 3D canvas is drawn, a target
+typed into the page moves the head within a second, no console errors; the replay's time
+slider moves the head."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Iterator, List, Tuple
+
+import numpy as np
+import pytest
+
+import gazectl
+import gazectl.cli
+
+CHROMIUM = next((p for p in (shutil.which("chromium"), "/usr/bin/chromium") if p and os.path.exists(p)), None)
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="SKIPPED LOUDLY: Debian's 'chromium' package is not installed, so the viewer's browser tests "
+           "cannot run (apt-get install -y chromium; .ci/run installs it)")
+playwright_api = pytest.importorskip("playwright.sync_api", reason="playwright (the test extra) is not installed")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _start_view(*args: str) -> Tuple[subprocess.Popen, str]:
+    port = _free_port()
+    p = subprocess.Popen([sys.executable, "-m", "gazectl.cli", "view", "--port", str(port), "--duration", "300", *args],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 120
+    out: List[str] = []
+    while time.monotonic() < deadline:
+        line = p.stdout.readline()
+        if not line:
+            break
+        out.append(line)
+        if "gazectl view: serving" in line:
+            return p, f"http://127.0.0.1:{port}"
+    p.kill()
+    raise AssertionError(f"gazectl view did not start: {''.join(out)}")
+
+
+def _stop(p: subprocess.Popen) -> str:
+    p.terminate()
+    try:
+        rest, _ = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        rest, _ = p.communicate()
+        raise AssertionError("gazectl view did not stop within 30 s of SIGTERM")
+    assert p.returncode == 0, rest
+    return rest
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    with playwright_api.sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, headless=True,
+                               args=["--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"])
+        yield b
+        b.close()
+
+
+def _field(page, label: str):
+    """The input beside a viser GUI label."""
+    return page.locator(f"xpath=//label[normalize-space(text())='{label}']"
+                        f"/ancestor::div[contains(@class,'mantine-Flex-root')][1]//input[not(@type='hidden')]")
+
+
+def _degrees(page, label: str = "joints [deg]") -> np.ndarray:
+    return np.array([float(x) for x in _field(page, label).input_value().split(",")])
+
+
+def _open(browser, url: str):
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    errors: List[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    page.wait_for_selector("canvas", timeout=60_000)
+    _field(page, "joints [deg]").wait_for(timeout=60_000)
+    return page, errors
+
+
+def _canvas_variance(page, path: Path) -> float:
+    """Pixel variance of a screenshot of the 3D canvas (a blank canvas gives ~0)."""
+    from PIL import Image
+
+    page.locator("canvas").first.screenshot(path=str(path))
+    img = np.asarray(Image.open(path).convert("L"), dtype=np.float64)
+    return float(img.var())
+
+
+def test_live_view_in_the_browser(browser, tmp_path):
+    proc, url = _start_view("--profile", "tuned")
+    try:
+        page, errors = _open(browser, url)
+        time.sleep(2.0)  # the scene's first updates
+        var = _canvas_variance(page, tmp_path / "live.png")
+        assert var > 20.0, f"the 3D canvas looks blank (pixel variance {var:.2f})"
+        before = _degrees(page)
+        new = np.array([-0.9, 0.35, 0.6])
+        box = _field(page, "target [m]")
+        box.fill(", ".join(f"{x:g}" for x in new))
+        box.press("Enter")
+        t0 = time.monotonic()
+        moved = None
+        while time.monotonic() - t0 < 1.0:
+            q = _degrees(page)
+            if np.abs(q - before).max() > 1.0:
+                moved = time.monotonic() - t0
+                break
+            time.sleep(0.05)
+        assert moved is not None, f"the head did not move within 1 s of the new target: {before} -> {_degrees(page)}"
+        # the tuned profile gets there in ~0.3 s simulated; give the loaded machine 4 s of wall clock
+        want = np.degrees(gazectl.icub().solve(new).q)
+        deadline = time.monotonic() + 4.0
+        while time.monotonic() < deadline and np.abs(_degrees(page) - want).max() > 0.5:
+            time.sleep(0.1)
+        np.testing.assert_allclose(_degrees(page), want, atol=0.5)
+        err = float(_field(page, "gaze error [deg]").input_value().split(":")[1])
+        assert err < 0.1
+        page.screenshot(path=str(tmp_path / "live_page.png"))
+        assert errors == [], f"console errors: {errors}"
+        page.close()
+    finally:
+        log = _stop(proc)
+    assert "Traceback" not in log, log
+
+
+def test_profile_switch_from_the_page(browser):
+    proc, url = _start_view("--profile", "tuned")
+    try:
+        page, errors = _open(browser, url)
+        assert _field(page, "status").input_value().startswith("tuned")
+        _field(page, "profile").click()
+        page.get_by_role("option", name="paper").click()
+        deadline = time.monotonic() + 5.0  # the loop's own profile, as the status line reports it
+        while time.monotonic() < deadline and not _field(page, "status").input_value().startswith("paper"):
+            time.sleep(0.1)
+        assert _field(page, "status").input_value().startswith("paper")
+        assert _field(page, "profile").input_value() == "paper"
+        assert errors == [], f"console errors: {errors}"
+        page.close()
+    finally:
+        _stop(proc)
+
+
+def test_replay_time_slider_moves_the_head(browser, tmp_path):
+    out = tmp_path / "run"
+    assert gazectl.cli.main(["simulate", "paper-step", "--duration", "1.0", "--no-figures", "--jobs", "1",
+                             "--out", str(out)]) == 0
+    from gazectl.view import load_run
+
+    rec = load_run(out)
+    proc, url = _start_view(str(out))
+    try:
+        page, errors = _open(browser, url)
+        first = _degrees(page)
+        np.testing.assert_allclose(first, np.degrees(rec.q[0]), atol=0.006)
+        thumb = page.locator("[role=slider]").first
+        thumb.focus()
+        thumb.press("End")
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline and np.abs(_degrees(page) - first).max() < 1.0:
+            time.sleep(0.05)
+        np.testing.assert_allclose(_degrees(page), np.degrees(rec.q[-1]), atol=0.006)
+        assert np.abs(np.degrees(rec.q[-1] - rec.q[0])).max() > 1.0  # the run does move the head
+        assert _canvas_variance(page, tmp_path / "replay.png") > 20.0
+        assert errors == [], f"console errors: {errors}"
+        page.close()
+    finally:
+        _stop(proc)
