@@ -103,8 +103,11 @@ def _camera_view(server: Any, head_scene: HeadScene, target: np.ndarray) -> None
     T = head_scene.head.fk(np.zeros(head_scene.n))["head_center"]
     o, x, z = T[:3, 3], T[:3, 0], T[:3, 2]
     up = np.cross(z, x)
-    look = o + 0.5 * (target - o)
-    server.initial_camera.position = tuple(look + 0.15 * z + 1.1 * x + 0.35 * up)
+    v = target - o
+    d = float(np.clip(np.linalg.norm(v), 0.3, 1.0))  # a far target: frame the head, not the target
+    u = v / np.linalg.norm(v) if np.linalg.norm(v) > 0 else z
+    look = o + 0.4 * d * u
+    server.initial_camera.position = tuple(look + 0.1 * d * z + 1.0 * d * x + 0.35 * d * up)
     server.initial_camera.look_at = tuple(look)
     server.initial_camera.up = tuple(up)
 
