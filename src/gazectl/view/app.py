@@ -86,14 +86,12 @@ def fmt_deg(q: np.ndarray) -> str:
 
 
 def parse_point(text: str) -> np.ndarray:
-    """'x, y, z' [m] -> (3,); ValueError naming what is wrong."""
-    parts = [s for s in text.replace(";", ",").replace(" ", ",").split(",") if s]
+    """'x, y, z' (commas, semicolons or spaces) [m] -> (3,); ValueError naming what is wrong."""
+    tokens = text.replace(";", " ").replace(",", " ").split()
     try:
-        vals = [float(s) for s in parts]
+        vals = np.array(tokens, dtype=np.float64)
     except ValueError:
         raise ValueError(f"the target must be three numbers 'x, y, z' [m], got {text!r}") from None
-    if len(vals) != 3:
-        raise ValueError(f"the target must be three numbers 'x, y, z' [m], got {len(vals)} in {text!r}")
     return point3(vals)
 
 
@@ -225,8 +223,6 @@ class LiveViewer:
                 del self._updates[:250]
         self.joints.value = fmt_deg(s.q)
         self.error_text.value = ", ".join(f"{e}: {math.degrees(x):.3f}" for e, x in zip(self.loop.controller.eyes, s.gaze_errors))
-        if s.profile != self.profile.value:
-            self.profile.value = s.profile
         if not self.status.value.startswith("target not taken") or s.chunks % 50 == 0:
             self.status.value = (f"{s.profile} · t = {s.t:.2f} s · {self.update_rate():.0f} updates/s · "
                                  f"compute x{s.compute_rtf:.1f} real time" + (f" · {s.lag:.2f} s late" if s.lag > 0.1 else ""))

@@ -150,6 +150,8 @@ class LiveLoop:
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self.error: Optional[BaseException] = None
+        self.max_lag = 0.25
+        self.dropped = 0.0
         self._hist_t: List[float] = []
         self._hist_e: List[float] = []
         self._state = LiveState(t=0.0, q=np.zeros(n), qd=np.zeros(n), target=self._target.copy(),
@@ -221,7 +223,9 @@ class LiveLoop:
     def run(self, duration: Optional[float] = None, paced: bool = True) -> None:
         """Runs chunks until :meth:`stop` (or ``duration`` simulated seconds), each chunk started
         when the wall clock reaches its simulated start time (``paced``), else back to back. If the
-        computer cannot keep up, the loop runs late rather than skipping ticks (``state.lag``)."""
+        computer cannot keep up, the loop runs late rather than skipping ticks (``state.lag``), by
+        ``max_lag`` [s] at most: a longer stall moves the schedule on (``dropped`` [s] in total),
+        so the head does not race through a backlog afterwards."""
         start = time.perf_counter()
         t_start = self.state.t
         try:
@@ -235,6 +239,9 @@ class LiveLoop:
                         self._state.lag = max(0.0, -ahead)
                     if ahead > 0:
                         self._stop.wait(ahead)
+                    elif -ahead > self.max_lag:  # a stall: drop the backlog rather than race to catch up
+                        start -= self.max_lag + ahead
+                        self.dropped += -ahead - self.max_lag
         except BaseException as e:  # noqa: BLE001 - kept for the caller (the thread cannot raise to it)
             self.error = e
             raise
