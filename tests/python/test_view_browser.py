@@ -98,7 +98,9 @@ def _canvas_variance(page, path: Path) -> float:
     """Pixel variance of a screenshot of the 3D canvas (a blank canvas gives ~0)."""
     from PIL import Image
 
-    page.locator("canvas").first.screenshot(path=str(path))
+    sizes = page.eval_on_selector_all("canvas", "cs => cs.map(c => c.clientWidth * c.clientHeight)")
+    assert sizes and max(sizes) > 0, f"no drawn canvas on the page (canvas sizes {sizes})"
+    page.locator("canvas").nth(int(np.argmax(sizes))).screenshot(path=str(path))  # the 3D view: the largest
     img = np.asarray(Image.open(path).convert("L"), dtype=np.float64)
     return float(img.var())
 

@@ -110,32 +110,25 @@ def _camera_view(server: Any, head_scene: HeadScene, target: np.ndarray) -> None
     server.initial_camera.up = tuple(up)
 
 
-def _y_top(y: np.ndarray) -> float:
-    """The plot's upper limit [deg]: 1, 2, 5, 10, 20, 50, ... at least 10 % above the data."""
-    m = float(np.nanmax(y)) * 1.1 if len(y) and np.any(np.isfinite(y)) else 0.0
-    top = 1.0
-    while top < m:
-        top *= 2.5 if str(int(top)).startswith("2") else 2.0
-    return top
+#: The gaze error the plot marks as "on target" [deg] (the README's 0.5 deg criterion).
+ON_TARGET_DEG = 0.5
 
 
 def _error_plot(server: Any, title: str) -> Any:
     import viser.uplot as up
 
     return server.gui.add_uplot(
-        data=(np.array([0.0, 1.0]), np.array([0.0, 0.0])),
-        series=(up.Series(label="t [s]"), up.Series(label="gaze error [deg]", stroke="#d03030", width=2)),
-        scales={"x": up.Scale(time=False, auto=True), "y": up.Scale(auto=False, range=(0.0, 1.0))},
+        data=(np.array([0.0, 1.0]), np.array([0.0, 0.0]), np.full(2, ON_TARGET_DEG)),
+        series=(up.Series(label="t [s]"), up.Series(label="gaze error [deg]", stroke="#d03030", width=2),
+                up.Series(label=f"{ON_TARGET_DEG:g} deg", stroke="#909090", width=1, dash=(4, 4))),
+        scales={"x": up.Scale(time=False, auto=True)},
         axes=(up.Axis(label="t [s]"), up.Axis(label="deg", size=44)),
         title=title, aspect=1.6)
 
 
 def _set_plot(plot: Any, t: np.ndarray, y: np.ndarray) -> None:
-    """New data for an error plot, its y range a round number above the data."""
-    top = _y_top(y)
-    if plot.scales["y"].get("range", (0.0, 1.0))[1] != top:
-        plot.scales = {"x": dict(plot.scales["x"]), "y": {"auto": False, "range": (0.0, top)}}
-    plot.data = (t, y)
+    """New data for an error plot (t [s], y [deg]), with the on-target line."""
+    plot.data = (np.asarray(t, dtype=np.float64), np.asarray(y, dtype=np.float64), np.full(len(t), ON_TARGET_DEG))
 
 
 class LiveViewer:
