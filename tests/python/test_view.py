@@ -235,3 +235,32 @@ def _free() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_and_sigterm_stop_cleanly(sig):
+    """Without --duration the viewer serves until Ctrl-C (SIGINT) or SIGTERM: exit status 0, the
+    port free again, no traceback."""
+    import signal
+
+    port = _free()
+    p = subprocess.Popen([sys.executable, "-m", "gazectl.cli", "view", "--port", str(port)],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            line = p.stdout.readline()
+            lines.append(line)
+            if not line or "gazectl view: serving" in line:
+                break
+        assert "gazectl view: serving" in lines[-1], "".join(lines)
+        time.sleep(1.0)  # the loop runs
+        p.send_signal(getattr(signal, sig))
+        rest, _ = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, rest
+    assert "Traceback" not in rest, rest
+    check_port("127.0.0.1", port)  # released
