@@ -13,7 +13,7 @@ tuned profile, iCub's right eye on the Pinocchio plant, a new random target ever
 
 Each real-time factor is the median (and the worst) of ``--repeats`` runs; ratio = viewer / none.
 
-    python benchmarks/bench_view.py [--duration 4] [--repeats 3] [--browser] [--out bench_view.json]
+    python benchmarks/bench_view.py [--duration 4] [--repeats 3] [--browser] [--plant mujoco] [--out bench_view.json]
 
 Nothing here asserts.
 """
@@ -46,11 +46,12 @@ def _targets_changer(loop: Any, rng: np.random.Generator, every: float = 0.5) ->
     return hook
 
 
-def _run(duration: float, viewer: bool, paced: bool, page_factory: Optional[Any], seed: int) -> Dict[str, float]:
+def _run(duration: float, viewer: bool, paced: bool, page_factory: Optional[Any], seed: int,
+         plant: str = "pinocchio") -> Dict[str, float]:
     import gazectl
     from gazectl.view import LiveLoop
 
-    loop = LiveLoop(gazectl.icub(), "tuned", chunk=0.04)
+    loop = LiveLoop(gazectl.icub(), "tuned", plant, chunk=0.04)
     change = _targets_changer(loop, np.random.default_rng(seed))
     server = page = None
     chunk_walls: List[float] = []
@@ -61,7 +62,7 @@ def _run(duration: float, viewer: bool, paced: bool, page_factory: Optional[Any]
 
         port = free_port()
         server = start_server("127.0.0.1", port)
-        v = LiveViewer(server, loop)
+        v = LiveViewer(server, loop, cameras=plant == "mujoco")
         if page_factory is not None:
             page = page_factory(f"http://127.0.0.1:{port}")
     inner = loop.on_chunk
@@ -95,8 +96,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--duration", type=float, default=4.0, help="simulated seconds per run (default 4)")
     ap.add_argument("--repeats", type=int, default=3, help="runs per unpaced case (default 3)")
     ap.add_argument("--browser", action="store_true", help="connect a headless chromium page to the viewer")
+    ap.add_argument("--plant", default="pinocchio", choices=["pinocchio", "mujoco"],
+                    help="the plant (mujoco: the viewer also renders both eye cameras every 3rd chunk)")
     ap.add_argument("--out", help="write the JSON here too")
     a = ap.parse_args(argv)
+    if a.plant == "mujoco":
+        os.environ.setdefault("MUJOCO_GL", "egl")
 
     pw = browser = None
     page_factory = None
@@ -120,10 +125,11 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     cases: Dict[str, Any] = {}
     for name, viewer in (("no_viewer", False), ("viewer", True)):
-        runs = [_run(a.duration, viewer, False, page_factory if viewer else None, seed=i) for i in range(a.repeats)]
+        runs = [_run(a.duration, viewer, False, page_factory if viewer else None, seed=i, plant=a.plant)
+                for i in range(a.repeats)]
         rtf = [r["rtf"] for r in runs]
         cases[f"rtf_{name}"] = {"median": float(np.median(rtf)), "worst": float(np.min(rtf)), "runs": runs}
-    paced = _run(a.duration, True, True, page_factory, seed=99)
+    paced = _run(a.duration, True, True, page_factory, seed=99, plant=a.plant)
     if browser is not None:
         browser.close()
         pw.stop()
@@ -132,7 +138,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         "when": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                     "load_avg": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
-        "setup": {"head": "icub right eye", "profile": "tuned", "plant": "pinocchio", "rate_hz": 1000.0,
+        "setup": {"head": "icub right eye", "profile": "tuned", "plant": a.plant, "rate_hz": 1000.0,
                   "chunk_s": 0.04, "duration_s": a.duration, "repeats": a.repeats, "browser": bool(a.browser)},
         **cases,
         "rtf_ratio_viewer_over_none": cases["rtf_viewer"]["median"] / cases["rtf_no_viewer"]["median"],

@@ -264,3 +264,16 @@ def test_ctrl_c_and_sigterm_stop_cleanly(sig):
     assert p.returncode == 0, rest
     assert "Traceback" not in rest, rest
     check_port("127.0.0.1", port)  # released
+
+
+def test_bench_view_runs_and_reports_its_numbers(tmp_path, capsys):
+    """The benchmark's JSON (a short run): the viewer's update rate and both real-time factors."""
+    import bench_view
+
+    out = tmp_path / "bench_view.json"
+    assert bench_view.main(["--duration", "0.4", "--repeats", "1", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    for k in ("rtf_no_viewer", "rtf_viewer"):
+        assert doc[k]["median"] > 0 and doc[k]["runs"][0]["sim_s"] == pytest.approx(0.4, abs=1e-9)
+    assert doc["paced"]["chunks"] == 10 and doc["paced"]["updates_per_s"] > 0
+    assert doc["paced"]["wall_s"] >= 0.4 - 0.05  # paced: not faster than the wall clock
