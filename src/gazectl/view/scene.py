@@ -1,7 +1,7 @@
 """The head drawn in a viser scene from the head model's forward kinematics.
 
 Every frame of :meth:`gazectl.HeadModel.fk` (or :meth:`gazectl.StereoHead.fk`) is drawn as a small
-axis triad; the links as segments joining the frame origins; the face as a translucent sphere at
+axis triad (one batch); the links as segments joining the frame origins; the face as a translucent sphere at
 the head centre; each eye as a ball with a pupil on its optical axis (+z); the gaze rays from each
 eye along its optical axis as far as the target; the target as a red ball and, for two eyes, the
 fixation point as a green one. Units: metres, in the head model's base frame (viser's world).
@@ -79,8 +79,9 @@ class HeadScene:
         sc = server.scene
         frames = head.fk(np.zeros(self.n))
         self.frame_names: List[str] = list(frames)
-        self._frames = {name: sc.add_frame(f"{root}/{name}", axes_length=0.025, axes_radius=0.0015,
-                                           origin_radius=0.003) for name in self.frame_names}
+        wx, pos = self._poses(frames)
+        self._frames = sc.add_batched_axes(f"{root}/frames", batched_wxyzs=wx, batched_positions=pos,
+                                           axes_length=0.025, axes_radius=0.0015)  # one message per update
         half = self._half_baseline(frames)
         self._face = sc.add_icosphere(f"{root}/face", radius=1.9 * half, color=(200, 200, 210), opacity=0.3,
                                       cast_shadow=False, receive_shadow=False)
@@ -96,6 +97,12 @@ class HeadScene:
                                           colors=colours, thickness=0.0025)
         self._fixation = sc.add_icosphere("/fixation", radius=0.012, color=(30, 200, 60), visible=False)
         self.updates = 0
+
+    def _poses(self, frames: Dict[str, np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+        """Every frame's orientation (F, 4) (w, x, y, z) and position (F, 3) [m]."""
+        wx = np.array([wxyz(frames[n][:3, :3]) for n in self.frame_names], dtype=np.float32)
+        pos = np.array([frames[n][:3, 3] for n in self.frame_names], dtype=np.float32)
+        return wx, pos
 
     @staticmethod
     def _half_baseline(frames: Dict[str, np.ndarray]) -> float:
@@ -114,10 +121,9 @@ class HeadScene:
         toward ``target`` [m]; shows ``fixation`` [m] if given and finite. Returns the FK frames."""
         frames = self.head.fk(q)
         with self.server.atomic():
-            for name, h in self._frames.items():
-                T = frames[name]
-                h.position = T[:3, 3]
-                h.wxyz = wxyz(T[:3, :3])
+            wx, pos = self._poses(frames)
+            self._frames.batched_wxyzs = wx
+            self._frames.batched_positions = pos
             hc = frames["head_center"]
             self._face.position = hc[:3, 3]
             for e in self.eyes:
