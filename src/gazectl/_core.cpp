@@ -8,10 +8,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -393,6 +395,45 @@ NB_MODULE(_core, m) {
         return out;
       },
       "model"_a, "q"_a);
+
+  m.def(
+      "fk_batch",
+      [](const HeadModel& h, const nb::ndarray<const double, nb::shape<-1, 5>, nb::c_contig, nb::device::cpu>& q,
+         const std::string& frame) {
+        int which = -1;  // a link index, or kJoints: eye, kJoints + 1: head centre
+        if (frame == "eye") which = gazectl::kJoints;
+        else if (frame == "head_center") which = gazectl::kJoints + 1;
+        for (int i = 0; i < gazectl::kJoints; ++i)
+          if (frame == gazectl::joint_name(i)) which = i;
+        if (which < 0) {
+          std::string names;
+          for (int i = 0; i < gazectl::kJoints; ++i) names += std::string(gazectl::joint_name(i)) + ", ";
+          throw std::invalid_argument("frame must be one of [" + names + "eye, head_center], got '" + frame + "'");
+        }
+        const size_t n = q.shape(0);
+        const double* qp = q.data();
+        for (size_t i = 0; i < 5 * n; ++i)
+          if (!std::isfinite(qp[i]))
+            throw std::invalid_argument("q[" + std::to_string(i / 5) + ", " + std::to_string(i % 5) + "] must be finite");
+        double* d;
+        auto out = new_array<double>({n, 4, 4}, &d);
+        {
+          nb::gil_scoped_release release;
+          for (size_t k = 0; k < n; ++k) {
+            gazectl::JointVector qv;
+            for (int j = 0; j < 5; ++j) qv[j] = qp[5 * k + j];
+            const gazectl::Frames f = gazectl::fk(h, qv);
+            const Transform& T = which == gazectl::kJoints ? f.eye
+                                 : which == gazectl::kJoints + 1 ? f.head_center : f.link[which];
+            const Mat4 H = T.matrix();
+            for (int r = 0; r < 4; ++r)
+              for (int c = 0; c < 4; ++c) d[16 * k + 4 * r + c] = H(r, c);
+          }
+        }
+        return out;
+      },
+      "model"_a, "q"_a, "frame"_a,
+      "One frame's pose T_base_frame (N, 4, 4) at each of N postures q (N, 5) [rad]: fk(q)[frame], looped in C++.");
 
   m.def(
       "solve",

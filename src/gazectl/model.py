@@ -327,6 +327,22 @@ class HeadModel:
         """
         return _core.fk(self._core, self._q(q))
 
+    def fk_batch(self, q: ArrayLike, frame: str = "eye") -> np.ndarray:
+        """One frame's pose at many postures: ``fk(q[i])[frame]`` for each row, looped in C++.
+
+        Args:
+            q: joint angles [rad], (N, 5), finite.
+            frame: a key of :meth:`fk` (``"eye"``, ``"head_center"``, a link name).
+        Returns:
+            T_base_frame, (N, 4, 4).
+        """
+        if not isinstance(frame, str):
+            raise TypeError(f"frame must be a str, got {type(frame).__name__}")
+        qa = np.ascontiguousarray(np.asarray(q, dtype=np.float64))
+        if qa.ndim != 2 or qa.shape[1] != 5:
+            raise ValueError(f"q must have shape (N, 5), got {qa.shape}")
+        return _core.fk_batch(self._core, qa, frame)
+
     def gaze_ray(self, q: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
         """The gaze ray at q: (origin [m], unit direction), base frame."""
         T = self.fk(q)["eye"]
