@@ -177,12 +177,9 @@ def _robot_axes(model: HeadModel) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _eye_rays(model: HeadModel, q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    pos = np.empty((q.shape[0], 3))
-    axis = np.empty((q.shape[0], 3))
-    for i, qi in enumerate(q):
-        T = model.fk(qi)["eye"]
-        pos[i], axis[i] = T[:3, 3], T[:3, 2]
-    return pos, axis
+    """The eye's origin and optical axis (N, 3) at each posture, one batch FK call."""
+    T = model.fk_batch(np.asarray(q, dtype=np.float64).reshape(-1, 5), "eye")
+    return T[:, :3, 3], T[:, :3, 2]
 
 
 def gaze_angles(model: HeadModel, result: Any) -> Dict[str, np.ndarray]:
@@ -447,7 +444,7 @@ def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> L
             p = out / f"{name}.{fmt}"
             # a fixed salt: the SVG's element ids, hence the files, are the same on every rerun
             with matplotlib.rc_context({"svg.hashsalt": f"gazectl-{name}"}):
-                fig.savefig(p, dpi=dpi, metadata=_metadata(fmt))
+                fig.savefig(p, dpi=dpi, metadata=_metadata(fmt), **_pil_kwargs(fmt))
             written.append(p)
     finally:
         plt.close(fig)
@@ -460,8 +457,14 @@ def _jobs(makers: Dict[str, Callable[[], Any]], out_dir: Path, formats: Sequence
 
     def job(name: str, make: Callable[[], Any]) -> Job:
         def run() -> List[Path]:
+            import matplotlib
+
             out.mkdir(parents=True, exist_ok=True)
-            return _save(make(), out, name, formats, dpi)
+            # The figure at the PNG's dpi: the layout and the PNG then use one Agg renderer, whose
+            # text metrics (most of a figure's cost) are measured once instead of twice.
+            with matplotlib.rc_context({"figure.dpi": dpi}):
+                fig = make()
+            return _save(fig, out, name, formats, dpi)
         return run
 
     return [job(n, m) for n, m in makers.items()]
@@ -493,6 +496,15 @@ def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = N
     on ``jobs`` worker processes (None: every CPU; see :mod:`gazectl.report._pool`). Returns the
     files written."""
     return _run(figure_jobs(result, model, out_dir, scenario, formats, names, dpi), jobs)
+
+
+#: zlib level of the PNGs: 3 compresses these plots within ~7 % of the default (6) in about half
+#: the time; the pixels are the same.
+PNG_COMPRESS_LEVEL: int = 3
+
+
+def _pil_kwargs(fmt: str) -> Dict[str, Any]:
+    return {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}
 
 
 def _metadata(fmt: str) -> Optional[Dict[str, Any]]:

@@ -181,9 +181,16 @@ class SimResult:
         p = Path(path)
         floats = np.column_stack([a for _, a, _ in self._blocks()])
         ints = np.column_stack([getattr(self, k) for k, _ in self._INT_COLUMNS]).astype(np.float64)
-        fmt = ["%.17g"] * floats.shape[1] + ["%d"] * ints.shape[1]
-        np.savetxt(p, np.column_stack([floats, ints]), fmt=fmt, delimiter=",", header=",".join(self.columns()),
-                   comments="")
+        row = ",".join(["%.17g"] * floats.shape[1] + ["%d"] * ints.shape[1]) + "\n"
+        data = np.column_stack([floats, ints])
+        # The bytes of np.savetxt(fmt=..., delimiter=",", header=..., comments=""), formatted a block
+        # of rows per % operation instead of one row per Python-level call (several times faster).
+        block = 256
+        with open(p, "w") as f:
+            f.write(",".join(self.columns()) + "\n")
+            for a in range(0, data.shape[0], block):
+                chunk = data[a:a + block]
+                f.write((row * chunk.shape[0]) % tuple(chunk.ravel().tolist()))
         return p
 
     def summary(self) -> Dict[str, Any]:
