@@ -29,7 +29,7 @@ from typing import Any, Dict, List
 import numpy as np
 
 import gazectl
-from gazectl.bench import build_cpp_bench, run_cpp_bench
+from bench_ik import build_cpp_bench, run_cpp_bench  # benchmarks/ is sys.path[0] when run as a script
 
 
 def targets(model: gazectl.HeadModel, n: int, seed: int) -> np.ndarray:
