@@ -11,15 +11,18 @@
 // upright branch), the yaw from the face direction (eqs. 25-27).
 // Where the pitch axis is offset, O itself moves with the pitch, so the paper's construction is
 // exact only once O is known: the exact condition is a scalar trigonometric equation in the
-// pitch, with no closed-form root we know of. The construction therefore runs at most a fixed
-// number of passes (kDefaultNeckPasses = 6; fewer once a pass reproduces its pitch to 1e-15 rad,
-// so the time is bounded by 6 passes), each closed-form (square roots and one subproblem-2 split),
-// placing O with the pitch of the previous estimate; from the third pass on that estimate is a
-// guarded secant step on the pitch. One pass is the paper's construction with O where it sits at
-// zero pitch: its residual on iCub reaches 5e-2 rad (tests/cpp/test_ik.cpp prints the table). Measured worst case over 300,000
-// targets on the whole sphere 0.1-3 m from the head centre (iCub, within limits): 1.3e-13 rad of
-// face error / side tilt after 6 passes (plain fixed-point passes: 9e-6). The residual is
-// reported in every result, never assumed.
+// pitch: a trigonometric polynomial of degree 4 (pitch_newton), with no closed-form root we use.
+// The construction therefore runs at most a fixed number of passes (kDefaultNeckPasses = 6; fewer
+// once a pass reproduces its pitch to 1e-15 rad, so the time is bounded by 6 passes and 5 Newton
+// steps), each closed-form (square roots and one subproblem-2 split), placing O with the pitch of
+// the previous estimate: after the first pass (the paper's construction with O where it sits at
+// zero pitch: its residual on iCub reaches 5e-2 rad), at most 5 Newton steps on that polynomial
+// (no square roots; 3 in practice, quadratic from an error of ~1e-4 rad), so that the second pass
+// is already the fixed point; a later pass, should one be needed, takes a guarded secant step.
+// tests/cpp/test_ik.cpp prints the residual against the passes: over 30,000 targets on the whole
+// sphere 0.1-3 m from the head centre (iCub, within limits) two passes leave 6e-16 rad of face
+// error / side tilt (without the Newton steps: 2e-3 after two passes, 1e-13 after six). The
+// residual is reported in every result, never assumed.
 //
 // Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
 // there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
@@ -317,6 +320,74 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
   return true;
 }
 
+// The pitch's fixed-point condition as one scalar equation, solved by Newton from the estimate
+// (*c, *s) (the first pass's output). In the pitch link's frame (the target and "up" turned back by
+// the pitch phi about the pitch axis), O sits still at O0 and the yaw axis is a3' = exp(w2 q2) w3,
+// a circle a3' = (w2.w3) w2 + cos(q2) p + sin(q2) q (p = w3 - (w2.w3) w2, q = w2 x p). With
+// u = t' - O0 and n = u x up' (the normal of the vertical plane through O and the target), the
+// construction's two conditions are linear in (cos q2, sin q2):
+//   u . a3' = h (the target on the face line),  n . a3' = 0 (a3 in that vertical plane),
+// i.e. A1 c2 + B1 s2 = C1, A2 c2 + B2 s2 = C2, whose coefficients are each affine in (cos phi,
+// sin phi) (a rotation preserves cross products). Eliminating q2 by c2^2 + s2^2 = 1 leaves
+//   P(phi) = (C1 B2 - C2 B1)^2 + (A1 C2 - A2 C1)^2 - (A1 B2 - A2 B1)^2 = 0,
+// a trigonometric polynomial of degree 4 in phi whose root next to the estimate is the pitch the
+// passes converge to. A Newton step costs a few dozen multiplications and one division, against a
+// pass's square roots; the caller still checks the result with a full pass (it sets the residual),
+// so this only chooses where that pass places O. At most kNewtonSteps steps; false (estimate left
+// unchanged) if a step is not finite or does not shrink.
+constexpr int kNewtonSteps = 5;
+// A step below this [rad] leaves an error of order its square (quadratic convergence): done.
+constexpr double kNewtonDone = 1e-9;
+GAZECTL_HOT_INLINE bool pitch_newton(const IkGeometry& g, const Vec3& up, const Vec3& target, double* c,
+                                     double* s) noexcept {
+  const Vec3& w1 = g.w1;
+  const Vec3 T = target - g.c1, d = g.c1 - g.O0;
+  // R(-phi) y = y_par + cos(phi) y_perp - sin(phi) (w1 x y): each vector as f0 + cos f_c + sin f_s.
+  const double tw = w1.dot(T), uw = w1.dot(up);
+  const Vec3 M = T.cross(up);
+  const double mw = w1.dot(M);
+  const Vec3 u0 = tw * w1 + d, uc = T - tw * w1, us = -w1.cross(T);
+  const Vec3 v0 = uw * w1, vc = up - uw * w1, vs = -w1.cross(up);
+  const Vec3 n0 = mw * w1 + d.cross(v0), nc = M - mw * w1 + d.cross(vc), ns = -w1.cross(M) + d.cross(vs);
+  const Vec3 p = g.w3 - g.w23 * g.w2, q = g.w2.cross(p);
+  // Coefficients [constant, cos, sin] of A1 = u.p, B1 = u.q, C1 = h - w23 u.w2, A2 = n.p, B2 = n.q,
+  // C2 = -w23 n.w2.
+  const double A1[3] = {u0.dot(p), uc.dot(p), us.dot(p)};
+  const double B1[3] = {u0.dot(q), uc.dot(q), us.dot(q)};
+  const double C1[3] = {g.h - g.w23 * u0.dot(g.w2), -g.w23 * uc.dot(g.w2), -g.w23 * us.dot(g.w2)};
+  const double A2[3] = {n0.dot(p), nc.dot(p), ns.dot(p)};
+  const double B2[3] = {n0.dot(q), nc.dot(q), ns.dot(q)};
+  const double C2[3] = {-g.w23 * n0.dot(g.w2), -g.w23 * nc.dot(g.w2), -g.w23 * ns.dot(g.w2)};
+  double cp = *c, sp = *s, last = 1e300;
+  for (int k = 0; k < kNewtonSteps; ++k) {
+    // value and derivative of f0 + cos f_c + sin f_s
+    const auto val = [&](const double* f) { return f[0] + cp * f[1] + sp * f[2]; };
+    const auto der = [&](const double* f) { return cp * f[2] - sp * f[1]; };
+    const double a1 = val(A1), b1 = val(B1), k1 = val(C1), a2 = val(A2), b2 = val(B2), k2 = val(C2);
+    const double da1 = der(A1), db1 = der(B1), dk1 = der(C1), da2 = der(A2), db2 = der(B2), dk2 = der(C2);
+    const double X = k1 * b2 - k2 * b1, Y = a1 * k2 - a2 * k1, D = a1 * b2 - a2 * b1;
+    const double dX = dk1 * b2 + k1 * db2 - dk2 * b1 - k2 * db1;
+    const double dY = da1 * k2 + a1 * dk2 - da2 * k1 - a2 * dk1;
+    const double dD = da1 * b2 + a1 * db2 - da2 * b1 - a2 * db1;
+    const double P = X * X + Y * Y - D * D, dP = 2.0 * (X * dX + Y * dY - D * dD);
+    const double step = -P / dP;
+    if (!std::isfinite(step) || !(std::abs(step) < 0.5 * last) || std::abs(step) > 0.2) return k > 0;
+    // rotate (cp, sp) by step (Taylor to step^3; the norm restored: only the point matters)
+    // (|step| <= 0.2: the Taylor pair's norm is within step^4 / 12 of 1, and one Newton step for
+    // 1 / sqrt(n2), 1.5 - n2 / 2, restores it to ~(n2 - 1)^2; below 0.05, to rounding)
+    const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
+    const double cn = cp * cs - sp * sn, snn = sp * cs + cp * sn, n2 = cn * cn + snn * snn;
+    const double r = std::abs(step) < 0.05 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
+    cp = cn * r;
+    sp = snn * r;
+    *c = cp;
+    *s = sp;
+    last = std::abs(step);
+    if (last < kNewtonDone) break;
+  }
+  return true;
+}
+
 }  // namespace detail
 
 namespace detail {
@@ -386,6 +457,16 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
       const double G = s1 * cphi - c1 * sphi;  // sin(F - phi)
       if (std::abs(G) <= kNeckPitchConverged) break;  // the pass reproduced its pitch: done early
       if (k + 1 == passes) break;
+      if (k == 0) {  // the next pass places O at the pitch Newton finds from this pass's output
+        double cn = c1, sn = s1;
+        if (pitch_newton(g, up, target, &cn, &sn)) {
+          cphi = cn;
+          sphi = sn;
+          prev_G = G;
+          prev_step = 0.0;  // no secant from this jump: a later pass, if any, steps plainly first
+          continue;
+        }
+      }
       double step = 0.0;
       bool secant = false;
       if (k > 0 && prev_step != 0.0) {

@@ -265,7 +265,8 @@ static void closest_gaze(const HeadModel& m, double scale) {
 
 // The residual of the no-side-tilt rule against the number of construction passes: one pass (the
 // paper's construction, O where it sits at zero pitch) is not exact for iCub's 9.5 mm pitch
-// offset; the default count is, over the whole sphere of targets.
+// offset; two are (the second placing O at the pitch that Newton on the fixed-point polynomial
+// finds from the first), and so is the default count, over the whole sphere of targets.
 static void passes_table(const HeadModel& m, double scale) {
   double worst[kMaxNeckPasses + 1] = {0};
   const long n = check::scaled(100000, scale);
@@ -286,7 +287,7 @@ static void passes_table(const HeadModel& m, double scale) {
   }
   CHECK_MSG(worst[1] > 1e-4, "one pass (the paper's construction) should not be exact here: %g", worst[1]);
   CHECK_MSG(worst[kDefaultNeckPasses] <= kTol, "default passes: %g", worst[kDefaultNeckPasses]);
-  for (int p = 2; p <= 5; ++p) CHECK(worst[p] < worst[p - 1]);
+  for (int p = 2; p <= 8; ++p) CHECK_MSG(worst[p] <= kTol, "%d passes: %g", p, worst[p]);
 }
 
 
