@@ -20,7 +20,7 @@
 // (no square roots; 3 in practice, quadratic from an error of ~1e-4 rad), so that the second pass
 // is already the fixed point; a later pass, should one be needed, takes a guarded secant step.
 // tests/cpp/test_ik.cpp prints the residual against the passes: over 30,000 targets on the whole
-// sphere 0.1-3 m from the head centre (iCub, within limits) two passes leave 6e-16 rad of face
+// sphere 0.1-3 m from the head centre (iCub, within limits) two passes leave 1.8e-15 rad of face
 // error / side tilt (without the Newton steps: 2e-3 after two passes, 1e-13 after six). The
 // residual is reported in every result, never assumed.
 //
