@@ -6,6 +6,11 @@
 // A run works on a COPY of the Python-owned controller (so nothing Python can touch is mutated
 // while the GIL is released) and assigns the copy's end state back once the GIL is held again.
 // A plant written in Python (PyPlant) is called with the GIL held throughout.
+//
+// A per-tick hook (a Python callable, loop step 2) is called as hook(k, t_k, controller) where
+// `controller` is a reference to that copy (the core controller object: commanding it commands the
+// loop's controller); the reference is valid during the run only. With the Pinocchio plant the GIL
+// is taken for each call. Without a hook the loop is the plain one (NoHook).
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -67,9 +72,39 @@ nb::dict timing_out(const gazectl::sim::Timing& t) {
   d["controller"] = t.controller;
   d["dynamics"] = t.dynamics;
   d["integration"] = t.integration;
+  d["hook"] = t.hook;
   d["other"] = t.other;
   d["total"] = t.total;
   return d;
+}
+
+// Runs the loop with the Python hook if there is one (`gil`: take the GIL for each call, the loop
+// running without it), else the plain loop. `ctl` is the loop's copy of the controller.
+template <class C, class Plant, class Model>
+void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& s, const gazectl::sim::Recording& r,
+              const gazectl::sim::LoopOptions& opt, std::vector<gazectl::sim::Event>* events,
+              gazectl::sim::Timing* timing, const nb::object& hook, bool gil) {
+  if (hook.is_none()) {
+    if (gil) {
+      nb::gil_scoped_release release;
+      gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing);
+    } else {
+      gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing);
+    }
+    return;
+  }
+  nb::object ref = nb::cast(&ctl, nb::rv_policy::reference);
+  if (gil) {
+    auto call = [&](long k, double t, C&) {
+      nb::gil_scoped_acquire acquire;
+      hook(k, t, ref);
+    };
+    nb::gil_scoped_release release;
+    gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing, call);
+  } else {
+    auto call = [&](long k, double t, C&) { hook(k, t, ref); };
+    gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing, call);
+  }
 }
 
 template <int N>
@@ -178,7 +213,8 @@ void check_initial(const Tree& t, const Eigen::Matrix<double, NM, 1>& q0, const 
 template <class C, int NB>
 nb::tuple run_rigid_impl(C& ctl_py, const typename C::Head& plant_head, const InN3& targets, bool directions,
                          const Vec& q0v, const Vec& qd0v, bool gravity, bool joint_limits, int substeps,
-                         const Track* track, bool compensate, bool base_dynamics, bool same_model) {
+                         const Track* track, bool compensate, bool base_dynamics, bool same_model,
+                         const nb::object& hook, bool scheduled) {
   constexpr int NM = C::NM;
   using MV = Eigen::Matrix<double, NM, 1>;
   const MV q0 = fixed<NM>(q0v, "q0"), qd0 = fixed<NM>(qd0v, "qd0");
@@ -210,12 +246,9 @@ nb::tuple run_rigid_impl(C& ctl_py, const typename C::Head& plant_head, const In
     m0.qd = qd0;
     ctl.set_state(m0);
   }
-  const gazectl::sim::Schedule s{targets.data(), static_cast<long>(n), directions};
+  const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
   const auto opt = loop_options(true, compensate, base_dynamics, same_model);
-  {
-    nb::gil_scoped_release release;
-    gazectl::sim::run(ctl, plant, model, s, rec.r, opt, &events, &timing);
-  }
+  run_loop(ctl, plant, model, s, rec.r, opt, &events, &timing, hook, true);
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
@@ -253,7 +286,8 @@ struct PyPlant {
 };
 
 template <class C>
-nb::tuple run_python_impl(C& ctl_py, nb::object plant_obj, const InN3& targets, bool directions, bool gravity) {
+nb::tuple run_python_impl(C& ctl_py, nb::object plant_obj, const InN3& targets, bool directions, bool gravity,
+                          const nb::object& hook, bool scheduled) {
   constexpr int NM = C::NM;
   const size_t n = targets.shape(0);
   if (n < 1) throw std::invalid_argument("targets must have at least one row");
@@ -272,8 +306,9 @@ nb::tuple run_python_impl(C& ctl_py, nb::object plant_obj, const InN3& targets, 
   std::vector<gazectl::sim::Event> events;
   gazectl::sim::Timing timing;
   C ctl = ctl_py;
-  const gazectl::sim::Schedule s{targets.data(), static_cast<long>(n), directions};
-  gazectl::sim::run(ctl, plant, model, s, rec.r, loop_options(plant.mode == "torque", true, true, false), &events, &timing);
+  const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
+  run_loop(ctl, plant, model, s, rec.r, loop_options(plant.mode == "torque", true, true, false), &events, &timing, hook,
+           false);
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
@@ -283,25 +318,30 @@ void bind_runs(nb::module_& m) {
   m.def("run_rigid",
         [](C& ctl, const typename C::Head& plant_head, const InN3& targets, bool directions, const Vec& q0, const Vec& qd0,
            bool gravity, bool joint_limits, int substeps, std::optional<InN3> tq, std::optional<InN3> tv,
-           std::optional<InN3> ta, bool compensate, bool base_dynamics, bool same_model) {
+           std::optional<InN3> ta, bool compensate, bool base_dynamics, bool same_model, nb::object hook,
+           bool scheduled) {
+          if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
           if (substeps < 1) throw std::invalid_argument("substeps must be an integer >= 1, got " + std::to_string(substeps));
           if (tq) {
             if (!tv || !ta) throw std::invalid_argument("torso needs q, v and a");
             const Track track(*tq, *tv, *ta);
             return run_rigid_impl<C, 3>(ctl, plant_head, targets, directions, q0, qd0, gravity, joint_limits, substeps,
-                                        &track, compensate, base_dynamics, same_model);
+                                        &track, compensate, base_dynamics, same_model, hook, scheduled);
           }
           return run_rigid_impl<C, 0>(ctl, plant_head, targets, directions, q0, qd0, gravity, joint_limits, substeps,
-                                      nullptr, compensate, base_dynamics, same_model);
+                                      nullptr, compensate, base_dynamics, same_model, hook, scheduled);
         },
         "controller"_a, "plant_head"_a, "targets"_a, "directions"_a, "q0"_a, "qd0"_a, "gravity"_a, "joint_limits"_a,
         "substeps"_a, "torso_q"_a = nb::none(), "torso_v"_a = nb::none(), "torso_a"_a = nb::none(), "compensate"_a = true,
-        "base_dynamics"_a = true, "same_model"_a = true);
+        "base_dynamics"_a = true, "same_model"_a = true, "hook"_a = nb::none(), "scheduled"_a = true);
   m.def("run_python",
-        [](C& ctl, nb::object plant, const InN3& targets, bool directions, bool gravity) {
-          return run_python_impl<C>(ctl, plant, targets, directions, gravity);
+        [](C& ctl, nb::object plant, const InN3& targets, bool directions, bool gravity, nb::object hook,
+           bool scheduled) {
+          if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
+          return run_python_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled);
         },
-        "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a);
+        "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
+        "scheduled"_a = true);
 }
 
 // Dynamics of a head's tree (motor coordinates), with an optional torso state.

@@ -11,7 +11,11 @@
 //   2. the command: the schedule's row k (a point, or a direction with `directions`); when it
 //      differs from the last commanded one the controller gets look_at_point / look_at_direction.
 //      A non-finite row keeps the last command (events mark the hold); before the first finite
-//      row the controller has no command and holds its latched posture;
+//      row the controller has no command and holds its latched posture. Then, if the run has a
+//      hook, hook(k, t_k, controller): it may command the controller (e.g. from a camera's
+//      detections: look_at_pixel, look_at_point); a schedule row commands again only when it
+//      changes. With a hook the schedule may be empty (targets == nullptr: the hook alone
+//      commands). Without a hook (NoHook) this step is the schedule's alone, as it was;
 //   3. update: with torques, M and b of the controller's model at the MEASURED state (with the
 //      measured base motion if `base_dynamics`, else the fixed-base terms), then
 //      controller.update_torques; for a reference-driven plant, controller.update;
@@ -36,6 +40,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "gazectl/controller.hpp"
@@ -51,9 +56,12 @@ struct Event {
   std::string message;
 };
 
-struct Timing {  // [s], summed over the run; other = total - controller - dynamics - integration
-  double controller = 0.0, dynamics = 0.0, integration = 0.0, other = 0.0, total = 0.0;
+struct Timing {  // [s], summed over the run; other = total - controller - dynamics - integration - hook
+  double controller = 0.0, dynamics = 0.0, integration = 0.0, hook = 0.0, other = 0.0, total = 0.0;
 };
+
+// The loop without a per-tick hook (step 2 is the schedule's alone).
+struct NoHook {};
 
 struct Schedule {
   const double* targets = nullptr;  // (N, 3) row-major: points [m, world] or directions
@@ -116,9 +124,15 @@ inline std::string fmt_vec(const double* v, int n) {
 // Runs N ticks. `model` is the controller's dynamics model (RigidBodyDynamics of the nominal head,
 // with the plant's base joints). Throws std::invalid_argument on a bad schedule before anything
 // runs; the loop itself never throws apart from std::bad_alloc on an event.
-template <class Controller, class Plant, class Model>
+//
+// `hook` (optional): called as hook(long k, double t_k, Controller& c) in step 2 of every tick, after
+// the schedule's row and before the update; what it throws ends the run and propagates to the
+// caller (the rows after tick k are then not filled). With the default NoHook the loop is the
+// loop without hooks, instruction for instruction.
+template <class Controller, class Plant, class Model, class Hook = NoHook>
 void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Recording& rec, const LoopOptions& opt,
-         std::vector<Event>* events, Timing* timing) {
+         std::vector<Event>* events, Timing* timing, Hook&& hook = Hook{}) {
+  constexpr bool kHook = !std::is_same_v<std::decay_t<Hook>, NoHook>;
   constexpr int NC = Controller::N;
   constexpr int NM = Controller::NM;
   constexpr int E = Controller::kEyes;
@@ -127,10 +141,11 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
   using MotorVector = typename Controller::MotorVector;
   using MotorMatrix = typename Controller::MotorMatrix;
   using Vector = typename Controller::Vector;
-  if (s.ticks < 1 || s.targets == nullptr) throw std::invalid_argument("schedule: at least one tick of targets");
+  if (s.ticks < 1 || (s.targets == nullptr && !kHook))
+    throw std::invalid_argument("schedule: at least one tick of targets");
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
-  clock::duration d_ctl{}, d_dyn{}, d_int{};
+  clock::duration d_ctl{}, d_dyn{}, d_int{}, d_hook{};
   const long N = s.ticks;
   const double rate = c.rate(), dt = 1.0 / rate;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -158,9 +173,12 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
     plant.read(&meas.q, &meas.qd, &base);
     meas.T_world_base = (moving_base && opt.compensate) ? chain.world_base(base.q) : Transform::identity();
     // 2. the command
-    const Vec3 raw(s.targets[3 * k], s.targets[3 * k + 1], s.targets[3 * k + 2]);
-    const bool usable_row = gazectl::detail::finite3(raw) && (!s.directions || raw.norm() > 0.0);
-    if (usable_row) {
+    const bool scheduled = kHook ? s.targets != nullptr : true;
+    const Vec3 raw = scheduled ? Vec3(s.targets[3 * k], s.targets[3 * k + 1], s.targets[3 * k + 2]) : Vec3::Zero();
+    const bool usable_row = scheduled && gazectl::detail::finite3(raw) && (!s.directions || raw.norm() > 0.0);
+    if (!scheduled) {
+      // no schedule: the hook alone commands
+    } else if (usable_row) {
       if (held)
         event(k, "target_restored", "target finite again after " + std::to_string(k - held_since) + " tick(s) held; now " +
                                         detail::fmt_vec(raw.data(), 3));
@@ -181,9 +199,15 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
                                        : std::string("no command yet: holding the posture")));
     }
     const auto t1 = clock::now();
+    auto t1h = t1;  // after the hook
+    if constexpr (kHook) {
+      hook(k, k / rate, c);
+      t1h = clock::now();
+      d_hook += t1h - t1;
+    }
     // 3. update
     const typename Controller::Tick* u;
-    auto t2 = t1;
+    auto t2 = t1h;
     if (opt.torques) {
       model.terms(meas.q, meas.qd, (moving_base && opt.base_dynamics) ? base : TorsoState{}, &M, &b);
       t2 = clock::now();
@@ -193,7 +217,7 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
     }
     const auto t3 = clock::now();
     d_ctl += (t1 - t0) + (t3 - t2);
-    d_dyn += t2 - t1;
+    d_dyn += t2 - t1h;
     if (!u->measurement_ok && !rejected) {
       rejected = true;
       event(k, "measurement_rejected", "the measurement " + detail::fmt_vec(meas.q.data(), NM) + " rad, " +
@@ -329,8 +353,9 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
   timing->controller = sec(d_ctl);
   timing->dynamics = sec(d_dyn);
   timing->integration = sec(d_int);
+  timing->hook = sec(d_hook);
   timing->total = sec(clock::now() - t_start);
-  timing->other = timing->total - timing->controller - timing->dynamics - timing->integration;
+  timing->other = timing->total - timing->controller - timing->dynamics - timing->integration - timing->hook;
 }
 
 }  // namespace gazectl::sim

@@ -6,7 +6,7 @@ import copy
 import math
 import time
 import warnings
-from typing import Any, Callable, Optional, Union
+from typing import Any, Callable, Optional, Tuple, Union
 
 import numpy as np
 
@@ -18,6 +18,8 @@ from .plants import Plant, RigidPlant
 from .results import SimResult
 
 TargetInput = Union[Callable[[np.ndarray], np.ndarray], np.ndarray]
+#: A per-tick hook: hook(tick k, time t_k [s], controller) -> None (see :func:`simulate`).
+Hook = Callable[[int, float, GazeController], None]
 
 _OPTIONAL = ("q_meas", "qd_meas", "fixation", "fixation_error", "torso", "torso_v", "torso_a", "side_tilt_world")
 
@@ -45,6 +47,25 @@ def _targets(target: TargetInput, config: SimConfig) -> np.ndarray:
     return np.ascontiguousarray(a)
 
 
+class _Expired:
+    """Stands for the loop's controller once the run has ended (a hook that kept it)."""
+
+    def __getattr__(self, name: str) -> Any:
+        raise RuntimeError("the controller a hook receives is the loop's own copy and exists only during the run; "
+                           "after it, use the GazeController passed to simulate (it has the end state)")
+
+
+def _hook_adapter(hook: Hook, ctl: GazeController) -> Tuple[Callable[[int, float, Any], None], GazeController]:
+    """(the callable the binding calls with the loop's core controller, the view the hook gets)."""
+    view = copy.copy(ctl)  # the same head, names and config; its core is the loop's copy, set per call
+
+    def call(k: int, t: float, core: Any) -> None:
+        view._c = core
+        hook(k, t, view)
+
+    return call, view
+
+
 def warn_sampling(c: ControllerConfig, rate: float) -> None:
     """Warns when the gains are too fast for the control rate (the sampled loop rings or goes
     unstable): lambda above 2 pi rate / 5 (a rule of thumb for sampled sliding mode), or the
@@ -68,6 +89,7 @@ def simulate(
     *,
     plant: Union[RigidPlant, Plant, None] = None,
     directions: bool = False,
+    hook: Optional[Hook] = None,
 ) -> SimResult:
     """Runs the one loop: the controller against a plant, one row per control tick.
 
@@ -77,7 +99,8 @@ def simulate(
         target: an (N, 3) array of targets at the ticks t_k [m, world] (N = round(duration * rate) +
             1), one (3,) point, or a vectorised function of the tick times (N,) [s] -> (N, 3).
             Non-finite rows keep the last command (an event marks it); before the first finite one
-            the head holds its initial posture. With ``directions`` the rows are directions.
+            the head holds its initial posture. With ``directions`` the rows are directions. None
+            (with a ``hook``): no schedule, the hook alone commands.
         controller: a :class:`ControllerConfig` (a controller is made for the head at
             ``config.rate``; default: the paper's) or a :class:`GazeController` (used as it is,
             blocked / bound joints and pending commands included; it is left in its end state).
@@ -86,6 +109,14 @@ def simulate(
         plant: None or a :class:`RigidPlant` (Pinocchio; optionally another head), or a Python
             object with the :class:`Plant` interface (e.g. the MuJoCo plant).
         directions: the target rows are directions to look along (``look_at_direction``).
+        hook: called every control tick, in the loop's step 2 (after the schedule's row, before the
+            controller's update), as ``hook(k, t_k, controller)``: tick k, its time t_k = k / rate
+            [s], and the loop's controller (a :class:`GazeController` whose core is the copy the
+            loop runs; its commands — ``look_at_point``, ``look_at_pixel``, ``stop``, ... — and
+            queries act on the running loop; it exists during the run only). A schedule row
+            commands again only when it changes, so a hook's command stands until the schedule's
+            next change. The hook's time is ``timing["hook"]``; an exception in it ends the run and
+            propagates. Without a hook the loop is the plain one (the same results, bit for bit).
     Returns:
         a :class:`SimResult`.
     Raises:
@@ -132,7 +163,17 @@ def simulate(
         plant = RigidPlant()
     if not isinstance(directions, bool):
         raise TypeError(f"directions must be True or False, got {type(directions).__name__}")
-    targets = _targets(target, config)
+    if hook is not None and not callable(hook):
+        raise TypeError(f"hook must be a callable hook(tick, t, controller) or None, got {type(hook).__name__}")
+    scheduled = target is not None
+    if not scheduled and hook is None:
+        raise ValueError("target is required (an (N, 3) array, a (3,) point or a function of time) unless a hook commands")
+    targets = _targets(target, config) if scheduled else np.full((config.n_ticks, 3), np.nan)
+    view: Optional[GazeController] = None
+    hk: dict = {}
+    if hook is not None:
+        call, view = _hook_adapter(hook, ctl)
+        hk = dict(hook=call, scheduled=scheduled)
     q0, qd0 = config.initial(6 if stereo else 5)
     q0m, qd0m = ctl.to_motors(q0), ctl.to_motors(qd0)
     if isinstance(plant, RigidPlant):
@@ -148,8 +189,13 @@ def simulate(
             tq, tv, ta = config.torso.evaluate(config.torso_times())
             config.torso.check_limits(tq)
             kw.update(torso_q=np.ascontiguousarray(tq), torso_v=np.ascontiguousarray(tv), torso_a=np.ascontiguousarray(ta))
-        rec, events, timing = _sim.run_rigid(ctl._c, ph._core, targets, directions, q0m, qd0m, bool(config.gravity),
-                                             bool(plant.joint_limits), int(config.substeps), **kw)
+        try:
+            rec, events, timing = _sim.run_rigid(ctl._c, ph._core, targets, directions, q0m, qd0m,
+                                                 bool(config.gravity), bool(plant.joint_limits), int(config.substeps),
+                                                 **kw, **hk)
+        finally:
+            if view is not None:
+                view._c = _Expired()
         plant_info = {"kind": "pinocchio", "head": ph.name if isinstance(ph, HeadModel) else ph.right.name,
                       "same_as_controller": kw["same_model"], "joint_limits": bool(plant.joint_limits),
                       "substeps": int(config.substeps)}
@@ -162,7 +208,11 @@ def simulate(
             raise ValueError("torso: a moving base is only modelled by the Pinocchio plant (RigidPlant)")
         if hasattr(plant, "reset"):
             plant.reset(q0m, qd0m)
-        rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity))
+        try:
+            rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity), **hk)
+        finally:
+            if view is not None:
+                view._c = _Expired()
         plant_info = {"kind": type(plant).__name__, "command_mode": str(plant.command_mode)}
         describe = getattr(plant, "describe", None)
         if callable(describe):
