@@ -259,6 +259,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     from .scenarios import stereo_scenario, stereo_scenario_names
 
+    if args.scenario.startswith("visual-"):  # the loop closed on rendered eye images (gazectl.vision)
+        from .vision.scenarios import cmd_visual
+
+        return cmd_visual(args)
+
     if args.scenario in stereo_scenario_names():  # both eyes: the 6-joint stereo head
         from .stereo import icub_stereo
 
@@ -415,7 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("scenario",
                      help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, a moving-torso scenario "
                           "(torso-sway-yaw, torso-sway-pitch, torso-sway-roll, torso-walk), a stereo scenario "
-                          "(stereo-depths, stereo-approach), or a .toml/.json file")
+                          "(stereo-depths, stereo-approach), a visual one (visual-saccade, visual-pursuit, "
+                          "visual-approach), or a .toml/.json file")
     model_args(sim)
     sim.add_argument("--profile", default="paper", choices=["paper", "tuned"],
                      help="controller profile: the paper's law and gains, or feedforward with tuned gains")
@@ -429,6 +435,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="moving-torso scenarios: the IK ignores the base motion (the plant still moves)")
     sim.add_argument("--level", default="gravity", choices=["gravity", "torso"],
                      help="moving-torso scenarios: level the eye baseline to gravity (default) or to the torso")
+    sim.add_argument("--vision", help="visual scenarios: e.g. latency=0.05,camera_rate=30,predictor=kalman|none|pixel,"
+                                      "clutter=5,width=320,height=240,depth=size,search=true")
     sim.set_defaults(func=cmd_simulate)
 
     exp = sub.add_parser("export", help="write the head model in another format (see 'gazectl export mjcf')")
