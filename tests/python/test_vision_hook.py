@@ -64,7 +64,7 @@ def test_a_hook_that_does_nothing_changes_nothing_python_plant():
     a = simulate(head, target, ControllerConfig.tuned(), cfg, plant=MujocoPlant(head))
     b = simulate(head, target, ControllerConfig.tuned(), cfg, plant=MujocoPlant(head), hook=lambda k, t, c: None)
     _same(a, b)
-    assert "hook" in a.timing and a.timing["hook"] == 0.0
+    assert "hook" not in a.timing and b.timing["hook"] >= 0.0
 
 
 def test_hook_overrides_until_the_schedule_changes():

@@ -115,8 +115,9 @@ def simulate(
             loop runs; its commands — ``look_at_point``, ``look_at_pixel``, ``stop``, ... — and
             queries act on the running loop; it exists during the run only). A schedule row
             commands again only when it changes, so a hook's command stands until the schedule's
-            next change. The hook's time is ``timing["hook"]``; an exception in it ends the run and
-            propagates. Without a hook the loop is the plain one (the same results, bit for bit).
+            next change. The hook's time is ``timing["hook"]`` (a key only with a hook); an
+            exception in it ends the run and propagates. Without a hook the loop is the plain one
+            (the same results, bit for bit).
     Returns:
         a :class:`SimResult`.
     Raises:
@@ -238,5 +239,5 @@ def simulate(
         half_baseline=float(ctl.half_baseline),
         gaze_origin=np.asarray(ctl.gaze_origin, dtype=np.float64),
         wall_time=time.perf_counter() - t_wall,
-        timing=dict(timing),
+        timing={k: v for k, v in dict(timing).items() if hook is not None or k != "hook"},
     )
