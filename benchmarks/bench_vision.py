@@ -11,7 +11,11 @@
    scenario's duration, the same controller, a scheduled target, no hook) in the same run, and
    the share of the hook's time (``timing["hook"]``).
 
-    python benchmarks/bench_vision.py [--repeats 3] [--frames 40] [--out bench_vision.json]
+4. With ``--latency-sweep``: the ground-truth metrics of each visual scenario at camera latencies
+   0, 50 and 100 ms with each predictor (``kalman``, ``none``, ``pixel``): how much the latency
+   and the predictor change the gaze error (these are accuracy figures, not timings).
+
+    python benchmarks/bench_vision.py [--repeats 3] [--frames 40] [--latency-sweep] [--out bench_vision.json]
 
 Nothing here asserts. Shared machines are noisy: the load average is saved beside the numbers;
 compare the ratios of one run.
@@ -96,7 +100,7 @@ def bench_loop(name: str, repeats: int) -> Dict[str, Any]:
         targets = np.array([sc.ball(float(t)) for t in cfg.times()])
         res = simulate(ctl, targets, config=cfg, plant=MujocoPlant(head, "torque"))
         rtf_p.append(dur / res.wall_time)
-    return {"duration_s": m and run.scenario.duration, "visual_loop_rtf": {"median": float(np.median(rtf_v)),
+    return {"duration_s": run.scenario.duration, "visual_loop_rtf": {"median": float(np.median(rtf_v)),
                                                                            "worst": float(min(rtf_v))},
             "plain_mujoco_loop_rtf": {"median": float(np.median(rtf_p)), "worst": float(min(rtf_p))},
             "ratio_visual_over_plain": float(np.median(rtf_v) / np.median(rtf_p)),
@@ -105,10 +109,24 @@ def bench_loop(name: str, repeats: int) -> Dict[str, Any]:
                                                    "detector_error_median")}}
 
 
+def latency_sweep() -> List[Dict[str, Any]]:
+    rows = []
+    for name in ("visual-saccade", "visual-pursuit", "visual-approach"):
+        for latency in (0.0, 0.05, 0.1):
+            for predictor in ("kalman", "none", "pixel"):
+                m = run_visual(name, latency=latency, predictor=predictor).metrics
+                rows.append({"scenario": name, "latency_s": latency, "predictor": predictor,
+                             "gaze_error_final_deg": m.gaze_error_final, "time_to_foveate_s": m.time_to_foveate,
+                             "pursuit_rms_deg": m.pursuit_rms, "pursuit_max_deg": m.pursuit_max,
+                             "pixel_rms_px": m.pixel_rms})
+    return rows
+
+
 def main(argv: List[str] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--frames", type=int, default=40)
+    ap.add_argument("--latency-sweep", action="store_true", help="also the metrics at latencies 0/50/100 ms per predictor")
     ap.add_argument("--out", help="write the JSON here (default: print it)")
     a = ap.parse_args(argv)
     import mujoco
@@ -124,6 +142,8 @@ def main(argv: List[str] = None) -> int:
         "render_and_detect": bench_render(a.frames),
         "loop": {n: bench_loop(n, a.repeats) for n in ("visual-pursuit", "visual-approach")},
     }
+    if a.latency_sweep:
+        res["latency_sweep"] = latency_sweep()
     res["machine"]["load_average_after"] = list(os.getloadavg())
     text = json.dumps(res, indent=2)
     if a.out:

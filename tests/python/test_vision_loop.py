@@ -122,3 +122,44 @@ def test_lost_then_found():
     run = run_visual("visual-pursuit", duration=1.6, cameras_factory=factory, **SMALL)
     k = kinds(run)
     assert k[:2] == ["target_found", "target_lost"] and "search_started" in k and k[-1] == "target_found", k
+
+
+def test_cli_writes_metrics_video_and_contact_sheet(tmp_path, capsys):
+    """`gazectl simulate visual-approach --out DIR`: the MP4 opens with every frame (both eyes side
+    by side), the contact sheet is a PNG; a bad --vision option is a clear error (exit 2)."""
+    import json
+
+    import cv2
+    import imageio_ffmpeg
+
+    from gazectl.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "visual-approach", "--profile", "tuned", "--duration", "0.3", "--out", str(out),
+                 "--vision", "width=160,height=120,clutter=4,latency=0.03"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["options"]["latency"] == 0.03 and m["metrics"]["frames"] == 10
+    r = imageio_ffmpeg.read_frames(str(out / "camera.mp4"))
+    meta = next(r)
+    assert tuple(meta["size"]) == (320, 120) and sum(1 for _ in r) == 10 == m["video_frames"]
+    sheet = cv2.imread(str(out / "contact_sheet.png"))
+    assert sheet is not None and sheet.shape[1] == 4 * 320 and sheet.std() > 5
+    assert "visual-approach" in capsys.readouterr().out
+    assert main(["simulate", "visual-saccade", "--vision", "latency=soon"]) == 2
+    assert "latency='soon': expected float" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("rate,camera_rate,latency", [(1000.0, 30.0, 0.05), (500.0, 25.0, 0.033), (250.0, 60.0, 0.0)])
+def test_camera_rate_and_latency_are_the_cameras_own(rate, camera_rate, latency):
+    """Frames are exposed at the first control tick at or after each j / camera_rate and reach the
+    controller at the first tick at or after exposure + latency, whatever the control rate."""
+    run = run_visual("visual-pursuit", duration=0.4, rate=rate, camera_rate=camera_rate, latency=latency, **SMALL)
+    dt = 1.0 / rate
+    fr = run.servo.frames
+    assert len(fr) == int(0.4 * camera_rate + 1e-9) + 1
+    for j, f in enumerate(fr):
+        assert -1e-9 <= f.t - j / camera_rate < dt
+        if np.isfinite(f.delivered):
+            assert latency - 1e-9 <= f.delivered - f.t < latency + dt
+        else:
+            assert f.t + latency > 0.4 - dt  # only frames whose delivery falls after the end

@@ -192,6 +192,12 @@ class EyeCameras:
             gl.free()
             self._gl = None
 
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - at interpreter exit the GL library may be gone
+            pass
+
     def __enter__(self) -> "EyeCameras":
         return self
 
