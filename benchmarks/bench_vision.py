@@ -9,7 +9,8 @@
    1 kHz, 30 Hz camera, 320 x 240) and ``visual-approach`` (stereo) — the one loop with the
    servo hook, rendering and detection included — beside the plain MuJoCo-plant loop (the same
    scenario's duration, the same controller, a scheduled target, no hook) in the same run, and
-   the share of the hook's time (``timing["hook"]``).
+   the share of the hook's time (``timing["hook"]``); also per CPU second of the process (the
+   rendering threads included), which a loaded machine disturbs less than the wall clock.
 
 4. With ``--latency-sweep``: the ground-truth metrics of each visual scenario at camera latencies
    0, 50 and 100 ms with each predictor (``kalman``, ``none``, ``pixel``): how much the latency
@@ -85,10 +86,12 @@ def bench_render(frames: int, seed: int = 0) -> Dict[str, Any]:
 
 
 def bench_loop(name: str, repeats: int) -> Dict[str, Any]:
-    rtf_v, rtf_p, hook_share = [], [], []
+    rtf_v, rtf_p, cpu_v, cpu_p, hook_share = [], [], [], [], []
     m = None
     for _ in range(repeats):
+        c0 = time.process_time()
         run = run_visual(name)
+        cpu_v.append(time.process_time() - c0)
         dur = run.scenario.duration
         rtf_v.append(dur / run.result.wall_time)
         hook_share.append(run.result.timing["hook"] / run.result.timing["total"])
@@ -98,12 +101,17 @@ def bench_loop(name: str, repeats: int) -> Dict[str, Any]:
         sc = visual_scenario(name, ctl)
         cfg = SimConfig(duration=dur)
         targets = np.array([sc.ball(float(t)) for t in cfg.times()])
-        res = simulate(ctl, targets, config=cfg, plant=MujocoPlant(head, "torque"))
+        plant = MujocoPlant(head, "torque")
+        c0 = time.process_time()
+        res = simulate(ctl, targets, config=cfg, plant=plant)
+        cpu_p.append(time.process_time() - c0)
         rtf_p.append(dur / res.wall_time)
     return {"duration_s": run.scenario.duration, "visual_loop_rtf": {"median": float(np.median(rtf_v)),
                                                                            "worst": float(min(rtf_v))},
             "plain_mujoco_loop_rtf": {"median": float(np.median(rtf_p)), "worst": float(min(rtf_p))},
             "ratio_visual_over_plain": float(np.median(rtf_v) / np.median(rtf_p)),
+            # simulated s per CPU s of this process (rendering threads included): less sensitive to load
+            "visual_loop_rtf_cpu": float(dur / np.median(cpu_v)), "plain_mujoco_loop_rtf_cpu": float(dur / np.median(cpu_p)),
             "hook_share_of_wall": float(np.median(hook_share)),
             "metrics": {k: getattr(m, k) for k in ("pursuit_rms", "pursuit_max", "gaze_error_final",
                                                    "detector_error_median")}}
