@@ -118,7 +118,7 @@ def sphere_centre(mu: np.ndarray, cov: np.ndarray, k: Intrinsics) -> Optional[Tu
     if not c[2] > 1e-9:
         return None
     neg = -w[~pos].mean()
-    return (k.fx * c[0] / c[2] + k.cx, k.fy * c[1] / c[2] + k.cy, math.sqrt(w[i] / neg))
+    return (float(k.fx * c[0] / c[2] + k.cx), float(k.fy * c[1] / c[2] + k.cy), math.sqrt(float(w[i] / neg)))
 
 
 class BallDetector:
@@ -235,7 +235,7 @@ class BallDetector:
                              radius=radius, area=area, truncated=truncated)
         cov = np.array([[mo["mu20"], mo["mu11"]], [mo["mu11"], mo["mu02"]]]) / mo["m00"] - np.eye(2) / 12.0
         det = float(np.linalg.det(cov))
-        fill = area / (4.0 * math.pi * math.sqrt(det)) if det > 0 else 0.0
+        fill = float(area / (4.0 * math.pi * math.sqrt(det))) if det > 0 else 0.0
         fill = min(fill, 1.0 / fill) if fill > 0 else 0.0  # 1 for an ellipse; less either way
         confidence = fill * min(1.0, area / (4.0 * self.min_area)) * (0.5 if truncated else 1.0)
         u, v, tan_r = cu, cv, _NAN

@@ -26,7 +26,8 @@ Per tick k at t_k:
 
 **Target lost.** No detection for ``lost_after`` [s] (by exposure time): ``target_lost`` — hold:
 the controller keeps its last command (the predictor stops extrapolating). Lost for
-``search_after`` [s]: ``search_started`` — the gaze visits the points of a square spiral around the
+``search_after`` [s] more (never seen: ``lost_after + search_after`` from the start; until then
+the head holds its posture, having no command): ``search_started`` — the gaze visits the points of a square spiral around the
 last-known direction (or straight ahead if never seen), ``search_step`` apart [rad], ``search_dwell``
 [s] each, out to ``search_extent`` [rad], then holds; with ``search=False`` it holds and reports.
 A detection again: ``target_found`` (the filter restarts). Never seen by the end:
@@ -64,7 +65,8 @@ class ServoConfig:
         min_confidence: a detection below it counts as not seen.
         lost_after: no detection for this long means the target is lost [s].
         search: search for a lost (or never seen) target; False: hold and report.
-        search_after: lost (or never seen since the start) this long starts the search [s].
+        search_after: lost this long starts the search [s] (never seen: lost_after + search_after
+            from the start).
         search_step: the spiral's step [rad] (about a field of view's half-width).
         search_extent: the spiral's largest offset from its centre [rad].
         search_dwell: time at each point of the spiral [s].
