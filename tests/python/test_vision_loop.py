@@ -66,10 +66,20 @@ class _Faulty:
 
     def render(self, q, target):
         imgs = self.inner.render(q, target)
+        if self.mode == "2d":
+            return {e: im[:, :, 0] for e, im in imgs.items()}
         return {e: (None if self.mode == "none" else np.zeros_like(im)) for e, im in imgs.items()}
 
     def close(self):
         self.inner.close()
+
+
+def test_a_camera_giving_a_malformed_image_stops_the_run_with_a_clear_error():
+    def factory(h, s, w, hh, r, l):
+        return _Faulty(EyeCameras(h, s, width=w, height=hh, rate=r, latency=l), "2d")
+
+    with pytest.raises(ValueError, match=r"image must have shape \(H, W, 3\) \(RGB\), got \(120, 160\)"):
+        run_visual("visual-saccade", duration=0.2, cameras_factory=factory, **SMALL)
 
 
 @pytest.mark.parametrize("mode", ["none", "black"])
