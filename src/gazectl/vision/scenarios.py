@@ -227,6 +227,7 @@ def run_visual(name: str, *, controller: Optional[ControllerConfig] = None, rate
                camera_rate: float = 30.0, width: int = 320, height: int = 240, clutter: int = 0,
                depth: Any = "size", search: bool = True, foveate_tol: float = 1.0, seed: int = 0,
                record: bool = False, out_dir: Optional[Path] = None, cameras_factory: Optional[Callable] = None,
+               profile: str = "",
                ) -> VisualRun:
     """Runs a visual scenario (see the module) and, with ``out_dir``, writes its files.
 
@@ -240,6 +241,8 @@ def run_visual(name: str, *, controller: Optional[ControllerConfig] = None, rate
         record: keep the drawn frames (implied by ``out_dir``).
         cameras_factory: makes the cameras from (head, scene, width, height, rate, latency)
             (default :class:`~gazectl.vision.EyeCameras`); a test's faulty camera goes here.
+        profile: the controller profile's name, for the record (default: "tuned" when
+            ``controller`` is None, else "custom").
     """
     import time
 
@@ -277,7 +280,7 @@ def run_visual(name: str, *, controller: Optional[ControllerConfig] = None, rate
             close()
     ge, pe = ground_truth(ctl, res.q, res.t, sc.ball)
     m = _metrics(res, servo, ge, pe, sc.pursuit_from, foveate_tol)
-    opts = dict(predictor=predictor, latency=latency, camera_rate=camera_rate, width=width, height=height,
+    opts = dict(profile=profile or ("tuned" if controller is None else "custom"), predictor=predictor, latency=latency, camera_rate=camera_rate, width=width, height=height,
                 clutter=clutter, depth=depth, search=search, rate=rate, duration=sc.duration, seed=seed)
     run = VisualRun(sc, opts, res, servo, ge, pe, m, wall_time=time.perf_counter() - t0)
     if out_dir is not None:
@@ -393,7 +396,7 @@ def cmd_visual(args: Any) -> int:
     out = Path(args.out) if args.out else Path("out") / f"{args.scenario}-{args.profile}"
     try:
         run = run_visual(args.scenario, controller=controller, rate=args.rate, duration=args.duration,
-                         out_dir=out, **opts)
+                         out_dir=out, profile=args.profile, **opts)
     except (ValueError, TypeError) as e:
         raise CliError(str(e)) from None
     print(format_visual(run))
