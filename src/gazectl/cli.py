@@ -262,7 +262,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.scenario.startswith("visual-"):  # the loop closed on rendered eye images (gazectl.vision)
         from .vision.scenarios import cmd_visual
 
-        return cmd_visual(args)
+        gains = _parse_gains(args.gains)
+        try:
+            return cmd_visual(args, gains)
+        except ValueError as e:
+            raise CliError(str(e)) from None
 
     if args.scenario in stereo_scenario_names():  # both eyes: the 6-joint stereo head
         from .stereo import icub_stereo

@@ -25,16 +25,9 @@ Needs the ``vision`` extra: ``pip install gazectl[vision]`` (MuJoCo, OpenCV, ima
 
 from __future__ import annotations
 
-import os
-import sys
+from ._gl import DEFAULT_MUJOCO_GL, set_default
 
-#: The OpenGL backend chosen for MuJoCo's offscreen rendering when ``MUJOCO_GL`` is not set.
-DEFAULT_MUJOCO_GL = "egl"
-
-if "MUJOCO_GL" not in os.environ and "mujoco" not in sys.modules:
-    os.environ["MUJOCO_GL"] = DEFAULT_MUJOCO_GL
-    # PyOpenGL (which MuJoCo's renderer uses) must load the same platform
-    os.environ.setdefault("PYOPENGL_PLATFORM", DEFAULT_MUJOCO_GL)
+set_default()
 
 from .detector import BallDetector, Detection, triangulate  # noqa: E402
 from .scene import Scene, scene_mjcf  # noqa: E402

@@ -11,7 +11,6 @@ camera's: the visual loop (:class:`gazectl.vision.VisualServo`) takes a frame at
 from __future__ import annotations
 
 import math
-import os
 from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
@@ -19,6 +18,7 @@ import numpy as np
 from ..control import Intrinsics
 from ..mjcf import _import_mujoco, physical_joint_names
 from ..stereo import StereoHead
+from ._gl import backend
 from .scene import TARGET_BODY, Head, Scene, scene_mjcf
 
 __all__ = ["EyeCameras"]
@@ -39,9 +39,7 @@ def _number(name: str, x: object, lo: float, hi: float, unit: str) -> float:
 def gl_backend() -> str:
     """The OpenGL backend for offscreen rendering: ``MUJOCO_GL`` if set, else
     :data:`gazectl.vision.DEFAULT_MUJOCO_GL` (egl)."""
-    from . import DEFAULT_MUJOCO_GL
-
-    return os.environ.get("MUJOCO_GL", "").lower().strip() or DEFAULT_MUJOCO_GL
+    return backend()
 
 
 def _offscreen(mujoco: Any, model: Any, width: int, height: int) -> Tuple[Any, Any]:

@@ -375,29 +375,29 @@ def format_visual(run: VisualRun) -> str:
     return "\n".join(lines)
 
 
-def cmd_visual(args: Any) -> int:
-    """``gazectl simulate visual-*`` (called by the CLI's simulate command)."""
-    from ..cli import CliError, _parse_gains
+def cmd_visual(args: Any, gains: Optional[Dict[str, Any]] = None) -> int:
+    """``gazectl simulate visual-*`` (called by the CLI's simulate command with the parsed
+    ``--gains``). A user error is a ValueError (the CLI prints it, exit status 2)."""
     from ..report import paper
 
     if args.scenario not in VISUAL_SCENARIOS:
-        raise CliError(f"unknown visual scenario {args.scenario!r}; available: {list(VISUAL_SCENARIOS)}")
+        raise ValueError(f"unknown visual scenario {args.scenario!r}; available: {list(VISUAL_SCENARIOS)}")
     if args.model != "icub":
-        raise CliError("the visual scenarios run on --model icub (one eye, or both for visual-approach)")
+        raise ValueError("the visual scenarios run on --model icub (one eye, or both for visual-approach)")
     if not (math.isfinite(args.rate) and args.rate > 0):
-        raise CliError(f"--rate must be a positive number [Hz], got {args.rate}")
+        raise ValueError(f"--rate must be a positive number [Hz], got {args.rate}")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
-        raise CliError(f"--duration must be a positive number [s], got {args.duration}")
+        raise ValueError(f"--duration must be a positive number [s], got {args.duration}")
+    opts = parse_vision_options(getattr(args, "vision", None))
     try:
-        opts = parse_vision_options(getattr(args, "vision", None))
-        controller = paper.controller_for(args.profile, _parse_gains(args.gains))
-    except (ValueError, RuntimeError) as e:
-        raise CliError(str(e)) from None
+        controller = paper.controller_for(args.profile, gains)
+    except RuntimeError as e:
+        raise ValueError(str(e)) from None
     out = Path(args.out) if args.out else Path("out") / f"{args.scenario}-{args.profile}"
     try:
         run = run_visual(args.scenario, controller=controller, rate=args.rate, duration=args.duration,
                          out_dir=out, profile=args.profile, **opts)
-    except (ValueError, TypeError) as e:
-        raise CliError(str(e)) from None
+    except TypeError as e:
+        raise ValueError(str(e)) from None
     print(format_visual(run))
     return 0
