@@ -262,6 +262,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     from .scenarios import stereo_scenario, stereo_scenario_names
 
+    if args.scenario.startswith("visual-"):  # the loop closed on rendered eye images (gazectl.vision)
+        from .vision.scenarios import cmd_visual
+
+        gains = _parse_gains(args.gains)
+        try:
+            return cmd_visual(args, gains)
+        except ValueError as e:
+            raise CliError(str(e)) from None
+
     make_plant = robustness_cli.plant_option(args)  # --plant mujoco: checked before anything runs
     if make_plant and (args.scenario in stereo_scenario_names() or args.scenario in torso_scenario_names()):
         raise CliError("--plant mujoco runs the one-eye scenarios on a fixed base (not the stereo or moving-torso ones)")
@@ -431,7 +440,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("scenario",
                      help="paper-step, paper-moving, paper-circle, paper-circle-pi-hz, a moving-torso scenario "
                           "(torso-sway-yaw, torso-sway-pitch, torso-sway-roll, torso-walk), a stereo scenario "
-                          "(stereo-depths, stereo-approach), or a .toml/.json file")
+                          "(stereo-depths, stereo-approach), a visual one (visual-saccade, visual-pursuit, "
+                          "visual-approach), or a .toml/.json file")
     model_args(sim)
     sim.add_argument("--profile", default="paper", choices=["paper", "tuned", "minjerk"],
                      help="controller profile: the paper's law and gains, feedforward with tuned gains, or "
@@ -449,6 +459,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--level", default="gravity", choices=["gravity", "torso"],
                      help="moving-torso scenarios: level the eye baseline to gravity (default) or to the torso")
     robustness_cli.add_plant_arguments(sim)
+    sim.add_argument("--vision", help="visual scenarios: e.g. latency=0.05,camera_rate=30,predictor=kalman|none|pixel,"
+                                      "clutter=5,width=320,height=240,depth=size,search=true")
     sim.set_defaults(func=cmd_simulate)
 
     exp = sub.add_parser("export", help="write the head model in another format (see 'gazectl export mjcf')")
