@@ -10,8 +10,9 @@
 //                (or c.update({q, qd}) for a head driven by position / velocity references)
 //
 // One implementation for every head shape: BasicGazeController<Shape>, where the shape trait
-// (shape::Mono, shape::Stereo below) says what the controlled coordinates are, how they map to
-// the motors, and which IK solves them. Nothing else differs between one eye and two.
+// (shape::Mono, shape::Stereo below; shape::PanTilt in pan_tilt_controller.hpp) says what the
+// controlled coordinates are, how they map to the motors, which IK solves them, and where each
+// camera and the face are at a posture (Shape::frames). Nothing else differs between the shapes.
 //
 // Coordinates. The controller works in its control coordinates q (Mono: neck pitch, roll, yaw,
 // eye tilt, eye pan; Stereo: neck pitch, roll, yaw, eye tilt, version, vergence). The robot has
@@ -164,10 +165,50 @@ constexpr double kImplausibleMargin = 0.5;
 // The distance at which look_at_direction places its point [m].
 constexpr double kDirectionDistance = 1e9;
 
+// What the shape-generic code needs of a posture, base frame: eye e's camera frame (optical axis
+// +z; pixel u along +x, v along +y) and the face (head-centre) frame (z forward, x toward the right).
+struct GazeFrames {
+  Transform eye, head_center;
+};
+
 namespace shape {
 
+// The parts of a shape built on HeadModel chains (Mono, Stereo): eye e's chain is
+// Derived::eye_model(h, e) at Derived::eye_joints(h, q, e).
+template <class Derived>
+struct HeadModelShape {
+  using Neck = NeckVector;
+  static constexpr int kNeck = kNeckJoints;  // block / bind: 0 neck_pitch, 1 neck_roll, 2 neck_yaw
+  static const char* neck_joints_allowed() noexcept { return "0 (neck_pitch), 1 (neck_roll) or 2 (neck_yaw)"; }
+  template <class Vector>
+  static Neck neck_of(const Vector& q) noexcept {
+    return q.template head<3>();
+  }
+  template <class Head, class Vector>
+  static GazeFrames frames(const Head& h, const Vector& q, int e) noexcept {
+    const Frames f = fk(Derived::eye_model(h, e), Derived::eye_joints(h, q, e));
+    return GazeFrames{f.eye, f.head_center};
+  }
+  // Eye e's centre of rotation at posture q [m, base frame] (the gaze frame's baseline).
+  template <class Head, class Vector>
+  static Vec3 eye_centre(const Head& h, const Vector& q, int e) noexcept {
+    const HeadModel& m = Derived::eye_model(h, e);
+    return fk(m, Derived::eye_joints(h, q, e)).link[kEyeTilt].apply(m.ik.eye_center);
+  }
+  template <class Head>
+  static const Vec3& up(const Head& h) noexcept {
+    return Derived::eye_model(h, 0).up;
+  }
+  // The neck roll narrowed by a block / bind (the IK then holds it: NeckRule::FixedRoll).
+  template <class Head>
+  static bool roll_narrowed(const Head& active, const Head& nominal) noexcept {
+    const Joint &a = Derived::neck_joint(active, kNeckRoll), &n = Derived::neck_joint(nominal, kNeckRoll);
+    return a.lower != n.lower || a.upper != n.upper;
+  }
+};
+
 // One eye: the 5 joints of a HeadModel, control coordinates = motors.
-struct Mono {
+struct Mono : HeadModelShape<Mono> {
   static constexpr int kJoints = 5, kMotors = 5, kEyes = 1;
   using Head = HeadModel;
   using Result = GazeResult;
@@ -211,7 +252,7 @@ struct Mono {
 };
 
 // Both eyes: the 6 joints of a StereoHead (shared tilt, version, vergence); 6 motors with the two pans.
-struct Stereo {
+struct Stereo : HeadModelShape<Stereo> {
   static constexpr int kJoints = 6, kMotors = 6, kEyes = 2;
   using Head = StereoHead;
   using Result = StereoResult;
@@ -321,7 +362,7 @@ class BasicGazeController {
     if (!(std::isfinite(config_.implausible_speed) && config_.implausible_speed > 0.0))
       fail("implausible_speed", config_.implausible_speed, "a finite number > 0 (times the velocity limit)");
     if (!std::isfinite(config_.neck.roll)) fail("neck.roll", config_.neck.roll, "a finite number [rad]");
-    if (config_.neck.rule == NeckRule::FixedRoll &&
+    if (Shape::kNeck == kNeckJoints && config_.neck.rule == NeckRule::FixedRoll &&
         !(config_.neck.roll >= lower(kNeckRoll) && config_.neck.roll <= upper(kNeckRoll)))
       fail("neck.roll", config_.neck.roll, "within the neck roll limits [" + std::to_string(lower(kNeckRoll)) + ", " +
                                                 std::to_string(upper(kNeckRoll)) + "] rad");
@@ -342,12 +383,8 @@ class BasicGazeController {
     // The gaze frame A from the zero posture.
     const Vector z = Vector::Zero();
     Vec3 centre[2];
-    for (int e = 0; e < kEyes; ++e) {
-      const HeadModel& m = Shape::eye_model(head, e);
-      centre[e] = fk(m, Shape::eye_joints(head, z, e)).link[kEyeTilt].apply(m.ik.eye_center);
-    }
-    const HeadModel& m0 = Shape::eye_model(head, 0);
-    const Frames f0 = fk(m0, Shape::eye_joints(head, z, 0));
+    for (int e = 0; e < kEyes; ++e) centre[e] = Shape::eye_centre(head, z, e);
+    const GazeFrames f0 = Shape::frames(head, z, 0);
     const Vec3 zf = f0.head_center.R.col(2).normalized();
     Vec3 xr;
     if (kEyes == 2) {
@@ -365,7 +402,7 @@ class BasicGazeController {
     R_A_.col(0) = xr;
     R_A_.col(1) = zf.cross(xr);
     R_A_.col(2) = zf;
-    world_up_ = m0.up;
+    world_up_ = Shape::up(head);
     for (int i = 0; i < N; ++i) q_meas_[i] = detail::clamp(0.0, lower(i), upper(i));
     qd_meas_.setZero();
     hold_ = q_meas_;
@@ -560,7 +597,7 @@ class BasicGazeController {
     for (int e = 0; e < kEyes; ++e) {
       out[e] = kUndefinedError;
       if (!has_target_) continue;
-      const Frames f = fk(Shape::eye_model(active_, e), Shape::eye_joints(active_, q, e));
+      const GazeFrames f = Shape::frames(active_, q, e);
       const Vec3 d = target_b_ - f.eye.p;
       if (d.norm() > 1e-12) out[e] = direction_ ? angle_between(f.eye.R.col(2), dir_b_) : angle_between(f.eye.R.col(2), d);
     }
@@ -576,8 +613,8 @@ class BasicGazeController {
       f.angles = GazeAngles{kNaN, kNaN, kNaN};
       return f;
     }
-    Frames fr[2];
-    for (int e = 0; e < kEyes; ++e) fr[e] = fk(Shape::eye_model(nominal_, e), Shape::eye_joints(nominal_, qq, e));
+    GazeFrames fr[2];
+    for (int e = 0; e < kEyes; ++e) fr[e] = Shape::frames(nominal_, qq, e);
     if (kEyes == 1) {
       const double d = has_target_ && !direction_ ? (target_b_ - fr[0].eye.p).norm() : 1.0;
       f.point = base_pose_.apply(fr[0].eye.p + d * fr[0].eye.R.col(2));
@@ -625,7 +662,7 @@ class BasicGazeController {
     check_eye(eye);
     const int e = Shape::eye_index(nominal_, eye);
     const Intrinsics& k = camera_[e];
-    const Frames f = fk(Shape::eye_model(nominal_, e), Shape::eye_joints(nominal_, q, e));
+    const GazeFrames f = Shape::frames(nominal_, q, e);
     const Vec3 c((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
     return f.eye.p + depth * (f.eye.R * c);
   }
@@ -636,7 +673,7 @@ class BasicGazeController {
     check_eye(eye);
     const int e = Shape::eye_index(nominal_, eye);
     const Intrinsics& k = camera_[e];
-    const Frames f = fk(Shape::eye_model(nominal_, e), Shape::eye_joints(nominal_, q, e));
+    const GazeFrames f = Shape::frames(nominal_, q, e);
     const Vec3 c = f.eye.R.transpose() * (p - f.eye.p);
     *depth = c.z();
     *u = k.fx * c.x() / c.z() + k.cx;
@@ -691,7 +728,7 @@ class BasicGazeController {
                       : std::string("the modelled eye (") + eye_name(Shape::eye(nominal_, 0)) + ")");
   }
   static void check_joint(int joint) {
-    if (joint < 0 || joint >= kNeckJoints) fail("joint", joint, "0 (neck_pitch), 1 (neck_roll) or 2 (neck_yaw)");
+    if (joint < 0 || joint >= Shape::kNeck) fail("joint", joint, Shape::neck_joints_allowed());
   }
 
   bool plausible(const Measurement& m) const noexcept {
@@ -723,8 +760,7 @@ class BasicGazeController {
 
   // The point a direction command stands for, seen from the cyclopean point at the measured posture.
   Vec3 direction_point(const Transform& T_wb) const noexcept {
-    const Frames f = fk(Shape::eye_model(nominal_, 0), Shape::eye_joints(nominal_, q_meas_, 0));
-    const Vec3 o = f.head_center.p;
+    const Vec3 o = Shape::frames(nominal_, q_meas_, 0).head_center.p;
     return T_wb.apply(o) + kDirectionDistance * dir_w_;
   }
 
@@ -746,7 +782,7 @@ class BasicGazeController {
       if (direction_) target_w_ = direction_point(base_pose_);
       target_b_ = is_identity(base_pose_) ? target_w_ : base_pose_.inverse().apply(target_w_);
       if (direction_) dir_b_ = base_pose_.R.transpose() * dir_w_;
-      const NeckVector neck = q_meas_.template head<3>();
+      const typename Shape::Neck neck = Shape::neck_of(q_meas_);
       last_ = solve(config_.eyes_on_measured_neck ? &neck : nullptr);
       tick_.status = last_.status;
       if (Shape::usable(last_)) {
@@ -788,8 +824,7 @@ class BasicGazeController {
 
   void set_joint_range(int joint, double lo, double hi) noexcept {
     Shape::set_neck_range(&active_, joint, lo, hi);
-    const Joint &a = Shape::neck_joint(active_, kNeckRoll), &n = Shape::neck_joint(nominal_, kNeckRoll);
-    roll_narrowed_ = a.lower != n.lower || a.upper != n.upper;
+    roll_narrowed_ = Shape::roll_narrowed(active_, nominal_);
     if (has_target_) goal_ = solve(nullptr);
   }
 
@@ -802,7 +837,7 @@ class BasicGazeController {
   }
 
   // The IK on the narrowed head; a narrowed roll that clamps is re-solved with it held.
-  Result solve(const NeckVector* neck) const noexcept {
+  Result solve(const typename Shape::Neck* neck) const noexcept {
     const NeckOptions o = neck_options();
     const Vec3& aim = direction_ ? dir_b_ : target_b_;
     Result r = Shape::solve(active_, aim, neck, o, direction_);

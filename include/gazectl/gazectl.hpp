@@ -10,3 +10,4 @@
 #include "gazectl/pan_tilt.hpp"
 #include "gazectl/control.hpp"
 #include "gazectl/controller.hpp"
+#include "gazectl/pan_tilt_controller.hpp"

@@ -67,6 +67,13 @@ struct PanTiltGeometry {
   double axes_distance = 0.0;   // distance between the pan and tilt axis lines [m] (0: they meet)
   double line_offset = 0.0;     // distance from the tilt axis to the optical line [m]
   Vec3 head_center;             // the pan axis's point nearest the tilt axis, base frame (fixed) [m]
+  // Frames for the controller (pan_tilt_controller.hpp), tilt link frame. The eye frame: the camera
+  // frame itself when its +z is the optical axis (a ROS optical frame: u right, v down in the
+  // image), else the level frame. The level frame: z the optical axis, x horizontal toward the
+  // head's right at the zero posture (optical axis x up; the tilt axis if the axis is vertical),
+  // y = z x x (down). The face (head-centre) frame turns like the level frame about head_center.
+  Mat3 R_tilt_eye = Mat3::Identity();
+  Mat3 R_tilt_level = Mat3::Identity();
 };
 
 struct PanTiltHead {
@@ -75,6 +82,7 @@ struct PanTiltHead {
   std::array<Joint, kPanTiltJoints> joints;   // pan, tilt (Joint as in model.hpp)
   Transform T_tilt_camera;                    // tilt link -> camera frame
   Vec3 optical_axis = Vec3::UnitZ();          // camera frame [unit]
+  Vec3 up = Vec3::UnitZ();                    // the vertical (opposite to gravity), base frame [unit]
   // The largest optical_skew finalize accepts [rad]. Above 1e-12 the look-at is no longer exact
   // (it solves with the optical axis projected onto the tilt plane) and says so by its residual.
   double max_optical_skew = 1e-9;
@@ -104,6 +112,8 @@ inline void PanTiltHead::finalize() {
   detail::check_transform("T_tilt_camera", T_tilt_camera);
   for (int k = 0; k < 3; ++k) detail::check_finite("optical_axis", optical_axis[k]);
   if (std::abs(optical_axis.norm() - 1.0) > 1e-9) fail("optical_axis", "must be a unit vector (camera frame)");
+  for (int k = 0; k < 3; ++k) detail::check_finite("up", up[k]);
+  if (std::abs(up.norm() - 1.0) > 1e-9) fail("up", "must be a unit vector (base frame)");
   detail::check_finite("max_optical_skew", max_optical_skew);
   if (!(max_optical_skew >= 0.0) || max_optical_skew > 0.5)
     fail("max_optical_skew", "must lie in [0, 0.5] rad, got " + std::to_string(max_optical_skew));
@@ -144,6 +154,19 @@ inline void PanTiltHead::finalize() {
     const Vec3 n = g.a1.cross(g.u);
     const double t = g.tp.dot(g.u.cross(n)) / n.squaredNorm();  // closest-point parameter on the pan axis
     g.head_center = joints[kPan].placement.apply(t * g.a1);
+  }
+  {  // the eye and level frames (see PanTiltGeometry)
+    const Mat3 R0 = joints[kPan].placement.R * joints[kTilt].placement.R;  // tilt link at the zero posture
+    const Vec3 z0 = R0 * g.dc;
+    Vec3 x0 = z0.cross(up);
+    if (x0.norm() < 1e-6) x0 = R0 * g.a2 - (R0 * g.a2).dot(z0) * z0;
+    x0.normalize();
+    Mat3 L;
+    L.col(0) = x0;
+    L.col(1) = z0.cross(x0);
+    L.col(2) = z0;
+    g.R_tilt_level = R0.transpose() * L;
+    g.R_tilt_eye = (optical_axis - Vec3::UnitZ()).norm() <= 1e-12 ? T_tilt_camera.R : g.R_tilt_level;
   }
   detail::check_finite("head_radius", head_radius);
   if (head_radius < 0.0) {

@@ -1,7 +1,8 @@
 // Pan-tilt heads: the closed-form look-at on random heads (random placements, axes that need not
 // meet nor be perpendicular, cameras off both axes) and random targets. Properties: the optical
 // axis through the target (by FK), angles within limits, never NaN, the closest gaze within limits
-// against a grid, the direction look, validation errors, and no heap allocation.
+// against a grid, the direction look, validation errors, and no heap allocation; the controller's
+// closed loop on a pan-tilt head.
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -238,6 +239,126 @@ void test_no_allocation() {
   CHECK(std::isfinite(sink));
 }
 
+// The controller on a pan-tilt head (pan_tilt_controller.hpp) closing the loop on a plant written
+// here: two decoupled links of inertia I (M = diag(I), no bias), integrated exactly over each 1 ms
+// tick under the held torque, inelastic stops at the limits. Targets on the optical axis of random
+// postures within the limits: after 3 s the gaze error (by FK) is below 0.5 deg, the status ok,
+// motion_done; the joints never leave the limits; an unreachable target ends at the IK's closest
+// gaze; a target inside the head is held (ik_held); the tick does not allocate.
+struct TwoLinkPlant {
+  PanTiltVector q = PanTiltVector::Zero(), qd = PanTiltVector::Zero();
+  Eigen::Matrix2d M = Eigen::Vector2d(0.02, 0.01).asDiagonal();
+  void step(const PanTiltHead& h, const PanTiltVector& tau, double dt) {
+    const PanTiltVector a = M.inverse() * tau;
+    q += qd * dt + 0.5 * a * dt * dt;
+    qd += a * dt;
+    for (int i = 0; i < 2; ++i)
+      if (q[i] < h.joints[i].lower || q[i] > h.joints[i].upper) {
+        q[i] = q[i] < h.joints[i].lower ? h.joints[i].lower : h.joints[i].upper;
+        qd[i] = 0.0;
+      }
+  }
+};
+
+PanTiltVector run_loop(const PanTiltHead& h, const Vec3& target, double seconds, bool* in_limits,
+                       PanTiltGazeController* out = nullptr) {
+  ControllerConfig cfg;
+  cfg.law.neck = SmcGains{5.0, 15.0, 0.1};  // the tuned profile's neck gains: pan and tilt are the neck
+  PanTiltGazeController c(h, cfg, 1000.0);
+  TwoLinkPlant p;
+  c.look_at_point(target);
+  *in_limits = true;
+  for (long k = 0; k < static_cast<long>(seconds * 1000.0); ++k) {
+    MeasurementN<2> m;
+    m.q = p.q;
+    m.qd = p.qd;
+    const auto& u = c.update_torques(m, p.M, PanTiltVector::Zero());
+    p.step(h, u.tau, 1e-3);
+    *in_limits = *in_limits && within(h, p.q) && within(h, u.q_des);
+  }
+  MeasurementN<2> m;
+  m.q = p.q;
+  m.qd = p.qd;
+  c.update_torques(m, p.M, PanTiltVector::Zero());
+  if (out) *out = c;
+  return p.q;
+}
+
+void test_controller_closed_loop(double scale) {
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  double worst = 0.0;
+  const long n = check::scaled(60, scale);
+  for (long k = 0; k < n; ++k) {
+    PanTiltHead h = random_head(rng, k % 2 == 0);
+    for (Joint& j : h.joints) j.effort_limit = 50.0;
+    PanTiltVector q0;
+    for (int i = 0; i < 2; ++i) q0[i] = h.joints[i].lower + (0.05 + 0.9 * U(rng)) * (h.joints[i].upper - h.joints[i].lower);
+    const Ray r = pan_tilt_gaze_ray(h, q0);
+    const Vec3 t = r.origin + (0.5 + 2.5 * U(rng)) * r.direction;
+    if (solve_pan_tilt(h, t).status != Status::Ok) continue;  // the branch nearest zero may not be q0's
+    bool in_limits = false;
+    PanTiltGazeController c(h);
+    const PanTiltVector q = run_loop(h, t, 3.0, &in_limits, &c);
+    const double e = gaze_error_fk(h, q, t);
+    worst = std::max(worst, e);
+    CHECK_MSG(e < deg2rad(0.5), "head %ld: gaze error %g deg after 3 s", k, rad2deg(e));
+    CHECK(in_limits);
+    CHECK(c.last_tick().status == Status::Ok && c.motion_done(deg2rad(0.5), 1e-2));
+  }
+  std::printf("pan-tilt controller: worst gaze error after 3 s %.3g deg over %ld heads\n", rad2deg(worst), n);
+  // Unreachable targets: the loop ends at the IK's closest gaze within the limits.
+  long unreachable = 0;
+  for (long k = 0; unreachable < check::scaled(20, scale) && k < 2000; ++k) {
+    PanTiltHead h = random_head(rng, false);
+    for (Joint& j : h.joints) j.effort_limit = 50.0;
+    const Vec3 t = random_target(rng, h);
+    if ((t - h.ik.head_center).norm() < 0.5) continue;
+    const PanTiltResult goal = solve_pan_tilt(h, t);
+    if (goal.status != Status::GazeUnreachable) continue;
+    ++unreachable;
+    bool in_limits = false;
+    PanTiltGazeController c(h);
+    const PanTiltVector q = run_loop(h, t, 3.0, &in_limits, &c);
+    CHECK(in_limits);
+    CHECK(c.last_tick().status == Status::GazeUnreachable);
+    CHECK_MSG(std::abs(gaze_error_fk(h, q, t) - c.goal().gaze_error) < deg2rad(0.5), "closest gaze %g vs %g deg",
+              rad2deg(gaze_error_fk(h, q, t)), rad2deg(c.goal().gaze_error));
+  }
+  CHECK(unreachable > 0);
+  // A target inside the head: the references are held.
+  {
+    const PanTiltHead h = random_head(rng, true);
+    PanTiltGazeController c(h);
+    c.look_at_point(h.ik.head_center);
+    const auto& u = c.update_torques(MeasurementN<2>{}, Eigen::Matrix2d::Identity(), PanTiltVector::Zero());
+    CHECK(u.status == Status::TargetTooClose && u.ik_held && u.q_des.isZero(0.0));
+    bool threw = false;
+    try {
+      c.block_neck(2, 0.0);
+    } catch (const std::invalid_argument& e) {
+      threw = std::string(e.what()).find("0 (pan) or 1 (tilt)") != std::string::npos;
+    }
+    CHECK(threw);
+  }
+  // The tick allocates nothing.
+  {
+    const PanTiltHead h = random_head(rng, true);
+    PanTiltGazeController c(h);
+    c.look_at_point(h.joints[kPan].placement.p + Vec3(1.5, 0.4, 0.3));
+    MeasurementN<2> m;
+    g_allocations = 0;
+    g_counting = true;
+    for (int i = 0; i < 1000; ++i) {
+      m.q[0] = 1e-4 * i;
+      c.update_torques(m, Eigen::Matrix2d::Identity(), PanTiltVector::Zero());
+      c.update(m);
+    }
+    g_counting = false;
+    CHECK_MSG(g_allocations.load() == 0, "%ld allocations", g_allocations.load());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -247,5 +368,6 @@ int main(int argc, char** argv) {
   test_direction(scale);
   test_invalid_and_errors();
   test_no_allocation();
+  test_controller_closed_loop(scale);
   return check::finish("test_pan_tilt");
 }
