@@ -1,6 +1,7 @@
 // Python bindings of the gaze controller (include/gazectl/controller.hpp), part of gazectl._core.
 // Bindings only. One template binds every head shape: MonoGazeController (one eye, 5 joints) and
-// StereoGazeController (both eyes, 6). The public Python API is gazectl.control.GazeController.
+// StereoGazeController (both eyes, 6), PanTiltGazeController (a pan-tilt head, 2). The public
+// Python API is gazectl.control.GazeController.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/optional.h>
@@ -12,6 +13,7 @@
 #include <string>
 
 #include "gazectl/controller.hpp"
+#include "gazectl/pan_tilt_controller.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -25,6 +27,7 @@ using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 
 Eye eye_of(const std::string& e) {
+  if (e == "camera") return Eye::Right;  // a pan-tilt head's one camera (gazectl.control maps the names per head)
   if (e == "right") return Eye::Right;
   if (e == "left") return Eye::Left;
   throw std::invalid_argument("GazeController: invalid eye = '" + e + "'; allowed: 'right' or 'left'");
@@ -204,4 +207,5 @@ void bind_controller(nb::module_& m) {
         "passes"_a, "level"_a, "eyes_on_measured_neck"_a, "torque_limits"_a, "implausible_speed"_a);
   bind_one<gazectl::MonoGazeController>(m, "MonoGazeController", "MonoControlTick");
   bind_one<gazectl::StereoGazeController>(m, "StereoGazeController", "StereoControlTick");
+  bind_one<gazectl::PanTiltGazeController>(m, "PanTiltGazeController", "PanTiltControlTick");
 }

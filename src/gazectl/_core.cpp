@@ -637,6 +637,7 @@ NB_MODULE(_core, m) {
           return d;
         })
         .def_ro("head_radius", &PanTiltHead::head_radius)
+        .def("up", [](const PanTiltHead& h) { return vec_out(h.up.data(), 3); })
         .def("head_center", [](const PanTiltHead& h) { return vec_out(h.ik.head_center.data(), 3); });
 
     m.def(
@@ -648,7 +649,8 @@ NB_MODULE(_core, m) {
            nb::ndarray<const double, nb::shape<2>, nb::c_contig, nb::device::cpu> masses,
            nb::ndarray<const double, nb::shape<2, 3>, nb::c_contig, nb::device::cpu> coms,
            nb::ndarray<const double, nb::shape<2, 3, 3>, nb::c_contig, nb::device::cpu> inertias, const InMat4& T_tilt_camera,
-           const InVec3& optical_axis, double max_optical_skew, double head_radius, const std::string& provenance) {
+           const InVec3& optical_axis, double max_optical_skew, double head_radius, const std::string& provenance,
+           const InVec3& up) {
           PanTiltHead h;
           h.name = name;
           h.joint_names = {pan_name, tilt_name};
@@ -660,11 +662,13 @@ NB_MODULE(_core, m) {
           h.max_optical_skew = max_optical_skew;
           h.head_radius = head_radius;
           h.provenance = provenance;
+          h.up = vec3_in(up);
           h.finalize();
           return h;
         },
         "name"_a, "pan_name"_a, "tilt_name"_a, "placements"_a, "axes"_a, "limits"_a, "masses"_a, "coms"_a,
-        "inertias"_a, "T_tilt_camera"_a, "optical_axis"_a, "max_optical_skew"_a, "head_radius"_a, "provenance"_a);
+        "inertias"_a, "T_tilt_camera"_a, "optical_axis"_a, "max_optical_skew"_a, "head_radius"_a, "provenance"_a,
+        "up"_a);
 
     m.def(
         "pan_tilt_fk",

@@ -26,6 +26,8 @@ namespace nb = nanobind;
 using namespace nb::literals;
 using gazectl::HeadModel;
 using gazectl::MonoGazeController;
+using gazectl::PanTiltGazeController;
+using gazectl::PanTiltHead;
 using gazectl::StereoGazeController;
 using gazectl::StereoHead;
 using gazectl::Vec3;
@@ -438,8 +440,10 @@ NB_MODULE(_sim, m) {
   nb::module_::import_("gazectl._core");  // the controller and head types
   bind_runs<MonoGazeController>(m);
   bind_runs<StereoGazeController>(m);
+  bind_runs<PanTiltGazeController>(m);
   bind_dynamics<HeadModel, 5>(m);
   bind_dynamics<StereoHead, 6>(m);
+  bind_dynamics<PanTiltHead, 2>(m);
   m.def("torso_base_pose", [](const Vec& th) {
     const gazectl::sim::TorsoChain chain;
     return Eigen::Matrix4d(chain.world_base(fixed<3>(th, "theta")).matrix());

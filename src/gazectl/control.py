@@ -33,6 +33,7 @@ import numpy as np
 
 from . import _core
 from .model import ArrayLike, GazeResult, HeadModel, NeckRule, Status, _limited_names
+from .pan_tilt import PanTiltHead, PanTiltResult
 from .stereo import STEREO_JOINT_NAMES, StereoHead, StereoResult
 
 __all__ = [
@@ -257,23 +258,25 @@ class ControlTick:
     measurement_ok: bool
 
 
-def _eye(eye: Any) -> str:
+def _eye(eye: Any, allowed: Tuple[str, ...] = ("right", "left")) -> str:
+    names = " or ".join(repr(e) for e in allowed)
     if not isinstance(eye, str):
-        raise TypeError(f"eye must be 'right' or 'left', got {type(eye).__name__}")
-    if eye not in ("right", "left"):
-        raise ValueError(f"eye must be 'right' or 'left', got {eye!r}")
+        raise TypeError(f"eye must be {names}, got {type(eye).__name__}")
+    if eye not in allowed:
+        raise ValueError(f"eye must be {names}, got {eye!r}")
     return eye
 
 
-def _joint(joint: Union[int, str]) -> int:
+def _joint(joint: Union[int, str], names: Tuple[str, ...] = NECK_JOINTS) -> int:
+    idx = ", ".join(str(i) for i in range(len(names)))
     if isinstance(joint, str):
-        if joint not in NECK_JOINTS:
-            raise ValueError(f"joint must be one of {NECK_JOINTS} or 0, 1, 2, got {joint!r}")
-        return NECK_JOINTS.index(joint)
+        if joint not in names:
+            raise ValueError(f"joint must be one of {names} or {idx}, got {joint!r}")
+        return names.index(joint)
     if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)):
-        raise TypeError(f"joint must be one of {NECK_JOINTS} or 0, 1, 2, got {type(joint).__name__}")
-    if not 0 <= int(joint) <= 2:
-        raise ValueError(f"joint must be one of {NECK_JOINTS} or 0, 1, 2, got {joint!r}")
+        raise TypeError(f"joint must be one of {names} or {idx}, got {type(joint).__name__}")
+    if not 0 <= int(joint) < len(names):
+        raise ValueError(f"joint must be one of {names} or {idx}, got {joint!r}")
     return int(joint)
 
 
@@ -281,8 +284,10 @@ class GazeController:
     """Gaze control of one head (one eye or both), stateful, one object per control loop.
 
     Args:
-        head: a :class:`gazectl.HeadModel` (one eye, 5 joints) or a :class:`gazectl.StereoHead`
-            (both eyes, 6); default :func:`gazectl.icub_stereo`.
+        head: a :class:`gazectl.HeadModel` (one eye, 5 joints), a :class:`gazectl.StereoHead`
+            (both eyes, 6) or a :class:`gazectl.PanTiltHead` (pan, tilt: 2 joints, one camera named
+            ``"camera"``; both joints take the neck gains, block/bind take ``"pan"`` / ``"tilt"``,
+            the neck rule does not apply); default :func:`gazectl.icub_stereo`.
         config: the law, feedforward and neck rule (:class:`ControllerConfig`; default the paper's).
         rate: control rate [Hz] (the feedforward's time step is 1 / rate).
         level: on a moving base, what "no side tilt" levels the eye baseline against: ``"gravity"``
@@ -296,7 +301,7 @@ class GazeController:
 
     def __init__(
         self,
-        head: Union[HeadModel, StereoHead, None] = None,
+        head: Union[HeadModel, StereoHead, PanTiltHead, None] = None,
         config: Optional[ControllerConfig] = None,
         rate: float = 1000.0,
         *,
@@ -309,13 +314,15 @@ class GazeController:
             from .stereo import icub_stereo
 
             head = icub_stereo()
-        if not isinstance(head, (HeadModel, StereoHead)):
-            raise TypeError(f"head must be a gazectl.HeadModel or gazectl.StereoHead, got {type(head).__name__}")
+        if not isinstance(head, (HeadModel, StereoHead, PanTiltHead)):
+            raise TypeError(f"head must be a gazectl.HeadModel, gazectl.StereoHead or gazectl.PanTiltHead, "
+                            f"got {type(head).__name__}")
+        self.pan_tilt = isinstance(head, PanTiltHead)
         self.head = head
         self.config = ControllerConfig.paper() if config is None else config
         if not isinstance(self.config, ControllerConfig):
             raise TypeError(f"config must be a gazectl.ControllerConfig, got {type(config).__name__}")
-        self.config.validate(head)
+        self.config.validate(None if self.pan_tilt else head)
         rate = _finite_positive("rate", rate, "[Hz]")
         if not isinstance(level, str):
             raise TypeError(f"level must be a str, got {type(level).__name__}")
@@ -329,11 +336,15 @@ class GazeController:
                                       _bool("torque_limits", torque_limits),
                                       _finite_positive("implausible_speed", implausible_speed, "(times the velocity limit)"))
         self.stereo = isinstance(head, StereoHead)
-        cls = _core.StereoGazeController if self.stereo else _core.MonoGazeController
+        cls = _core.StereoGazeController if self.stereo else (
+            _core.PanTiltGazeController if self.pan_tilt else _core.MonoGazeController)
         self._c = cls(head._core, cfg, rate)
         self.joint_names: Tuple[str, ...] = STEREO_JOINT_NAMES if self.stereo else head.joint_names
         self.motor_names: Tuple[str, ...] = MOTOR_NAMES_STEREO if self.stereo else head.joint_names
-        self.eyes: Tuple[str, ...] = ("right", "left") if self.stereo else (head.eye_side,)
+        self.eyes: Tuple[str, ...] = ("right", "left") if self.stereo else (
+            ("camera",) if self.pan_tilt else (head.eye_side,))
+        self._eye_names: Tuple[str, ...] = ("camera",) if self.pan_tilt else ("right", "left")
+        self._neck_names: Tuple[str, ...] = ("pan", "tilt") if self.pan_tilt else NECK_JOINTS
         self.n_joints = len(self.joint_names)
 
     # ---- commands -------------------------------------------------------------------------------
@@ -356,34 +367,34 @@ class GazeController:
     def look_at_pixel(self, eye: str, u: float, v: float, depth: float) -> None:
         """Look at pixel (u, v) [px] of ``eye``'s camera at depth [m] (the camera-frame z), seen from
         the measured posture (iCub: lookAtMonoPixel)."""
-        self._c.look_at_pixel(_eye(eye), _number("u", u), _number("v", v), _number("depth", depth))
+        self._c.look_at_pixel(_eye(eye, self._eye_names), _number("u", u), _number("v", v), _number("depth", depth))
 
     def block_neck(self, joint: Union[int, str], value: float) -> None:
         """Hold a neck joint at ``value`` [rad] (iCub: blockNeckPitch / Roll / Yaw)."""
-        self._c.block_neck(_joint(joint), _number("value", value))
+        self._c.block_neck(_joint(joint, self._neck_names), _number("value", value))
 
     def bind_neck(self, joint: Union[int, str], lower: float, upper: float) -> None:
         """Keep a neck joint within [lower, upper] [rad] (iCub: bindNeckPitch / Roll / Yaw)."""
-        self._c.bind_neck(_joint(joint), _number("lower", lower), _number("upper", upper))
+        self._c.bind_neck(_joint(joint, self._neck_names), _number("lower", lower), _number("upper", upper))
 
     def clear_neck(self, joint: Union[int, str]) -> None:
         """Give a neck joint its full range back (iCub: clearNeckPitch / Roll / Yaw)."""
-        self._c.clear_neck(_joint(joint))
+        self._c.clear_neck(_joint(joint, self._neck_names))
 
     def neck_range(self, joint: Union[int, str]) -> Tuple[float, float]:
         """The current range of a neck joint [rad]."""
-        return tuple(self._c.neck_range(_joint(joint)))
+        return tuple(self._c.neck_range(_joint(joint, self._neck_names)))
 
     def set_intrinsics(self, eye: str, intrinsics: Intrinsics) -> None:
         """Set one camera's pinhole intrinsics."""
         if not isinstance(intrinsics, Intrinsics):
             raise TypeError(f"intrinsics must be a gazectl.Intrinsics, got {type(intrinsics).__name__}")
         k = intrinsics
-        self._c.set_intrinsics(_eye(eye), _number("fx", k.fx), _number("fy", k.fy), _number("cx", k.cx),
+        self._c.set_intrinsics(_eye(eye, self._eye_names), _number("fx", k.fx), _number("fy", k.fy), _number("cx", k.cx),
                                _number("cy", k.cy))
 
     def intrinsics(self, eye: str) -> Intrinsics:
-        return Intrinsics(*self._c.intrinsics(_eye(eye)))
+        return Intrinsics(*self._c.intrinsics(_eye(eye, self._eye_names)))
 
     def stop(self) -> None:
         """Forget the command: the head holds the last reference (latched)."""
@@ -461,12 +472,12 @@ class GazeController:
 
     def pixel_point(self, eye: str, u: float, v: float, depth: float, q: ArrayLike) -> np.ndarray:
         """The point [m, base frame] at pixel (u, v) [px] and depth [m] of a camera at posture q."""
-        return self._c.pixel_point(_eye(eye), _number("u", u), _number("v", v), _number("depth", depth),
+        return self._c.pixel_point(_eye(eye, self._eye_names), _number("u", u), _number("v", v), _number("depth", depth),
                                    _vector(q, self.n_joints, "q"))
 
     def project(self, eye: str, point: ArrayLike, q: ArrayLike) -> Tuple[float, float, float]:
         """(u [px], v [px], depth [m]) of a point in a camera at posture q (depth <= 0: behind)."""
-        return tuple(self._c.project(_eye(eye), _vector(point, 3, "point"), _vector(q, self.n_joints, "q")))
+        return tuple(self._c.project(_eye(eye, self._eye_names), _vector(point, 3, "point"), _vector(q, self.n_joints, "q")))
 
     def to_motors(self, q: ArrayLike) -> np.ndarray:
         """Controller coordinates -> motor joints (two eyes: pan = version -/+ vergence / 2)."""
@@ -488,12 +499,15 @@ class GazeController:
         return self._c.target()
 
     @property
-    def goal(self) -> Union[GazeResult, StereoResult]:
+    def goal(self) -> Union[GazeResult, StereoResult, PanTiltResult]:
         """The posture the motion ends in (the IK from the neck reference), a typed result."""
         q, status, limited = self._c.goal()
         names = self.joint_names
         lim = tuple(n for j, n in enumerate(names) if limited & (1 << j))
         errs = self._c.gaze_errors(q)
+        if self.pan_tilt:
+            return PanTiltResult(q=q, status=Status(status), limited=lim, gaze_error=float(errs[0]),
+                                 distance=math.nan, branch=-1)
         if self.stereo:
             return StereoResult(q=q, status=Status(status), limited=lim, gaze_error_right=float(errs[0]),
                                 gaze_error_left=float(errs[1]), face_error=math.nan, side_tilt=math.nan,

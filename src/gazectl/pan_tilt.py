@@ -218,6 +218,11 @@ class PanTiltHead:
         return self._core.head_radius
 
     @property
+    def up(self) -> np.ndarray:
+        """The vertical (opposite to gravity), base frame, unit (3,)."""
+        return self._core.up()
+
+    @property
     def conditions(self) -> PanTiltConditions:
         """The geometric conditions of the closed form, measured on this model."""
         return PanTiltConditions(**self._core.conditions())
@@ -344,6 +349,7 @@ def make_pan_tilt(
     head_radius: Optional[float] = None,
     name: str = "pan_tilt",
     provenance: str = "",
+    up: ArrayLike = (0.0, 0.0, 1.0),
 ) -> PanTiltHead:
     """A pan-tilt head from its parts, validated by the core.
 
@@ -360,6 +366,8 @@ def make_pan_tilt(
         head_radius: targets closer than this to the head centre (the pan axis's point nearest the
             tilt axis) are inside the head: target_too_close [m]. Default: the camera's distance
             from the head centre at the zero posture.
+        up: the vertical (opposite to gravity) in the base frame, unit (3,): the dynamics' gravity
+            and the controller's level frame.
     Raises:
         ValueError naming the field (shape, non-finite, inverted limits, parallel axes, an optical
         axis too far out of the tilt plane).
@@ -388,5 +396,6 @@ def make_pan_tilt(
         skew,
         -1.0 if head_radius is None else _radius(head_radius),
         str(provenance),
+        _stack(up, (3,), "up"),
     )
     return PanTiltHead(core)

@@ -650,7 +650,7 @@ def _build_pan_tilt(tree: _Tree, pan: str, tilt: str, base: Optional[str], camer
         placements, np.stack([jp.axis, jt.axis]), [lim[0][0], lim[1][0]], [lim[0][1], lim[1][1]], T_tilt_cam,
         optical_axis=axis, velocity_limit=[lim[0][2], lim[1][2]], effort_limit=[lim[0][3], lim[1][3]],
         masses=[jp.mass, jt.mass], coms=np.stack([jp.com, jt.com]), inertias=np.stack([jp.inertia, jt.inertia]),
-        joint_names=(pan, tilt), max_optical_skew=max(float(max_optical_skew), _EXACT_RAD),
+        joint_names=(pan, tilt), max_optical_skew=max(float(max_optical_skew), _EXACT_RAD), up=up,
         name=name or Path(tree.source).stem,
         provenance=f"{Path(tree.source).name}: joints {pan!r}, {tilt!r}, camera {cam!r}, base {base_name!r}",
     )

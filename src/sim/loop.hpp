@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "gazectl/controller.hpp"
+#include "gazectl/pan_tilt_controller.hpp"
 #include "sim/plant.hpp"
 #include "sim/torso.hpp"
 
@@ -137,7 +138,7 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
   const bool moving_base = Plant::kBaseJoints > 0;
   const bool reuse = opt.reuse_terms && Plant::kExactSensing && opt.torques && (!moving_base || opt.base_dynamics);
   const TorsoChain chain;
-  const Vec3 world_up = Shape::eye_model(c.head(), 0).up;
+  const Vec3 world_up = Shape::up(c.head());
   auto event = [&](long k, const char* kind, const std::string& msg) { events->push_back(Event{k, k / rate, kind, msg}); };
 
   typename Controller::Measurement meas;
@@ -234,8 +235,7 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
     }
     Transform eye_w[2];
     for (int e = 0; e < E; ++e) {
-      const HeadModel& hm = Shape::eye_model(c.head(), e);
-      const Frames f = fk(hm, Shape::eye_joints(c.head(), qc, e));
+      const GazeFrames f = Shape::frames(c.head(), qc, e);
       eye_w[e] = T_wb * f.eye;
       const Vec3 d = dir ? tw : Vec3(tw - eye_w[e].p);
       rec.gaze_error[E * k + e] = cmd_on && d.norm() > 1e-12 ? angle_between(eye_w[e].R.col(2), d) : nan;

@@ -8,7 +8,11 @@
 //   [prescribed base joints (a moving torso: 3)] then the head's motors:
 //   one eye  (HeadModel):  neck_pitch, neck_roll, neck_yaw, eye_tilt, eye_pan
 //   two eyes (StereoHead): neck_pitch, neck_roll, neck_yaw, eye_tilt, eye_pan_right, eye_pan_left
+//   pan-tilt (PanTiltHead): pan, tilt (named as in the head's source file)
 // (both pans are children of the shared tilt link; the tilt link's inertia is carried once).
+// A pan-tilt head's links carry what its model says (from_urdf: Pinocchio's body of each joint,
+// i.e. the link with every link fixed to it merged in); its frames are "camera" (T_tilt_camera)
+// and "eye" (the controller's eye frame, optical axis +z) on the tilt link.
 // Pinocchio joint i + 1 is tree joint i (idx_q = idx_v = i). Frames: each joint's frame (named like
 // the joint), its body frame "<joint>_link", "eye" (or "eye_right", "eye_left") on the pan link
 // and "head_center" on the neck-yaw link.
@@ -28,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "gazectl/pan_tilt.hpp"
 #include "gazectl/stereo.hpp"
 #include "sim/torso.hpp"
 
@@ -135,6 +140,17 @@ inline Tree head_tree(const StereoHead& s) {
   t.frames.push_back(TreeFrame{"eye_left", 5, s.left.T_pan_eye});
   t.frames.push_back(TreeFrame{"head_center", kNeckYaw, s.right.T_yaw_head_center});
   t.coupled.push_back(TreeCoupledLimit{"eye_vergence", 4, 5, s.vergence_lower, s.vergence_upper});
+  return t;
+}
+
+// A pan-tilt head: pan on the base, tilt on the pan link, the camera on the tilt link.
+inline Tree head_tree(const PanTiltHead& h) {
+  Tree t;
+  t.name = h.name;
+  t.up = h.up;
+  for (int i = 0; i < kPanTiltJoints; ++i) t.joints.push_back(detail::tree_joint(h.joints[i], h.joint_names[i], i - 1));
+  t.frames.push_back(TreeFrame{"camera", kTilt, h.T_tilt_camera});
+  t.frames.push_back(TreeFrame{"eye", kTilt, Transform{h.ik.R_tilt_eye, h.T_tilt_camera.p}});
   return t;
 }
 

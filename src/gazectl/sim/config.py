@@ -11,6 +11,7 @@ import numpy as np
 
 from ..control import LEVELS, _bool, _finite_positive, _fmt
 from ..model import HeadModel
+from ..pan_tilt import PanTiltHead
 from ..stereo import STEREO_JOINT_NAMES, StereoHead
 from ..torso import TorsoMotion
 
@@ -29,7 +30,7 @@ class SimConfig:
             1 kHz) agrees with a 32-substep run to 6e-13 rad on the paper's step scenario
             (benchmarks/bench_sim.py prints the comparison).
         q0: initial joint angles [rad] in the controller's coordinates ((5,) one eye, (6,) two eyes:
-            version and vergence; the default zeros fits both), within the limits.
+            version and vergence, (2,) a pan-tilt head; the default zeros fits all), within the limits.
         qd0: initial joint velocities [rad/s], the same shape.
         gravity: gravity (-9.81 m/s^2 along the model's up) in the plant and the controller's model.
         torque_limits: saturate each motor's torque at its effort limit (a controller made here).
@@ -94,7 +95,7 @@ class SimConfig:
             out.append(np.ascontiguousarray(a))
         return out[0], out[1]
 
-    def validate(self, model: Union[HeadModel, StereoHead, None] = None) -> None:
+    def validate(self, model: Union[HeadModel, StereoHead, PanTiltHead, None] = None) -> None:
         """Raises TypeError / ValueError naming the field, the value and what is allowed. With a
         model, also checks q0 against its limits."""
         _finite_positive("duration", self.duration, "[s]")
@@ -109,7 +110,7 @@ class SimConfig:
                              f"shorten the run or lower the rate")
         if n < 2:
             raise ValueError(f"duration * rate must give at least one control period, got duration={self.duration!r} s")
-        nj = 6 if isinstance(model, StereoHead) else 5
+        nj = 6 if isinstance(model, StereoHead) else (2 if isinstance(model, PanTiltHead) else 5)
         q0, qd0 = self.initial(nj)
         if isinstance(model, StereoHead):
             names = STEREO_JOINT_NAMES

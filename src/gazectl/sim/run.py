@@ -12,6 +12,7 @@ import numpy as np
 
 from ..control import ControllerConfig, GazeController
 from ..model import HeadModel
+from ..pan_tilt import PanTiltHead
 from ..stereo import StereoHead
 from .config import SimConfig
 from .plants import Plant, RigidPlant
@@ -60,8 +61,22 @@ def warn_sampling(c: ControllerConfig, rate: float) -> None:
                           f"it is unstable when sampled (it chatters like sign)", RuntimeWarning, stacklevel=3)
 
 
+def _check_pan_tilt_inertia(sim: Any, head: PanTiltHead, q0: np.ndarray) -> None:
+    """A pan-tilt plant needs inertia about both axes (a robot file may give its head links none):
+    M(q0) positive definite, else ValueError naming the joint whose links carry none."""
+    M, _ = sim.terms(head._core, q0, np.zeros(2), False)
+    for i, name in enumerate(head.joint_names):
+        if not M[i, i] > 1e-12:
+            j = head.joint(i)
+            raise ValueError(f"head {head.name!r} cannot be simulated: what joint {name!r} moves has no inertia "
+                             f"about its axis (M[{i},{i}] = {M[i, i]:.3g} kg m^2; its link: mass {j['mass']:.3g} kg); "
+                             f"the robot file must give the head's links <inertial> elements")
+    if not np.linalg.eigvalsh(M)[0] > 1e-12 * max(1.0, float(np.max(np.diag(M)))):
+        raise ValueError(f"head {head.name!r} cannot be simulated: its mass matrix at q0 is singular ({M.tolist()})")
+
+
 def simulate(
-    model: Union[HeadModel, StereoHead, GazeController, None],
+    model: Union[HeadModel, StereoHead, PanTiltHead, GazeController, None],
     target: TargetInput,
     controller: Union[ControllerConfig, GazeController, None] = None,
     config: Optional[SimConfig] = None,
@@ -72,7 +87,8 @@ def simulate(
     """Runs the one loop: the controller against a plant, one row per control tick.
 
     Args:
-        model: the head (:class:`gazectl.HeadModel`: one eye; :class:`gazectl.StereoHead`: both), or
+        model: the head (:class:`gazectl.HeadModel`: one eye; :class:`gazectl.StereoHead`: both;
+            :class:`gazectl.PanTiltHead`: pan and tilt, one camera, a fixed base), or
             None when ``controller`` is a :class:`GazeController` (its head).
         target: an (N, 3) array of targets at the ticks t_k [m, world] (N = round(duration * rate) +
             1), one (3,) point, or a vectorised function of the tick times (N,) [s] -> (N, 3).
@@ -110,9 +126,11 @@ def simulate(
         if not isinstance(law, ControllerConfig):
             raise TypeError(f"controller must be a ControllerConfig or a gazectl.GazeController, "
                             f"got {type(controller).__name__}")
-    if not isinstance(model, (HeadModel, StereoHead)):
-        raise TypeError(f"model must be a gazectl.HeadModel or gazectl.StereoHead, got {type(model).__name__}")
+    if not isinstance(model, (HeadModel, StereoHead, PanTiltHead)):
+        raise TypeError(f"model must be a gazectl.HeadModel, gazectl.StereoHead or gazectl.PanTiltHead, "
+                        f"got {type(model).__name__}")
     stereo = isinstance(model, StereoHead)
+    pan_tilt = isinstance(model, PanTiltHead)
     if config is None:
         a = None if callable(target) else np.asarray(target)
         if a is None or a.ndim != 2 or a.shape[0] < 2:
@@ -121,7 +139,7 @@ def simulate(
         config = SimConfig(duration=(a.shape[0] - 1) / rate, rate=rate)
     if not isinstance(config, SimConfig):
         raise TypeError(f"config must be a SimConfig, got {type(config).__name__}")
-    law.validate(model)
+    law.validate(None if pan_tilt else model)
     config.validate(model)
     if ctl is None:
         warn_sampling(law, float(config.rate))
@@ -133,16 +151,18 @@ def simulate(
     if not isinstance(directions, bool):
         raise TypeError(f"directions must be True or False, got {type(directions).__name__}")
     targets = _targets(target, config)
-    q0, qd0 = config.initial(6 if stereo else 5)
+    q0, qd0 = config.initial(6 if stereo else (2 if pan_tilt else 5))
     q0m, qd0m = ctl.to_motors(q0), ctl.to_motors(qd0)
     if isinstance(plant, RigidPlant):
         ph = model if plant.head is None else plant.head
         if not isinstance(ph, type(model)):
             raise TypeError(f"plant.head must be a {type(model).__name__} like the controller's head, got {type(ph).__name__}")
+        if pan_tilt:
+            _check_pan_tilt_inertia(_sim, ph, q0m)
         kw: dict = dict(compensate=bool(config.compensate), base_dynamics=bool(config.base_dynamics),
                         same_model=plant.head is None or plant.head is model)
         if config.torso is not None:
-            if stereo:
+            if stereo or pan_tilt:
                 raise ValueError("torso: the moving torso is modelled for the one-eye head only "
                                  "(use a gazectl.HeadModel, or torso=None)")
             tq, tv, ta = config.torso.evaluate(config.torso_times())
@@ -150,7 +170,7 @@ def simulate(
             kw.update(torso_q=np.ascontiguousarray(tq), torso_v=np.ascontiguousarray(tv), torso_a=np.ascontiguousarray(ta))
         rec, events, timing = _sim.run_rigid(ctl._c, ph._core, targets, directions, q0m, qd0m, bool(config.gravity),
                                              bool(plant.joint_limits), int(config.substeps), **kw)
-        plant_info = {"kind": "pinocchio", "head": ph.name if isinstance(ph, HeadModel) else ph.right.name,
+        plant_info = {"kind": "pinocchio", "head": ph.right.name if isinstance(ph, StereoHead) else ph.name,
                       "same_as_controller": kw["same_model"], "joint_limits": bool(plant.joint_limits),
                       "substeps": int(config.substeps)}
     else:
@@ -175,7 +195,7 @@ def simulate(
         **fields,
         gaze_errors=rec["gaze_errors"],
         events=list(events),
-        model_name=model.name if isinstance(model, HeadModel) else model.right.name,
+        model_name=model.right.name if stereo else model.name,
         controller=copy.deepcopy(law),
         config=copy.deepcopy(config),
         plant=plant_info,
