@@ -283,6 +283,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(paper.format_stereo_run(run, out))
         return 0
 
+    if robot_cli.is_robot_file(args.model):  # a URDF / MJCF head: with eyes, or pan-tilt
+        from .robot_sim import cmd_simulate_robot
+
+        return cmd_simulate_robot(args, _parse_gains(args.gains))
     model = _model(args.model, args.eye)
     torso = None
     if args.scenario in torso_scenario_names():
