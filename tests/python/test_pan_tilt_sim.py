@@ -391,3 +391,49 @@ def test_cli_simulate_bad_robot_file(tmp_path, capsys):
                  '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
     assert main(["simulate", "paper-step", "--model", str(g)]) == 2
     assert "no neck recognised" in capsys.readouterr().err
+
+
+# ---- MJCF: the same head through MuJoCo's parser, checked by MuJoCo's own dynamics --------------------
+
+
+def test_mjcf_pan_tilt_against_mujoco(tmp_path, cases_scale):
+    """A pan-tilt head from an MJCF file (test_urdf's, a camera off both axes, MuJoCo's -z optical
+    axis): the tree's M and bias equal MuJoCo's (mj_fullM, qfrc_bias) at 1e-9 on random states, and
+    the closed loop puts MuJoCo's camera axis (mj_camlight) within 0.5 deg of random reachable targets;
+    ``gazectl simulate FILE --model pt.xml`` runs it."""
+    mujoco = pytest.importorskip("mujoco")
+    from gazectl import _sim
+    from gazectl.cli import main
+    from gazectl.sim.mujoco_plant import full_mass_matrix
+    from test_urdf import MJCF_PAN_TILT
+
+    p = tmp_path / "pt.xml"
+    p.write_text(MJCF_PAN_TILT)
+    head = gazectl.from_mjcf(p, camera_frames=["eye_cam"])
+    m = mujoco.MjModel.from_xml_path(str(p))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(8)
+    worst = 0.0
+    for _ in range(scaled(300, cases_scale)):
+        q, qd = rng.uniform(head.lower, head.upper), rng.uniform(-3.0, 3.0, 2)
+        d.qpos[:], d.qvel[:] = q, qd
+        mujoco.mj_forward(m, d)
+        Mm = full_mass_matrix(m, d)
+        M, b = _sim.terms(head._core, q, qd)
+        worst = max(worst, float(np.abs(M - Mm).max()), float(np.abs(b - d.qfrc_bias).max()))
+    assert worst <= 1e-9, worst
+    cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "eye_cam")
+    _, T = _reachable_targets(head, scaled(10, cases_scale), seed=9)
+    for target in T:
+        r = _run(head, target)
+        for qk in r.q[r.t >= SETTLE][::100]:
+            d.qpos[:] = qk
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_camlight(m, d)
+            axis = -d.cam_xmat[cam].reshape(3, 3)[:, 2]
+            assert _angles(axis, target - d.cam_xpos[cam]) < ON_TARGET
+    f = tmp_path / "one.toml"
+    f.write_text('frame = "base"\nunit = "m"\n[[segments]]\nkind = "fixed"\nt_end = 1.0\n'
+                 f'target = [{float(T[0][0])!r}, {float(T[0][1])!r}, {float(T[0][2])!r}]\n')
+    assert main(["simulate", str(f), "--model", str(p), "--no-figures", "--out", str(tmp_path / "o")]) == 0
+    assert (tmp_path / "o" / "timeseries.csv").is_file()
