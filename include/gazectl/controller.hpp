@@ -207,8 +207,29 @@ struct HeadModelShape {
   }
 };
 
+// The parts of a shape whose head keeps its motors in one array `joints`, control coordinates =
+// motors (Mono, PanTilt).
+struct JointArrayShape {
+  template <class Head>
+  static double lower(const Head& h, int i) noexcept { return h.joints[i].lower; }
+  template <class Head>
+  static double upper(const Head& h, int i) noexcept { return h.joints[i].upper; }
+  template <class Head>
+  static const Joint& motor(const Head& h, int i) noexcept { return h.joints[i]; }
+  template <class Head>
+  static void set_neck_range(Head* h, int j, double lo, double hi) noexcept {
+    h->joints[j].lower = lo;
+    h->joints[j].upper = hi;
+  }
+  template <class Head>
+  static const Joint& neck_joint(const Head& h, int j) noexcept { return h.joints[j]; }
+  // The velocity limit of each control coordinate [rad/s] (the feedforward's step threshold).
+  template <class Head>
+  static double speed_limit(const Head& h, int i) noexcept { return h.joints[i].velocity_limit; }
+};
+
 // One eye: the 5 joints of a HeadModel, control coordinates = motors.
-struct Mono : HeadModelShape<Mono> {
+struct Mono : HeadModelShape<Mono>, JointArrayShape {
   static constexpr int kJoints = 5, kMotors = 5, kEyes = 1;
   using Head = HeadModel;
   using Result = GazeResult;
@@ -222,14 +243,6 @@ struct Mono : HeadModelShape<Mono> {
   static JointVector eye_joints(const Head&, const Vector& q, int) noexcept { return q; }
   static Eye eye(const Head& h, int) noexcept { return h.eye_side; }
   static int eye_index(const Head& h, Eye e) noexcept { return eye(h, 0) == e ? 0 : -1; }
-  static double lower(const Head& h, int i) noexcept { return h.joints[i].lower; }
-  static double upper(const Head& h, int i) noexcept { return h.joints[i].upper; }
-  static const Joint& motor(const Head& h, int i) noexcept { return h.joints[i]; }
-  static void set_neck_range(Head* h, int j, double lo, double hi) noexcept {
-    h->joints[j].lower = lo;
-    h->joints[j].upper = hi;
-  }
-  static const Joint& neck_joint(const Head& h, int j) noexcept { return h.joints[j]; }
   // The IK toward a point, or along a direction; from the measured neck if one is given.
   static Result solve(const Head& h, const Vec3& t, const NeckVector* neck, const NeckOptions& o,
                       bool direction = false) noexcept {
@@ -247,8 +260,6 @@ struct Mono : HeadModelShape<Mono> {
   static MotorVector torque_to_motors(const Vector& tau) noexcept { return tau; }
   static Vector torque_to_control(const MotorVector& tau) noexcept { return tau; }
   static Eigen::Matrix<double, 5, 5> mass_to_control(const MotorMatrix& M) noexcept { return M; }
-  // The velocity limit of each control coordinate [rad/s] (the feedforward's step threshold).
-  static double speed_limit(const Head& h, int i) noexcept { return h.joints[i].velocity_limit; }
 };
 
 // Both eyes: the 6 joints of a StereoHead (shared tilt, version, vergence); 6 motors with the two pans.

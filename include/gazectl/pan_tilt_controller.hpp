@@ -30,7 +30,7 @@
 namespace gazectl {
 namespace shape {
 
-struct PanTilt {
+struct PanTilt : JointArrayShape {
   static constexpr int kJoints = kPanTiltJoints, kMotors = kPanTiltJoints, kEyes = 1;
   static constexpr int kNeck = kPanTiltJoints;  // block / bind: 0 pan, 1 tilt
   using Head = PanTiltHead;
@@ -45,14 +45,6 @@ struct PanTilt {
   static const char* neck_joints_allowed() noexcept { return "0 (pan) or 1 (tilt)"; }
   static Eye eye(const Head&, int) noexcept { return Eye::Right; }
   static int eye_index(const Head&, Eye e) noexcept { return e == Eye::Right ? 0 : -1; }
-  static double lower(const Head& h, int i) noexcept { return h.joints[i].lower; }
-  static double upper(const Head& h, int i) noexcept { return h.joints[i].upper; }
-  static const Joint& motor(const Head& h, int i) noexcept { return h.joints[i]; }
-  static void set_neck_range(Head* h, int j, double lo, double hi) noexcept {
-    h->joints[j].lower = lo;
-    h->joints[j].upper = hi;
-  }
-  static const Joint& neck_joint(const Head& h, int j) noexcept { return h.joints[j]; }
   static bool roll_narrowed(const Head&, const Head&) noexcept { return false; }  // no roll
   static Neck neck_of(const Vector& q) noexcept { return q; }
   static Result solve(const Head& h, const Vec3& t, const Neck* measured, const NeckOptions&,
@@ -67,7 +59,6 @@ struct PanTilt {
   static MotorVector torque_to_motors(const Vector& tau) noexcept { return tau; }
   static Vector torque_to_control(const MotorVector& tau) noexcept { return tau; }
   static MotorMatrix mass_to_control(const MotorMatrix& M) noexcept { return M; }
-  static double speed_limit(const Head& h, int i) noexcept { return h.joints[i].velocity_limit; }
 
   // The camera's eye frame and the face frame at posture q (see the header comment).
   static GazeFrames frames(const Head& h, const Vector& q, int) noexcept {
