@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, Dict, Tuple, Union
 import numpy as np
 
 from .model import JOINT_NAMES, HeadModel
+from .pan_tilt import PanTiltHead
 from .stereo import StereoHead
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -62,13 +63,15 @@ def _se3(pin: Any, T: np.ndarray) -> Any:
     return pin.SE3(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
 
 
-def to_pinocchio(model: Union[HeadModel, StereoHead], torso: bool = False) -> Tuple["pin.Model", Dict[str, int]]:
+def to_pinocchio(model: Union[HeadModel, StereoHead, PanTiltHead], torso: bool = False) -> Tuple["pin.Model", Dict[str, int]]:
     """The Pinocchio model of a head, from the one tree description every plant and the
     simulator's dynamics are built from (``src/sim/tree.hpp``, via ``gazectl._sim.tree``).
 
     Args:
         model: a gazectl head: a :class:`gazectl.HeadModel` (one eye, 5 joints) or a
-            :class:`gazectl.StereoHead` (6 motors: ..., eye_tilt, eye_pan_right, eye_pan_left).
+            :class:`gazectl.StereoHead` (6 motors: ..., eye_tilt, eye_pan_right, eye_pan_left) or a
+            :class:`gazectl.PanTiltHead` (pan, tilt, named as in its file; frames ``"camera"`` and
+            ``"eye"``, no torso).
         torso: put iCub's moving torso (3 massless joints) in front.
     Returns:
         ``(pin_model, frames)``: ``frames`` maps the operational frames (``"eye"`` or
@@ -79,8 +82,11 @@ def to_pinocchio(model: Union[HeadModel, StereoHead], torso: bool = False) -> Tu
         ImportError: Pinocchio is not installed (``pip install gazectl[dynamics]``).
     """
     pin = _import_pinocchio()
-    if not isinstance(model, (HeadModel, StereoHead)):
-        raise TypeError(f"model must be a gazectl.HeadModel or gazectl.StereoHead, got {type(model).__name__}")
+    if not isinstance(model, (HeadModel, StereoHead, PanTiltHead)):
+        raise TypeError(f"model must be a gazectl.HeadModel, gazectl.StereoHead or gazectl.PanTiltHead, "
+                        f"got {type(model).__name__}")
+    if torso and isinstance(model, PanTiltHead):
+        raise ValueError("torso: iCub's moving torso is modelled for the heads with eyes only")
     from . import _sim
 
     tree = _sim.tree(model._core, bool(torso))

@@ -112,11 +112,16 @@ def _run(head, target, duration=DURATION, **cfg):
 @pytest.mark.parametrize("path", ROBOTS)
 def test_tree_dynamics_match_pinocchio_of_the_file(path, cases_scale):
     """M(q) and the bias C(q, qd) qd + G(q) of the pan-tilt tree (the plant's and the controller's
-    model) equal those of Pinocchio's model of the whole URDF file at 1e-9, on seeded random states
-    within the limits (speeds up to the velocity limits); and M is positive definite."""
+    model, and ``gazectl.dynamics.to_pinocchio``) equal those of Pinocchio's model of the whole URDF
+    file at 1e-9, on seeded random states within the limits (speeds up to the velocity limits); and
+    M is positive definite."""
     from gazectl import _sim
 
+    from gazectl.dynamics import to_pinocchio
+
     head, fm = _load(path)
+    pm, _ = to_pinocchio(head)  # the same tree as a Python pinocchio.Model
+    pd = pm.createData()
     rng = np.random.default_rng(11)
     worst_M = worst_b = 0.0
     for _ in range(scaled(300, cases_scale)):
@@ -124,8 +129,11 @@ def test_tree_dynamics_match_pinocchio_of_the_file(path, cases_scale):
         qd = rng.uniform(-1.0, 1.0, 2) * head.velocity_limit
         M, b = _sim.terms(head._core, q, qd)
         M_ref, b_ref = fm.terms(q, qd)
-        worst_M = max(worst_M, float(np.abs(M - M_ref).max()))
-        worst_b = max(worst_b, float(np.abs(b - b_ref).max()))
+        Mp = pin.crba(pm, pd, q)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        worst_M = max(worst_M, float(np.abs(M - M_ref).max()), float(np.abs(Mp - M_ref).max()))
+        worst_b = max(worst_b, float(np.abs(b - b_ref).max()),
+                      float(np.abs(pin.nonLinearEffects(pm, pd, q, qd) - b_ref).max()))
         assert np.linalg.eigvalsh(M)[0] > 0.0
     assert worst_M <= 1e-9, worst_M
     assert worst_b <= 1e-9, worst_b
