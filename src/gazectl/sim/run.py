@@ -127,7 +127,7 @@ def simulate(
             raise TypeError(f"controller must be a ControllerConfig or a gazectl.GazeController, "
                             f"got {type(controller).__name__}")
     if not isinstance(model, (HeadModel, StereoHead, PanTiltHead)):
-        raise TypeError(f"model must be a gazectl.HeadModel, gazectl.StereoHead or gazectl.PanTiltHead, "
+        raise TypeError(f"model must be a gazectl.HeadModel or gazectl.StereoHead (or a gazectl.PanTiltHead), "
                         f"got {type(model).__name__}")
     stereo = isinstance(model, StereoHead)
     pan_tilt = isinstance(model, PanTiltHead)
