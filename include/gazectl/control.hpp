@@ -176,6 +176,36 @@ inline double switch_function(SwitchFunction f, double s, double eps) noexcept {
   return 0.0;
 }
 
+namespace detail {
+
+// The joint-space law shared by both laws: per joint e = q_des - q, e' = qd_des - qd, S = e' + lambda e;
+// the commanded acceleration accel(gains, e, e', S, qdd_ff); tau = M acc + bias, clamped.
+template <int N, class Accel>
+inline SmcOutputN<N> joint_law(const Eigen::Matrix<double, N, 1>& q, const Eigen::Matrix<double, N, 1>& qd,
+                               const Eigen::Matrix<double, N, 1>& q_des, const Eigen::Matrix<double, N, N>& M,
+                               const Eigen::Matrix<double, N, 1>& bias, const Eigen::Matrix<double, N, 1>& effort_limit,
+                               const Eigen::Matrix<double, N, 1>* qd_des, const Eigen::Matrix<double, N, 1>* qdd_des,
+                               const SmcParams& p, Accel accel) noexcept {
+  SmcOutputN<N> out;
+  if (!law_inputs_finite<N>(q, qd, q_des, M, bias, qd_des, qdd_des)) {
+    out.valid = false;
+    return out;
+  }
+  Eigen::Matrix<double, N, 1> acc;
+  for (int i = 0; i < N; ++i) {
+    const SmcGains& g = i < kNeckJoints ? p.neck : p.eye;
+    const double e = q_des[i] - q[i];
+    const double ed = (qd_des ? (*qd_des)[i] : 0.0) - qd[i];
+    const double s = ed + g.lambda * e;
+    out.S[i] = s;
+    acc[i] = accel(g, e, ed, s, qdd_des ? (*qdd_des)[i] : 0.0);
+  }
+  torque_from_acceleration<N>(M, acc, bias, effort_limit, &out);
+  return out;
+}
+
+}  // namespace detail
+
 // The law (eqs. 28, 32, 33) at one instant, for N joints: joints 0-2 take the neck gains, the
 // others the eye gains (N = 5: the one-eye head; N = 6: the stereo head, eye tilt, version and
 // vergence). `M` the joint-space mass matrix (both triangles), `bias` = C(q, qd) qd + G(q),
@@ -188,23 +218,11 @@ inline SmcOutputN<N> smc_law_n(const SmcParams& p, const Eigen::Matrix<double, N
                                const Eigen::Matrix<double, N, 1>& effort_limit,
                                const Eigen::Matrix<double, N, 1>* qd_des = nullptr,
                                const Eigen::Matrix<double, N, 1>* qdd_des = nullptr) noexcept {
-  using Vector = Eigen::Matrix<double, N, 1>;
-  SmcOutputN<N> out;
-  if (!detail::law_inputs_finite<N>(q, qd, q_des, M, bias, qd_des, qdd_des)) {
-    out.valid = false;
-    return out;
-  }
-  Vector acc;  // the commanded joint acceleration qdd_ff + lambda J~' + k sw(S)
-  for (int i = 0; i < N; ++i) {
-    const SmcGains& g = i < kNeckJoints ? p.neck : p.eye;
-    const double e = q_des[i] - q[i];
-    const double ed = (qd_des ? (*qd_des)[i] : 0.0) - qd[i];
-    const double s = ed + g.lambda * e;
-    out.S[i] = s;
-    acc[i] = (qdd_des ? (*qdd_des)[i] : 0.0) + g.lambda * ed + g.k * switch_function(p.switching, s, g.eps);
-  }
-  detail::torque_from_acceleration<N>(M, acc, bias, effort_limit, &out);
-  return out;
+  // the commanded joint acceleration qdd_ff + lambda J~' + k sw(S)
+  return detail::joint_law<N>(q, qd, q_des, M, bias, effort_limit, qd_des, qdd_des, p,
+                              [&p](const SmcGains& g, double, double ed, double s, double ff) {
+                                return ff + g.lambda * ed + g.k * switch_function(p.switching, s, g.eps);
+                              });
 }
 
 // A computed-torque PD of the same bandwidth as the sliding-mode law, the baseline a control engineer
@@ -218,30 +236,16 @@ inline SmcOutputN<N> smc_law_n(const SmcParams& p, const Eigen::Matrix<double, N
 // motors). The same signature and output as smc_law_n; S is reported as J~' + lambda J~.
 template <int N>
 inline SmcOutputN<N> computed_torque_pd_n(const SmcParams& p, const Eigen::Matrix<double, N, 1>& q,
-                                          const Eigen::Matrix<double, N, 1>& qd,
-                                          const Eigen::Matrix<double, N, 1>& q_des,
-                                          const Eigen::Matrix<double, N, N>& M,
-                                          const Eigen::Matrix<double, N, 1>& bias,
-                                          const Eigen::Matrix<double, N, 1>& effort_limit,
-                                          const Eigen::Matrix<double, N, 1>* qd_des = nullptr,
-                                          const Eigen::Matrix<double, N, 1>* qdd_des = nullptr) noexcept {
-  using Vector = Eigen::Matrix<double, N, 1>;
-  SmcOutputN<N> out;
-  if (!detail::law_inputs_finite<N>(q, qd, q_des, M, bias, qd_des, qdd_des)) {
-    out.valid = false;
-    return out;
-  }
-  Vector acc;
-  for (int i = 0; i < N; ++i) {
-    const SmcGains& g = i < kNeckJoints ? p.neck : p.eye;
-    const double p2 = g.k / g.eps;
-    const double e = q_des[i] - q[i];
-    const double ed = (qd_des ? (*qd_des)[i] : 0.0) - qd[i];
-    out.S[i] = ed + g.lambda * e;
-    acc[i] = (qdd_des ? (*qdd_des)[i] : 0.0) + (g.lambda + p2) * ed + g.lambda * p2 * e;
-  }
-  detail::torque_from_acceleration<N>(M, acc, bias, effort_limit, &out);
-  return out;
+                               const Eigen::Matrix<double, N, 1>& qd, const Eigen::Matrix<double, N, 1>& q_des,
+                               const Eigen::Matrix<double, N, N>& M, const Eigen::Matrix<double, N, 1>& bias,
+                               const Eigen::Matrix<double, N, 1>& effort_limit,
+                               const Eigen::Matrix<double, N, 1>* qd_des = nullptr,
+                               const Eigen::Matrix<double, N, 1>* qdd_des = nullptr) noexcept {
+  return detail::joint_law<N>(q, qd, q_des, M, bias, effort_limit, qd_des, qdd_des, p,
+                              [](const SmcGains& g, double e, double ed, double, double ff) {
+                                const double p2 = g.k / g.eps;
+                                return ff + (g.lambda + p2) * ed + g.lambda * p2 * e;
+                              });
 }
 
 // The 5-joint law (the one-eye head): smc_law_n<5>.

@@ -20,6 +20,25 @@ def random_targets(model: gazectl.HeadModel, n: int, seed: int, r=(0.1, 3.0), az
     return T[:3, 3] + d[:, None] * dirs
 
 
+def gaze_shift_targets(model: gazectl.HeadModel, n: int, seed: int, lo_deg: float, hi_deg: float,
+                       r=(1.0, 2.0), el_scale: float = 0.6) -> list:
+    """n targets a gaze shift of lo..hi deg away from the eye's zero-pose optical axis, in random
+    directions (the vertical part scaled by el_scale: the eyes' tilt range is the smaller), at a
+    distance uniform in r [m] from the eye."""
+    rng = np.random.default_rng(seed)
+    f = model.fk(np.zeros(5))["eye"]
+    eye, fwd = f[:3, 3], f[:3, 2]
+    lat = np.cross(model.up, fwd)
+    lat /= np.linalg.norm(lat)
+    up = np.cross(fwd, lat)
+    out = []
+    for _ in range(n):
+        amp, ang = np.radians(rng.uniform(lo_deg, hi_deg)), rng.uniform(0, 2 * np.pi)
+        d = np.cos(amp) * fwd + np.sin(amp) * (np.cos(ang) * lat + el_scale * np.sin(ang) * up)
+        out.append(eye + rng.uniform(*r) * d / np.linalg.norm(d))
+    return out
+
+
 def angle(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arctan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b)))
 

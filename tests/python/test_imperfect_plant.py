@@ -23,6 +23,7 @@ from gazectl.scenarios import builtin
 from gazectl.sim import SimConfig, simulate
 
 from conftest import scaled
+from helpers import gaze_shift_targets
 
 mujoco = pytest.importorskip("mujoco")
 from gazectl.sim.imperfections import Imperfections  # noqa: E402
@@ -46,22 +47,6 @@ LOWERED = dict(eye_lambda=50.0, eye_k=450.0, eye_eps=4.5)
 @pytest.fixture(scope="module")
 def icub():
     return gazectl.icub()
-
-
-def _shift_targets(model, n, seed):
-    """Targets 1.5 m from the eye, 20-30 deg from the zero-pose gaze in random directions."""
-    rng = np.random.default_rng(seed)
-    f = model.fk(np.zeros(5))["eye"]
-    eye, fwd = f[:3, 3], f[:3, 2]
-    lat = np.cross(model.up, fwd)
-    lat /= np.linalg.norm(lat)
-    up = np.cross(fwd, lat)
-    out = []
-    for _ in range(n):
-        amp, ang = math.radians(rng.uniform(20.0, 30.0)), rng.uniform(0, 2 * math.pi)
-        d = math.cos(amp) * fwd + math.sin(amp) * (math.cos(ang) * lat + 0.6 * math.sin(ang) * up)
-        out.append(eye + 1.5 * d / np.linalg.norm(d))
-    return out
 
 
 def _compensated(cfg: ControllerConfig) -> ControllerConfig:
@@ -94,7 +79,7 @@ def test_tuned_profile_with_delay_compensation_on_the_imperfect_plant(icub, case
     has the delay, and the lowered gains."""
     tuned = ControllerConfig.tuned()
     lowered = dataclasses.replace(tuned, **LOWERED)
-    targets = _shift_targets(icub, scaled(6, cases_scale), seed=21)
+    targets = gaze_shift_targets(icub, scaled(6, cases_scale), 21, 20.0, 30.0, r=(1.5, 1.5))
     print("\n  imperfection       | controller             | on target (< 0.5 deg) from | final [deg] | pursuit max [deg]")
     for name, imp in ALONE.items():
         ctls = [("tuned", tuned), ("lowered gains", lowered)]
@@ -118,7 +103,7 @@ def test_tuned_profile_with_delay_compensation_on_the_imperfect_plant(icub, case
 def test_the_delay_costs_the_uncompensated_tuned_profile_its_margin(icub):
     """Without the prediction the tuned eye loop is not on target (< 0.5 deg, staying) within the
     0.6 s its compensated twin needs far less than; the compensated loop is."""
-    t = _shift_targets(icub, 1, seed=22)[0]
+    t = gaze_shift_targets(icub, 1, 22, 20.0, 30.0, r=(1.5, 1.5))[0]
     plain = _shift(icub, t, ControllerConfig.tuned(), dict(delay=DELAY))
     comp = _shift(icub, t, _compensated(ControllerConfig.tuned()), dict(delay=DELAY))
     print(f"\n  5 ms delay: tuned {plain}; compensated {comp}")

@@ -23,6 +23,7 @@ from gazectl.sim import SimConfig, simulate
 from gazectl.scenarios import builtin
 
 from conftest import scaled
+from helpers import gaze_shift_targets
 
 
 @pytest.fixture(scope="module")
@@ -58,23 +59,6 @@ class PerfectServo:
         self.q = self.q + dt * self.qd
 
 
-def _random_targets(model, n, seed, lo_deg=10.0, hi_deg=30.0):
-    """Targets 1-2 m ahead of the eye at random azimuth / elevation of lo..hi deg from straight ahead."""
-    rng = np.random.default_rng(seed)
-    f = model.fk(np.zeros(5))["eye"]
-    eye, fwd = f[:3, 3], f[:3, 2]
-    lat = np.cross(model.up, fwd)
-    lat /= np.linalg.norm(lat)
-    up = np.cross(fwd, lat)
-    out = []
-    for _ in range(n):
-        amp, ang = math.radians(rng.uniform(lo_deg, hi_deg)), rng.uniform(0, 2 * math.pi)
-        az, el = amp * math.cos(ang), 0.6 * amp * math.sin(ang)
-        r = rng.uniform(1.0, 2.0)
-        out.append(eye + r * (math.cos(el) * math.cos(az) * fwd + math.cos(el) * math.sin(az) * lat + math.sin(el) * up))
-    return out
-
-
 @pytest.mark.parametrize("profile", ["paper", "tuned"])
 def test_closed_loop_reference_is_the_torque_loop(icub, profile, cases_scale):
     """The closed-loop reference (the generator's virtual head, followed by a perfect servo) moves
@@ -82,7 +66,7 @@ def test_closed_loop_reference_is_the_torque_loop(icub, profile, cases_scale):
     joint trajectories agree within 1e-4 rad over 10-30 deg shifts, the gaze errors within 0.1 deg."""
     cfg = getattr(ControllerConfig, profile)()
     worst = worst_gaze = 0.0
-    for t in _random_targets(icub, scaled(4, cases_scale), seed=7 if profile == "paper" else 8):
+    for t in gaze_shift_targets(icub, scaled(4, cases_scale), 7 if profile == "paper" else 8, 10.0, 30.0):
         sc = SimConfig(duration=1.0 if profile == "paper" else 0.4)
         torque = simulate(icub, t, cfg, sc)
         servo = simulate(icub, t, dataclasses.replace(cfg, reference="closed_loop"), sc, plant=PerfectServo(5))
@@ -138,7 +122,7 @@ def test_ctpd_neck_follows_its_second_order_law(icub, cases_scale):
     cfg = dataclasses.replace(ControllerConfig.paper(), law="ctpd")
     kp, kd = cfg.neck_lambda * cfg.neck_k / cfg.neck_eps, cfg.neck_lambda + cfg.neck_k / cfg.neck_eps
     dt, worst = 1e-3, 0.0
-    for t in _random_targets(icub, scaled(4, cases_scale), seed=9, lo_deg=1.0, hi_deg=3.0):
+    for t in gaze_shift_targets(icub, scaled(4, cases_scale), 9, 1.0, 3.0):
         r = simulate(icub, t, cfg, SimConfig(duration=0.6))
         assert not np.any(r.tau_saturated)
         g = r.q_des[-1, :3]  # the neck goal (constant: it depends on the target only)
