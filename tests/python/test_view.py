@@ -277,3 +277,34 @@ def test_bench_view_runs_and_reports_its_numbers(tmp_path, capsys):
         assert doc[k]["median"] > 0 and doc[k]["runs"][0]["sim_s"] == pytest.approx(0.4, abs=1e-9)
     assert doc["paced"]["chunks"] == 10 and doc["paced"]["updates_per_s"] > 0
     assert doc["paced"]["wall_s"] >= 0.4 - 0.05  # paced: not faster than the wall clock
+
+
+def test_eye_images_show_the_target_where_the_gaze_is(cases_scale):
+    """The viewer's eye images (MuJoCo plant) show the target: with the plant at the postures the IK
+    gives for seeded targets, the red ball's centroid sits at the principal point (the optical axis
+    through the target) within 1 px; with no target there is no red in the image."""
+    pytest.importorskip("mujoco")
+    pytest.importorskip("cv2")
+    from gazectl.sim.mujoco_plant import MujocoPlant
+    from gazectl.view.cameras import render_eye_images
+    from gazectl.vision import EyeCameras
+
+    head = gazectl.icub()
+    plant = MujocoPlant(head)
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    with EyeCameras(head) as cams:
+        for _ in range(max(3, int(6 * cases_scale))):
+            f = head.fk(np.zeros(5))["eye"]
+            t = f[:3, 3] + rng.uniform(0.8, 1.5) * (f[:3, 2] + rng.uniform(-0.3, 0.3, 3) * [1, 1, 0.5])
+            r = head.solve(t)
+            assert r.status.label in ("ok", "neck_limited")
+            plant.reset(r.q)
+            img = next(iter(render_eye_images(cams, plant, t).values())).astype(int)
+            red = (img[..., 0] > 120) & (img[..., 1] < 60) & (img[..., 2] < 60)
+            assert red.sum() > 20
+            v, u = np.nonzero(red)
+            worst = max(worst, float(np.hypot(u.mean() + 0.5 - 160.0, v.mean() + 0.5 - 120.0)))
+            plain = next(iter(render_eye_images(cams, plant, None).values())).astype(int)
+            assert not np.any((plain[..., 0] > 120) & (plain[..., 1] < 60) & (plain[..., 2] < 60))
+    assert worst < 1.0, f"ball {worst:.2f} px from the principal point"

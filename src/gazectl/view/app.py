@@ -229,17 +229,20 @@ class LiveViewer:
         from .cameras import render_eye_images
 
         if self._renderer is None:  # made on the loop's thread: its OpenGL context belongs to it
-            import mujoco
+            from ..vision import EyeCameras
 
-            self._renderer = mujoco.Renderer(self.loop.plant.model, CAMERA_SIZE[1], CAMERA_SIZE[0])
-        for name, img in render_eye_images(self._renderer, self.loop.plant).items():
+            self._renderer = EyeCameras(self.loop.head, width=CAMERA_SIZE[0], height=CAMERA_SIZE[1])
+        for name, img in render_eye_images(self._renderer, self.loop.plant, self.loop.target).items():
             if name in self.images:
                 self.images[name].image = img
 
     def close(self) -> None:
         if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+            cams, self._renderer = self._renderer, None
+            try:  # its OpenGL context is current on the loop's thread; freeing it from here may be refused
+                cams.close()
+            except Exception:  # noqa: BLE001 - the context goes with the process; nothing recorded is lost
+                pass
 
 
 class ReplayViewer:

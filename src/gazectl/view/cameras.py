@@ -1,13 +1,14 @@
-"""The eye cameras of the MuJoCo plant, rendered offscreen for the viewer.
+"""The eye cameras of the live view, rendered offscreen with the target in view.
 
-One function, :func:`render_eye_images`, so that a camera model with latency and its own rate
-can stand in for it later. MuJoCo picks its OpenGL back end from ``MUJOCO_GL`` when it is first
-imported; ``gazectl view --plant mujoco`` sets ``MUJOCO_GL=egl`` (headless) unless it is set.
+The images come from :class:`gazectl.vision.EyeCameras` (the vision module's cameras: the head's
+MJCF cameras in its scene, with the ball at the commanded target), posed at the plant's TRUE
+joint angles. ``gazectl view --plant mujoco`` sets ``MUJOCO_GL=egl`` (headless) unless it is set;
+the cameras make their own OpenGL context, on the thread that first renders.
 """
 
 from __future__ import annotations
 
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 
@@ -17,16 +18,23 @@ def eye_camera_names(model: Any) -> List[str]:
     return [model.camera(i).name for i in range(int(model.ncam))]
 
 
-def render_eye_images(renderer: Any, plant: Any) -> Dict[str, np.ndarray]:
-    """Each eye camera's image (H, W, 3) uint8 at the plant's current state, by camera name.
+def eye_of_camera(name: str, eyes: tuple) -> str:
+    """Which eye ("right" / "left") an MJCF camera name belongs to (one eye: that eye)."""
+    if len(eyes) == 1:
+        return eyes[0]
+    for e in eyes:
+        if e in name:
+            return e
+    raise ValueError(f"camera {name!r} names neither eye of {eyes}")
+
+
+def render_eye_images(cameras: Any, plant: Any, target: Optional[np.ndarray]) -> Dict[str, np.ndarray]:
+    """Each eye's image (H, W, 3) uint8, by the plant's camera name, at the plant's true posture
+    with the ball at ``target`` [m] (None or NaN: no ball).
 
     Args:
-        renderer: a ``mujoco.Renderer(plant.model, height, width)``, made on the thread that calls
-            this (its OpenGL context belongs to that thread).
+        cameras: a :class:`gazectl.vision.EyeCameras` of the plant's head.
         plant: a :class:`gazectl.sim.mujoco_plant.MujocoPlant`.
     """
-    out: Dict[str, np.ndarray] = {}
-    for name in eye_camera_names(plant.model):
-        renderer.update_scene(plant.data, camera=name)
-        out[name] = np.array(renderer.render(), copy=True)
-    return out
+    images = cameras.render(plant.truth()[0], target)
+    return {name: images[eye_of_camera(name, cameras.eyes)] for name in eye_camera_names(plant.model)}
