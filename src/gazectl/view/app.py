@@ -163,9 +163,9 @@ class LiveViewer:
         self._camera_every = max(1, int(camera_every))
         self._want_cameras = cameras
         if cameras:
-            for name in _camera_names(loop.plant):
-                self.images[name] = gui.add_image(np.zeros((CAMERA_SIZE[1], CAMERA_SIZE[0], 3), np.uint8),
-                                                  label=name, format="jpeg")
+            for eye in loop.controller.eyes:
+                self.images[eye] = gui.add_image(np.zeros((CAMERA_SIZE[1], CAMERA_SIZE[0], 3), np.uint8),
+                                                 label=f"{eye} eye", format="jpeg")
         self._updates: List[float] = []
         self._last_plot = 0.0
         self._lock = threading.Lock()
@@ -313,12 +313,6 @@ def _head_label(head: Any) -> str:
     from ..stereo import StereoHead
 
     return f"{head.right.name} (both eyes)" if isinstance(head, StereoHead) else f"{head.name} ({head.eye_side} eye)"
-
-
-def _camera_names(plant: Any) -> List[str]:
-    from .cameras import eye_camera_names
-
-    return eye_camera_names(plant.model)
 
 
 @dataclass
