@@ -19,6 +19,7 @@
 
 #include "gazectl/control.hpp"
 #include "gazectl/gazectl.hpp"
+#include "ndarray_out.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -37,15 +38,7 @@ using InVec3 = nb::ndarray<const double, nb::shape<3>, nb::c_contig, nb::device:
 using InN3 = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
 using InAny = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 
-template <typename T>
-nb::ndarray<nb::numpy, T> new_array(std::initializer_list<size_t> shape, T** data) {
-  size_t n = 1;
-  for (size_t s : shape) n *= s;
-  T* buf = new T[n > 0 ? n : 1]();
-  nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<T*>(p); });
-  *data = buf;
-  return nb::ndarray<nb::numpy, T>(buf, shape.size(), shape.begin(), owner);
-}
+using gazectl_py::new_array;
 
 nb::ndarray<nb::numpy, double> mat4_out(const Transform& T) {
   double* d;

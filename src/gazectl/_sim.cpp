@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "ndarray_out.hpp"
 #include "sim/loop.hpp"
 #include "sim/rigid_plant.hpp"
 
@@ -46,15 +47,7 @@ using InN3 = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::devic
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 
-template <typename T>
-nb::ndarray<nb::numpy, T> new_array(std::initializer_list<size_t> shape, T** data) {
-  size_t n = 1;
-  for (size_t s : shape) n *= s;
-  T* buf = new T[n > 0 ? n : 1]();
-  nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<T*>(p); });
-  *data = buf;
-  return nb::ndarray<nb::numpy, T>(buf, shape.size(), shape.begin(), owner);
-}
+using gazectl_py::new_array;
 
 nb::list events_out(const std::vector<gazectl::sim::Event>& events) {
   nb::list ev;
