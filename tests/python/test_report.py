@@ -1,6 +1,7 @@
 """The reporting path: `gazectl paper` writes every figure and data file (also in parallel worker
-processes, with the same bytes as in one process), and decimated lines stay within a sub-pixel
-tolerance of the full data (checked on the polylines themselves and on the SVG written)."""
+processes, with the same bytes as in one process); the layout with ticks computed once and the
+frozen ticks give the same files as matplotlib's plain tight_layout; long lines, simplified by
+matplotlib as it draws them, stay within a sub-pixel tolerance of the full data in the SVG."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ pytest.importorskip("matplotlib")
 from gazectl.report import plots  # noqa: E402
 
 PNG_DPI = 110
-#: `gazectl paper` wrote 72 files before its figures were parallelised and decimated: the summary
+#: `gazectl paper` wrote 72 files before its figures were parallelised: the summary
 #: (md, json), and per run (5) the time series, the metrics and 6 figures in PNG and SVG.
 PAPER_FILE_COUNT = 72
 
@@ -40,33 +41,6 @@ def _signal(rng, n, noise=None):
     return t, y
 
 
-@pytest.mark.parametrize("seed", range(8))
-def test_decimation_keeps_every_point_within_the_tolerance(seed):
-    """decimate_indices on random lines [px]: every dropped point within tol of the kept polyline
-    (brute-force distance), ends and non-finite points kept, order kept, fewer points on smooth
-    lines."""
-    rng = np.random.default_rng(seed)
-    n = 3000
-    t, y = _signal(rng, n)
-    xy = np.column_stack([t * 200.0, y * rng.uniform(20, 300)])  # as drawn: ~800 px wide
-    gap = rng.integers(100, n - 200)
-    xy[gap:gap + rng.integers(1, 50)] = np.nan  # a break in the line
-    tol = rng.choice([0.05, 0.1, 0.25])
-    keep = plots.decimate_indices(xy, tol)
-    assert np.all(np.diff(keep) > 0)
-    fin = np.all(np.isfinite(xy), axis=1)
-    assert set(np.flatnonzero(~fin)) <= set(keep)
-    runs = np.split(np.arange(n), np.flatnonzero(np.diff(fin.astype(int))) + 1)
-    for r in runs:
-        if not fin[r[0]]:
-            continue
-        k = np.intersect1d(keep, r)
-        assert k[0] == r[0] and k[-1] == r[-1]
-        d = _seg_dist(xy[r], xy[k]) if k.size > 1 else np.zeros(r.size)
-        assert d.max() <= tol * (1 + 1e-9), (seed, d.max(), tol)
-    assert keep.size < n
-
-
 def _svg_polyline(svg: str, gid: str, height_pt: float) -> np.ndarray:
     """The vertices of the path under <g id=gid> in an SVG written by matplotlib [pt], y up."""
     m = re.search(rf'<g id="{gid}">\s*<path d="([^"]*)"', svg)
@@ -77,8 +51,8 @@ def _svg_polyline(svg: str, gid: str, height_pt: float) -> np.ndarray:
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_decimated_svg_lines_stay_within_a_sub_pixel_tolerance(tmp_path, seed):
-    """A long line saved through the reporting path (layout, decimation, SVG): the polyline in the
+def test_simplified_svg_lines_stay_within_a_sub_pixel_tolerance(tmp_path, seed):
+    """A long line saved through the reporting path (layout, matplotlib's simplification, SVG): the polyline in the
     SVG file, mapped back with the axes' transform, passes within half a PNG pixel of every data
     point; a smooth line (no visible noise) with far fewer vertices than the data."""
     plt = plots._plt()
@@ -170,8 +144,8 @@ def test_jobs_must_be_positive(capsys):
     assert workers_for(8, 3) == 3 and workers_for(None, 1) == 1
 
 
-def test_decimated_3d_line_stays_within_a_sub_pixel_tolerance(tmp_path):
-    """The 3-D view's lines (which matplotlib does not simplify): the saved SVG polyline passes
+def test_simplified_3d_line_stays_within_a_sub_pixel_tolerance(tmp_path):
+    """The 3-D view's lines (simplified by matplotlib after the projection): the saved SVG polyline passes
     within half a PNG pixel of every projected data point, with fewer vertices."""
     from mpl_toolkits.mplot3d import proj3d
 
@@ -189,3 +163,107 @@ def test_decimated_3d_line_stays_within_a_sub_pixel_tolerance(tmp_path):
     V = _svg_polyline(svg_path.read_text(), "probe3d", fig.get_figheight() * 72.0)
     assert _seg_dist(P, V).max() < 0.5 * 72.0 / PNG_DPI
     assert V.shape[0] < P.shape[0] / 2
+
+
+def _random_figure(plt, rng):
+    """A figure with what the layout measures, drawn at random: a grid of shared or independent
+    axes, linear or log scales, values from 1e-6 to 1e4 (some with an offset text), long and short
+    labels, titles, legends, a suptitle."""
+    rows, cols = int(rng.integers(1, 4)), int(rng.integers(1, 3))
+    fig, axes = plt.subplots(rows, cols, figsize=(rng.uniform(5, 10), rng.uniform(4, 8)),
+                             sharex=bool(rng.integers(0, 2)), squeeze=False)
+    t = np.linspace(0.0, rng.uniform(0.5, 10.0), 600)
+    for ax in axes.ravel():
+        scale = 10.0 ** rng.uniform(-6, 4)
+        y = scale * (np.sin(rng.uniform(1, 9) * t) + rng.uniform(-2, 2)) + rng.choice([0.0, 1e3 * scale])
+        if rng.random() < 0.3:
+            ax.semilogy(t, np.abs(y) + 1e-3 * scale, label="log")
+            if rng.random() < 0.5:
+                plots._log_y(ax)
+        else:
+            ax.plot(t, y, label="line")
+        ax.plot(t, y[::-1], ls="--", label="reversed")
+        ax.set_ylabel(rng.choice(["y [m]", "angle\n[deg]", "a much longer label [rad/s]"]))
+        if rng.random() < 0.5:
+            ax.set_title(rng.choice(["neck", "eyes: torque"]), fontsize=9)
+        ax.legend(loc=rng.choice(["best", "upper right"]), fontsize=7)
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    if rng.random() < 0.7:
+        fig.suptitle("a figure title", fontsize=10)
+    return fig
+
+
+def _saved(fig, folder: Path, layout) -> dict:
+    """``fig`` laid out by ``layout`` and saved as PNG and SVG; {format: (pixels or bytes)}."""
+    from PIL import Image
+
+    layout(fig)
+    folder.mkdir(parents=True, exist_ok=True)
+    files = plots._save(fig, folder, "fig", ("png", "svg"), PNG_DPI)
+    return {p.suffix: (np.asarray(Image.open(p)) if p.suffix == ".png" else p.read_bytes()) for p in files}
+
+
+def _plain(fig):
+    """matplotlib's own layout, ticks left to their locators (the reference)."""
+    fig.tight_layout()
+    fig.set_layout_engine(None)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_layout_and_frozen_ticks_give_the_same_files_as_tight_layout(tmp_path, seed):
+    """On random figures: the layout with each axis' ticks computed once, then the frozen ticks
+    (plots._tight), give the same PNG pixels and SVG bytes as a plain tight_layout with the
+    locators running at every draw; and the subplot parameters are the same."""
+    plt = plots._plt()
+    out = {}
+    pars = {}
+    for name, layout in (("plain", _plain), ("fast", plots._tight)):
+        fig = _random_figure(plt, np.random.default_rng(1000 + seed))
+        sp = fig.subplotpars
+        out[name] = _saved(fig, tmp_path / name, lambda f: (layout(f), pars.__setitem__(
+            name, (sp.left, sp.right, sp.bottom, sp.top, sp.wspace, sp.hspace))))
+    assert pars["fast"] == pars["plain"]
+    assert np.array_equal(out["fast"][".png"], out["plain"][".png"])
+    assert out["fast"][".svg"] == out["plain"][".svg"]
+
+
+def test_paper_figures_are_the_same_with_the_fast_layout(tmp_path, monkeypatch):
+    """Every figure of a paper run (the step: 2-D grids, shared axes, log scale, 3-D view) is the
+    same, pixel for pixel and byte for byte, with plots._tight as with a plain tight_layout."""
+    from PIL import Image
+
+    from gazectl.report.paper import controller_for, paper_head, run_scenario
+    from gazectl.scenarios import builtin
+
+    model = paper_head()
+    scen = builtin("paper-step", model)
+    run = run_scenario(scen, model, controller_for("tuned"), profile="tuned", duration=2.5, figures=False)
+    dirs = {}
+    for name in ("fast", "plain"):
+        if name == "plain":
+            monkeypatch.setattr(plots, "_tight", _plain)
+        dirs[name] = tmp_path / name
+        plots.save_figures(run.result, model, dirs[name], scen, jobs=1)
+    names = _names(dirs["fast"])
+    assert names == _names(dirs["plain"]) and len(names) == 2 * len(plots.FIGURES)
+    for n in names:
+        a, b = dirs["fast"] / n, dirs["plain"] / n
+        if n.endswith(".png"):
+            assert np.array_equal(np.asarray(Image.open(a)), np.asarray(Image.open(b))), n
+        else:
+            assert a.read_bytes() == b.read_bytes(), n
+
+
+def test_power_of_ten_labels():
+    """The log axes' labels: 10 with the exponent in superscript at every power of ten from 1e-15
+    to 1e15 (read back to the value), the value itself elsewhere."""
+    back = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+    for k in range(-15, 16):
+        s = plots._power_of_ten_label(10.0 ** k)
+        assert s.startswith("10") and float(f"1e{s[2:].translate(back)}") == 10.0 ** k, (k, s)
+    rng = np.random.default_rng(3)
+    for v in 10.0 ** rng.uniform(-8, 8, 50) * rng.uniform(1.5, 9.5, 50):
+        assert plots._power_of_ten_label(v) == f"{v:g}"
+    assert plots._power_of_ten_label(0.0) == "0" and plots._power_of_ten_label(-10.0) == "-10"

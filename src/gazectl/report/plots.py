@@ -49,87 +49,94 @@ def import_in_background() -> Any:
 
 
 def _tight(fig: Any) -> None:
-    """``tight_layout`` once, then no layout engine: matplotlib leaves a placeholder engine behind,
-    and with any engine set every ``savefig`` draws the whole figure once more before drawing it."""
-    fig.tight_layout()
+    """``tight_layout`` once (:func:`_tight_layout`), then no layout engine (matplotlib leaves a
+    placeholder engine behind, and with any engine set every ``savefig`` draws the whole figure once
+    more before drawing it); then the ticks the layout placed are frozen (:func:`_freeze_ticks`)."""
+    _tight_layout(fig)
     fig.set_layout_engine(None)
+    _freeze_ticks(fig)
 
 
-#: Lines are decimated to within this distance of the full data [pixels of the saved PNG].
-DECIMATE_TOL_PX: float = 0.1
-#: Lines with fewer points are drawn as they are.
-DECIMATE_MIN_POINTS: int = 200
+def _tight_layout(fig: Any) -> None:
+    """``fig.tight_layout()``, with each axis' ticks computed once instead of at every query.
+
+    To measure an axes, matplotlib recomputes its axis' ticks (locations, labels, which are in
+    view) for the axis itself, for its label's position and for each spine's extent: about four
+    times per axis, 40 % of the layout's time on these figures. Nothing the ticks depend on (limits,
+    scales, formatters) changes while the layout measures, so each axis' first answer is kept for
+    the layout's duration (an attribute on the axis instance, removed afterwards). The result is
+    the plain ``tight_layout``'s: tests/python/test_report.py compares the files. Where the axis
+    has no ``_update_ticks`` (another matplotlib), the plain ``tight_layout`` runs."""
+    axes = [axis for ax in fig.axes for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None))
+            if axis is not None and callable(getattr(axis, "_update_ticks", None))]
+    for axis in axes:
+        axis._update_ticks = _once(axis._update_ticks)
+    try:
+        fig.tight_layout()
+    finally:
+        for axis in axes:
+            vars(axis).pop("_update_ticks", None)
 
 
-def _rdp_keep(P: np.ndarray, tol: float) -> np.ndarray:
-    """Ramer-Douglas-Peucker on a finite polyline P (n, 2): a mask of the points to keep such that
-    every dropped point lies within ``tol`` of the kept polyline's segment spanning it."""
-    n = P.shape[0]
-    keep = np.zeros(n, dtype=bool)
-    keep[[0, n - 1]] = True
-    stack = [(0, n - 1)]
-    while stack:
-        a, b = stack.pop()
-        if b - a < 2:
-            continue
-        seg = P[b] - P[a]
-        L2 = float(seg @ seg)
-        Q = P[a + 1:b] - P[a]
-        if L2 > 0.0:
-            u = np.clip((Q @ seg) / L2, 0.0, 1.0)
-            Q = Q - u[:, None] * seg
-        d2 = np.einsum("ij,ij->i", Q, Q)
-        i = int(np.argmax(d2))
-        if d2[i] > tol * tol:
-            m = a + 1 + i
-            keep[m] = True
-            stack += [(a, m), (m, b)]
-    return keep
+def _once(f: Callable[[], Any]) -> Callable[[], Any]:
+    """``f`` called at most once; its first result is returned every time."""
+    memo: List[Any] = []
+
+    def g() -> Any:
+        if not memo:
+            memo.append(f())
+        return memo[0]
+    return g
 
 
-def decimate_indices(xy_px: np.ndarray, tol_px: float) -> np.ndarray:
-    """Indices of the points of a drawn line, in display coordinates (n, 2) [px], to keep so that
-    the line stays within ``tol_px`` of the full one: Ramer-Douglas-Peucker on each finite run,
-    non-finite points (line breaks) always kept."""
-    xy = np.asarray(xy_px, dtype=np.float64)
-    fin = np.all(np.isfinite(xy), axis=1)
-    keep = ~fin
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], fin.view(np.int8), [0]])))
-    for a, b in zip(edges[::2], edges[1::2]):
-        keep[a:b] = _rdp_keep(xy[a:b], tol_px)
-    return np.flatnonzero(keep)
+def _freeze_ticks(fig: Any) -> None:
+    """Fix every 2-D axis' tick locations, labels and offset text to the ones the layout just
+    computed (``FixedLocator``/``FixedFormatter``): the limits no longer change, so each later draw
+    (PNG, SVG) shows the same ticks without running the locators and formatters again. The files
+    are the same (tests/python/test_report.py compares them with unfrozen figures).
 
+    Long lines are not decimated here: matplotlib simplifies every path of 128 vertices or more
+    when it draws it (``path.simplify``, 1/9 px), 2-D and 3-D, and the same test bounds the saved
+    SVG's deviation from the data."""
+    from matplotlib.ticker import FixedFormatter, FixedLocator
 
-def _decimate_lines(fig: Any, dpi: float, tol_px: float = DECIMATE_TOL_PX) -> None:
-    """Replace every long, solid, marker-less line of ``fig`` by its decimation to within ``tol_px``
-    pixels at ``dpi`` (after the layout: the axes' final size and limits), 2-D and 3-D axes.
-
-    matplotlib already simplifies long 2-D paths when it draws them (``path.simplify``, 1/9 px);
-    this bounds the deviation explicitly, applies to the 3-D view too (not simplified by
-    matplotlib) and saves transforming the dropped points on every draw."""
-    tol = tol_px * fig.dpi / dpi  # display units are pixels at the figure's own dpi
     for ax in fig.axes:
-        three_d = hasattr(ax, "get_proj")
-        for line in ax.get_lines():
-            # markers sit on the vertices; a dash pattern runs along the length, which a decimated
-            # zig-zag shortens (the dashes would move): such lines are drawn in full
-            if line.get_marker() not in (None, "None", "", " ") or line.get_linestyle() not in ("-", "solid"):
-                continue
-            if three_d:
-                from mpl_toolkits.mplot3d import proj3d
+        if hasattr(ax, "get_proj"):  # 3-D axes place their ticks on every draw, after the view
+            continue
+        for axis in (ax.xaxis, ax.yaxis):
+            # the minor locations as drawn: without those on a major tick, so that the labels'
+            # positions in the fixed list are the drawn ticks'
+            for ticker, locs, set_locator, set_formatter in (
+                    (axis.major, axis.get_majorticklocs, axis.set_major_locator, axis.set_major_formatter),
+                    (axis.minor, axis.get_minorticklocs, axis.set_minor_locator, axis.set_minor_formatter)):
+                if isinstance(ticker.locator, FixedLocator) and isinstance(ticker.formatter, FixedFormatter):
+                    continue  # a shared axis' ticker, frozen already
+                at = np.asarray(locs(), dtype=np.float64)
+                fmt = FixedFormatter(ticker.formatter.format_ticks(at))
+                fmt.set_offset_string(ticker.formatter.get_offset())
+                set_locator(FixedLocator(at))
+                set_formatter(fmt)
 
-                x, y, z = (np.asarray(v, dtype=np.float64) for v in line.get_data_3d())
-                if x.size < DECIMATE_MIN_POINTS:
-                    continue
-                px, py, _ = proj3d.proj_transform(x, y, z, ax.get_proj())
-                keep = decimate_indices(ax.transData.transform(np.column_stack([px, py])), tol)
-                line.set_data_3d(x[keep], y[keep], z[keep])
-            else:
-                x, y = (np.asarray(v, dtype=np.float64) for v in line.get_data())
-                if x.size < DECIMATE_MIN_POINTS or x.shape != y.shape:
-                    continue
-                keep = decimate_indices(line.get_transform().transform(np.column_stack([x, y])), tol)
-                line.set_data(x[keep], y[keep])
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def _power_of_ten_label(v: float, pos: Any = None) -> str:
+    """A log axis' tick label: 10 with a Unicode superscript exponent ("10⁻⁴") at a power of ten,
+    else the value (%g). matplotlib's default draws the same label with mathtext, whose parser is
+    most of a log-scale figure's text cost."""
+    if v > 0 and np.isfinite(v):
+        k = int(round(np.log10(v)))
+        if abs(v / 10.0 ** k - 1.0) < 1e-9:
+            return "10" + str(k).translate(_SUPERSCRIPT)
+    return f"{v:g}"
+
+
+def _log_y(ax: Any) -> None:
+    """Label the log-scale y axis of ``ax`` with :func:`_power_of_ten_label`."""
+    from matplotlib.ticker import FuncFormatter
+
+    ax.yaxis.set_major_formatter(FuncFormatter(_power_of_ten_label))
 
 
 class Display:
@@ -352,6 +359,7 @@ def fig_gaze_point_error(result: Any, scenario: Any = None) -> Any:
     a2.axhline(0.5, color="tab:green", lw=0.8, ls="--", label="0.5°")
     a2.axhline(10.0, color="tab:orange", lw=0.8, ls="--", label="10°")
     a2.set_ylim(1e-4, 200)
+    _log_y(a2)
     a2.set_ylabel("angle to target [deg]")
     a2.set_xlabel("t [s]")
     a2.legend(loc="best", fontsize=7, ncol=4)
@@ -433,13 +441,12 @@ FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
 
 
 def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> List[Path]:
-    """Decimate, save ``fig`` as ``out/name.<format>`` for each format, close it; the files."""
+    """Save ``fig`` as ``out/name.<format>`` for each format, close it; the files."""
     import matplotlib
 
     plt = _plt()
     written = []
     try:
-        _decimate_lines(fig, dpi)
         for fmt in formats:
             p = out / f"{name}.{fmt}"
             # a fixed salt: the SVG's element ids, hence the files, are the same on every rerun
@@ -544,6 +551,7 @@ def fig_stereo_gaze_errors(result: Any, scenario: Any = None) -> Any:
     tiny = 1e-9
     ax.semilogy(result.t, np.maximum(np.degrees(result.gaze_error_right), tiny), label="right eye")
     ax.semilogy(result.t, np.maximum(np.degrees(result.gaze_error_left), tiny), "--", label="left eye")
+    _log_y(ax)
     ax.axhline(0.5, color="k", lw=0.8, ls=":", label="0.5 deg")
     _phase_lines(ax, scenario)
     ax.set_xlabel("t [s]")
@@ -576,6 +584,7 @@ def fig_stereo_fixation_error(result: Any, scenario: Any = None) -> Any:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 4))
     ax.semilogy(result.t, np.maximum(1e3 * np.asarray(result.fixation_error), 1e-9), label="fixation error")
+    _log_y(ax)
     tc = np.asarray(result.ik_status) == 3
     if tc.any():
         ax.fill_between(result.t, 1e-9, 1e4, where=tc, color="orange", alpha=0.2, label="target_too_close")
@@ -609,5 +618,5 @@ def save_stereo_figures(result: Any, out_dir: Path, scenario: Any = None, format
     return _run(stereo_figure_jobs(result, out_dir, scenario, formats, dpi), jobs)
 
 
-__all__ += ["figure_jobs", "stereo_figure_jobs", "decimate_indices", "DECIMATE_TOL_PX", "STEREO_FIGURES", "save_stereo_figures", "fig_stereo_joints", "fig_stereo_gaze_errors",
+__all__ += ["figure_jobs", "stereo_figure_jobs", "STEREO_FIGURES", "save_stereo_figures", "fig_stereo_joints", "fig_stereo_gaze_errors",
             "fig_stereo_vergence", "fig_stereo_fixation_error"]
