@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "ndarray_out.hpp"
+#include "sim/csv.hpp"
 #include "sim/loop.hpp"
 #include "sim/rigid_plant.hpp"
 
@@ -477,6 +478,24 @@ NB_MODULE(_sim, m) {
   bind_dynamics<HeadModel, 5>(m);
   bind_dynamics<StereoHead, 6>(m);
   bind_dynamics<PanTiltHead, 2>(m);
+  m.def("format_csv_rows",
+        [](nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu> floats,
+           nb::ndarray<const std::int64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu> ints) {
+          const long rows = static_cast<long>(floats.shape(0));
+          if (static_cast<long>(ints.shape(0)) != rows)
+            throw std::invalid_argument("floats and ints must have the same number of rows, got " +
+                                        std::to_string(rows) + " and " + std::to_string(ints.shape(0)));
+          const long nf = static_cast<long>(floats.shape(1)), ni = static_cast<long>(ints.shape(1));
+          std::string out;
+          {
+            nb::gil_scoped_release release;
+            out.reserve(static_cast<std::size_t>(rows) * static_cast<std::size_t>(24 * nf + 4 * ni + 1));
+            gazectl::sim::append_csv_rows(floats.data(), nf, ints.data(), ni, 0, rows, &out);
+          }
+          return nb::bytes(out.data(), out.size());
+        },
+        "floats"_a, "ints"_a,
+        "The CSV rows of a float block (%.17g) and an int block (%d), comma separated (see src/sim/csv.hpp).");
   m.def("torso_base_pose", [](const Vec& th) {
     const gazectl::sim::TorsoChain chain;
     return Eigen::Matrix4d(chain.world_base(fixed<3>(th, "theta")).matrix());

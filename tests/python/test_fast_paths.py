@@ -87,3 +87,24 @@ def test_gaze_angles_from_the_batch_fk_equal_one_fk_per_sample(short_run):
     for name, x in (("gaze", axis), ("target", v)):
         np.testing.assert_array_equal(got[f"{name}_azimuth"], np.arctan2(x @ left, x @ fwd))
         np.testing.assert_array_equal(got[f"{name}_elevation"], np.arctan2(x @ up, np.hypot(x @ left, x @ fwd)))
+
+
+def test_csv_rows_format_every_double_as_python_does():
+    """The C++ row formatter against Python's own "%.17g" / "%d" on seeded random doubles of every
+    kind (normal over 600 decades, subnormal, +-0, +-inf, NaN with either sign, integers), and on
+    int64 extremes: the same bytes."""
+    sim = pytest.importorskip("gazectl._sim")
+    rng = np.random.default_rng(11)
+    n, nf, ni = 400, 9, 3
+    f = rng.standard_normal((n, nf)) * 10.0 ** rng.uniform(-300, 300, (n, nf))
+    special = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, -np.nan, 5e-324, -2.2250738585072014e-308,
+                        1.0, 123456789.0, 0.1, 1e16, 1e17, 9007199254740993.0])
+    pick = rng.random((n, nf)) < 0.2
+    f[pick] = rng.choice(special, pick.sum())
+    i = rng.integers(-2 ** 62, 2 ** 62, (n, ni))
+    i[0] = [np.iinfo(np.int64).min, np.iinfo(np.int64).max, 0]
+    row = ",".join(["%.17g"] * nf + ["%d"] * ni) + "\n"
+    expected = "".join(row % (*fr.tolist(), *ir.tolist()) for fr, ir in zip(f, i)).encode()
+    assert sim.format_csv_rows(f, i) == expected
+    with pytest.raises(ValueError, match="same number of rows"):
+        sim.format_csv_rows(f, i[:-1])

@@ -178,19 +178,18 @@ class SimResult:
     def to_csv(self, path: Union[str, Path]) -> Path:
         """Writes one row per tick with named columns (:meth:`columns`); returns the path. Masks:
         bit i = motor i (``motor_names``). %.17g round-trips every double exactly."""
+        from .. import _sim
+
         p = Path(path)
-        floats = np.column_stack([a for _, a, _ in self._blocks()])
-        ints = np.column_stack([getattr(self, k) for k, _ in self._INT_COLUMNS]).astype(np.float64)
-        row = ",".join(["%.17g"] * floats.shape[1] + ["%d"] * ints.shape[1]) + "\n"
-        data = np.column_stack([floats, ints])
-        # The bytes of np.savetxt(fmt=..., delimiter=",", header=..., comments=""), formatted a block
-        # of rows per % operation instead of one row per Python-level call (several times faster).
-        block = 256
-        with open(p, "w") as f:
-            f.write(",".join(self.columns()) + "\n")
-            for a in range(0, data.shape[0], block):
-                chunk = data[a:a + block]
-                f.write((row * chunk.shape[0]) % tuple(chunk.ravel().tolist()))
+        floats = np.ascontiguousarray(np.column_stack([a for _, a, _ in self._blocks()]), dtype=np.float64)
+        ints = np.ascontiguousarray(np.column_stack([getattr(self, k) for k, _ in self._INT_COLUMNS]), dtype=np.int64)
+        # The bytes of np.savetxt(fmt=["%.17g"] * F + ["%d"] * I, delimiter=",", header=..., comments=""),
+        # formatted in C++ a block of rows at a time (src/sim/csv.hpp).
+        block = 4096
+        with open(p, "wb") as f:
+            f.write((",".join(self.columns()) + "\n").encode())
+            for a in range(0, floats.shape[0], block):
+                f.write(_sim.format_csv_rows(floats[a:a + block], ints[a:a + block]))
         return p
 
     def summary(self) -> Dict[str, Any]:
