@@ -505,9 +505,9 @@ def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = N
     return _run(figure_jobs(result, model, out_dir, scenario, formats, names, dpi), jobs)
 
 
-#: zlib level of the PNGs: 3 compresses these plots within ~7 % of the default (6) in about half
-#: the time; the pixels are the same.
-PNG_COMPRESS_LEVEL: int = 3
+#: zlib level of the PNGs: on the paper's 30 figures, 2 takes half the time of 3 and 40 % of
+#: the default (6)'s, for files 2 % and 5 % larger; the pixels are the same.
+PNG_COMPRESS_LEVEL: int = 2
 
 
 def _pil_kwargs(fmt: str) -> Dict[str, Any]:
