@@ -11,18 +11,20 @@
 // upright branch), the yaw from the face direction (eqs. 25-27).
 // Where the pitch axis is offset, O itself moves with the pitch, so the paper's construction is
 // exact only once O is known: the exact condition is a scalar trigonometric equation in the
-// pitch: a trigonometric polynomial of degree 4 (pitch_newton), with no closed-form root we use.
-// The construction therefore runs at most a fixed number of passes (kDefaultNeckPasses = 6; fewer
-// once a pass reproduces its pitch to 1e-15 rad, so the time is bounded by 6 passes and 5 Newton
-// steps), each closed-form (square roots and one subproblem-2 split), placing O with the pitch of
-// the previous estimate: after the first pass (the paper's construction with O where it sits at
-// zero pitch: its residual on iCub reaches 5e-2 rad), at most 5 Newton steps on that polynomial
-// (no square roots; 3 in practice, quadratic from an error of ~1e-4 rad), so that the second pass
-// is already the fixed point; a later pass, should one be needed, takes a guarded secant step.
-// tests/cpp/test_ik.cpp prints the residual against the passes: over 30,000 targets on the whole
-// sphere 0.1-3 m from the head centre (iCub, within limits) two passes leave 1.8e-15 rad of face
-// error / side tilt (without the Newton steps: 2e-3 after two passes, 1e-13 after six). The
-// residual is reported in every result, never assumed.
+// pitch: a trigonometric polynomial of degree 4 (pitch_root), with no closed-form root we use.
+// Neck_IK therefore runs the first pass (the paper's construction with O where it sits at zero
+// pitch: its residual on iCub reaches 5e-2 rad), then Halley's method on that polynomial from the
+// pass's pitch (no square roots; at most 5 steps, 2-3 in practice: cubic from an error of ~1e-4
+// rad). At the root the construction's second linear condition gives the roll as well (Cramer's
+// rule), so when the root is converged, well conditioned and on the construction's branch it is
+// the fixed point a further pass would reproduce, and the pitch and roll are taken from it. Else
+// (close to the head, far outside the limits) further closed-form passes run, each placing O with
+// the pitch of the previous estimate (the first at the root reached), the later ones taking a
+// guarded secant step: at most kDefaultNeckPasses = 6 passes (fewer once a pass reproduces its
+// pitch to 1e-15 rad), so the time stays bounded. tests/cpp/test_ik.cpp prints the residual against
+// the passes: over 30,000 targets on the whole sphere 0.1-3 m from the head centre (iCub, within
+// limits) one pass and the root leave 2.1e-15 rad of face error / side tilt (one pass alone:
+// 5e-2). The residual is reported in every result, never assumed.
 //
 // Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
 // there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
@@ -189,15 +191,18 @@ inline double asin_small(double s) noexcept { return atan2_small(s, std::sqrt((1
 // Yaw that turns the face toward `v` given the pitch and roll (as cos, sin): eqs. 25-27. `v` is the
 // target seen from O (the roll/yaw intersection, placed by the pitch), or, for a target at
 // infinity, its direction: only v's direction matters.
-inline double face_yaw(const HeadModel& m, const Vec3& v_base, double c1, double s1, double c2, double s2) noexcept {
-  const IkGeometry& g = m.ik;
+// face_yaw with v already turned back by the pitch (in the pitch link's frame).
+inline double face_yaw_pitched(const IkGeometry& g, const Vec3& v_pitch, double c2, double s2) noexcept {
   // v taken back to the zero pose, where the yaw axis is w3. (The paper takes it from P = O + h a3;
   // a3 maps to w3 here, which the projection normal to w3 below removes.)
-  const Vec3 v = rotate(g.w2, c2, -s2, rotate(g.w1, c1, -s1, v_base));
+  const Vec3 v = rotate(g.w2, c2, -s2, v_pitch);
   // Subproblem 1 about w3 taking face0 to v: cos/sin components against the projected face0.
   const double x = g.face_p.dot(v), y = g.face_q.dot(v);
   if (x * x + y * y == 0.0) return 0.0;  // undefined: no yaw (sp1's guard)
   return std::atan2(y, x);
+}
+inline double face_yaw(const HeadModel& m, const Vec3& v_base, double c1, double s1, double c2, double s2) noexcept {
+  return face_yaw_pitched(m.ik, rotate(m.ik.w1, c1, -s1, v_base), c2, s2);
 }
 
 // The roll/yaw intersection O at the pitch (c1, s1).
@@ -320,26 +325,53 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
   return true;
 }
 
-// The pitch's fixed-point condition as one scalar equation, solved by Newton from the estimate
-// (*c, *s) (the first pass's output). In the pitch link's frame (the target and "up" turned back by
-// the pitch phi about the pitch axis), O sits still at O0 and the yaw axis is a3' = exp(w2 q2) w3,
-// a circle a3' = (w2.w3) w2 + cos(q2) p + sin(q2) q (p = w3 - (w2.w3) w2, q = w2 x p). With
-// u = t' - O0 and n = u x up' (the normal of the vertical plane through O and the target), the
-// construction's two conditions are linear in (cos q2, sin q2):
+// The pitch's fixed-point condition as one scalar equation. In the pitch link's frame (the target
+// and "up" turned back by the pitch phi about the pitch axis), O sits still at O0 and the yaw axis
+// is a3' = exp(w2 q2) w3, a circle a3' = (w2.w3) w2 + cos(q2) p + sin(q2) q (p = w3 - (w2.w3) w2,
+// q = w2 x p). With u = t' - O0 and n = u x up' (the normal of the vertical plane through O and the
+// target), the construction's two conditions are linear in (cos q2, sin q2):
 //   u . a3' = h (the target on the face line),  n . a3' = 0 (a3 in that vertical plane),
 // i.e. A1 c2 + B1 s2 = C1, A2 c2 + B2 s2 = C2, whose coefficients are each affine in (cos phi,
-// sin phi) (a rotation preserves cross products). Eliminating q2 by c2^2 + s2^2 = 1 leaves
-//   P(phi) = (C1 B2 - C2 B1)^2 + (A1 C2 - A2 C1)^2 - (A1 B2 - A2 B1)^2 = 0,
+// sin phi) (a rotation preserves cross products). By Cramer's rule (c2, s2) = (X, Y) / D with
+// X = C1 B2 - C2 B1, Y = A1 C2 - A2 C1, D = A1 B2 - A2 B1, and c2^2 + s2^2 = 1 leaves
+//   P(phi) = X^2 + Y^2 - D^2 = 0,
 // a trigonometric polynomial of degree 4 in phi whose root next to the estimate is the pitch the
-// passes converge to. A Newton step costs a few dozen multiplications and one division, against a
-// pass's square roots; the caller still checks the result with a full pass (it sets the residual),
-// so this only chooses where that pass places O. At most kNewtonSteps steps; false (estimate left
-// unchanged) if a step is not finite or does not shrink.
-constexpr int kNewtonSteps = 5;
-// A step below this [rad] leaves an error of order its square (quadratic convergence): done.
-constexpr double kNewtonDone = 1e-9;
-GAZECTL_HOT_INLINE bool pitch_newton(const IkGeometry& g, const Vec3& up, const Vec3& target, double* c,
-                                     double* s) noexcept {
+// passes converge to; at that root the roll is atan2(Y, X) (signs by D's). pitch_root finds it by
+// Halley's method from the estimate (the first pass's output): each step costs a few dozen
+// multiplications and one division, against a pass's square roots, and converges cubically.
+struct PitchRoot {
+  double c = 1.0, s = 0.0;           // the pitch at the root (cos, sin)
+  double X = 0.0, Y = 0.0, D = 0.0;  // the roll there: (cos q2, sin q2) = (X, Y) / D
+  double rows = 0.0;                 // (A1^2 + B1^2) (A2^2 + B2^2) there: D^2 / rows is the system's conditioning
+  Vec3 u = Vec3::Zero();             // the target seen from O, in the pitch link's frame
+  Vec3 up = Vec3::Zero();            // "up" in the pitch link's frame
+  int steps = 0;                     // steps taken
+  bool converged = false;            // the error left by the last step is predicted below kPitchRootDone
+};
+// At most this many steps (2 in practice: the first pass leaves < 1e-2 rad in front of the head).
+constexpr int kPitchRootSteps = 5;
+// Done once the error a step leaves, predicted from its size s as |K| s^3 (K the cubic rate of
+// Halley's method at the estimate), is below this [rad]: under half a rounding unit of a pitch
+// near 1 rad.
+constexpr double kPitchRootDone = 1e-16;
+
+// Value and first three derivatives in phi of a product of two functions given the same way.
+struct Jet3 {
+  double v, d1, d2, d3;
+};
+GAZECTL_HOT_INLINE Jet3 jet_product(const Jet3& a, const Jet3& b) noexcept {
+  return Jet3{a.v * b.v, a.d1 * b.v + a.v * b.d1, a.d2 * b.v + 2.0 * a.d1 * b.d1 + a.v * b.d2,
+              a.d3 * b.v + 3.0 * (a.d2 * b.d1 + a.d1 * b.d2) + a.v * b.d3};
+}
+GAZECTL_HOT_INLINE Jet3 jet_minus(const Jet3& a, const Jet3& b) noexcept {
+  return Jet3{a.v - b.v, a.d1 - b.d1, a.d2 - b.d2, a.d3 - b.d3};
+}
+
+// The root of P next to the estimate (c, s). Stops early once converged; `converged` false if a
+// step is not finite, does not shrink (by half) or exceeds 0.2 rad, or the steps run out (the
+// root is then left at the last good point: still a better estimate than (c, s)).
+GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, const Vec3& target, double c,
+                                        double s) noexcept {
   const Vec3& w1 = g.w1;
   const Vec3 T = target - g.c1, d = g.c1 - g.O0;
   // R(-phi) y = y_par + cos(phi) y_perp - sin(phi) (w1 x y): each vector as f0 + cos f_c + sin f_s.
@@ -358,34 +390,80 @@ GAZECTL_HOT_INLINE bool pitch_newton(const IkGeometry& g, const Vec3& up, const 
   const double A2[3] = {n0.dot(p), nc.dot(p), ns.dot(p)};
   const double B2[3] = {n0.dot(q), nc.dot(q), ns.dot(q)};
   const double C2[3] = {-g.w23 * n0.dot(g.w2), -g.w23 * nc.dot(g.w2), -g.w23 * ns.dot(g.w2)};
-  double cp = *c, sp = *s, last = 1e300;
-  for (int k = 0; k < kNewtonSteps; ++k) {
-    // value and derivative of f0 + cos f_c + sin f_s
-    const auto val = [&](const double* f) { return f[0] + cp * f[1] + sp * f[2]; };
-    const auto der = [&](const double* f) { return cp * f[2] - sp * f[1]; };
-    const double a1 = val(A1), b1 = val(B1), k1 = val(C1), a2 = val(A2), b2 = val(B2), k2 = val(C2);
-    const double da1 = der(A1), db1 = der(B1), dk1 = der(C1), da2 = der(A2), db2 = der(B2), dk2 = der(C2);
-    const double X = k1 * b2 - k2 * b1, Y = a1 * k2 - a2 * k1, D = a1 * b2 - a2 * b1;
-    const double dX = dk1 * b2 + k1 * db2 - dk2 * b1 - k2 * db1;
-    const double dY = da1 * k2 + a1 * dk2 - da2 * k1 - a2 * dk1;
-    const double dD = da1 * b2 + a1 * db2 - da2 * b1 - a2 * db1;
-    const double P = X * X + Y * Y - D * D, dP = 2.0 * (X * dX + Y * dY - D * dD);
-    const double step = -P / dP;
-    if (!std::isfinite(step) || !(std::abs(step) < 0.5 * last) || std::abs(step) > 0.2) return k > 0;
+  PitchRoot r;
+  double cp = c, sp = s, last = 1e300;
+  for (int k = 0; k < kPitchRootSteps; ++k) {
+    // f = f0 + cos f_c + sin f_s: f' = cos f_s - sin f_c, f'' = f0 - f, f''' = -f'.
+    const auto jet = [&](const double* f) {
+      const double v = f[0] + cp * f[1] + sp * f[2], d1 = cp * f[2] - sp * f[1];
+      return Jet3{v, d1, f[0] - v, -d1};
+    };
+    const Jet3 a1 = jet(A1), b1 = jet(B1), k1 = jet(C1), a2 = jet(A2), b2 = jet(B2), k2 = jet(C2);
+    const Jet3 X = jet_minus(jet_product(k1, b2), jet_product(k2, b1));
+    const Jet3 Y = jet_minus(jet_product(a1, k2), jet_product(a2, k1));
+    const Jet3 D = jet_minus(jet_product(a1, b2), jet_product(a2, b1));
+    const Jet3 XX = jet_product(X, X), YY = jet_product(Y, Y), DD = jet_product(D, D);
+    const double P0 = XX.v + YY.v - DD.v, P1 = XX.d1 + YY.d1 - DD.d1;
+    const double P2 = XX.d2 + YY.d2 - DD.d2, P3 = XX.d3 + YY.d3 - DD.d3;
+    // Halley: the root of the osculating hyperbola, error e' = K e^3 + O(e^4),
+    // K = (P2 / 2 P1)^2 - P3 / (6 P1).
+    const double step = -P0 * P1 / (P1 * P1 - 0.5 * P0 * P2);
+    if (!std::isfinite(step) || !(std::abs(step) < 0.5 * last) || std::abs(step) > 0.2) break;
     // rotate (cp, sp) by step (Taylor to step^3; the norm restored: only the point matters)
     // (|step| <= 0.2: the Taylor pair's norm is within step^4 / 12 of 1, and one Newton step for
     // 1 / sqrt(n2), 1.5 - n2 / 2, restores it to ~(n2 - 1)^2; below 0.05, to rounding)
     const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
     const double cn = cp * cs - sp * sn, snn = sp * cs + cp * sn, n2 = cn * cn + snn * snn;
-    const double r = std::abs(step) < 0.05 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
-    cp = cn * r;
-    sp = snn * r;
-    *c = cp;
-    *s = sp;
+    const double rn = std::abs(step) < 0.05 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
+    cp = cn * rn;
+    sp = snn * rn;
     last = std::abs(step);
-    if (last < kNewtonDone) break;
+    r.steps = k + 1;
+    const double h2 = P2 / (2.0 * P1);
+    const double K = h2 * h2 - P3 / (6.0 * P1);
+    // X, Y, D at the new point, by Taylor to the second order in the step (the third-order term,
+    // under K-sized multiples of step^3, is below rounding once the step is small enough to stop).
+    r.X = X.v + step * (X.d1 + 0.5 * step * X.d2);
+    r.Y = Y.v + step * (Y.d1 + 0.5 * step * Y.d2);
+    r.D = D.v + step * (D.d1 + 0.5 * step * D.d2);
+    r.rows = (a1.v * a1.v + b1.v * b1.v) * (a2.v * a2.v + b2.v * b2.v);
+    if (std::abs(K) * last * last * last < kPitchRootDone) {
+      r.converged = true;
+      break;
+    }
   }
-  return true;
+  r.c = cp;
+  r.s = sp;
+  r.u = u0 + cp * uc + sp * us;
+  r.up = v0 + cp * vc + sp * vs;
+  return r;
+}
+
+// What the no-side-tilt Neck_IK makes of the pitch root.
+enum class RootUse : std::uint8_t {
+  FixedPoint,  // the root is the construction's fixed point: pitch and roll from it, no further pass
+  Start,       // not known to be (or on the other branch): the next pass places O at it
+  Ignore,      // no step taken: the passes go on from the first one's output
+};
+
+// FixedPoint, with the roll (cos, sin), if the root is converged, well conditioned and on the
+// branch the construction takes (its yaw axis leaning with "up" in the vertical plane, and its
+// pitch-roll split on the upright branch), with the target outside the r_f radius and not straight
+// above O (the cases neck_pass treats apart).
+GAZECTL_HOT_INLINE RootUse pitch_root_use(const IkGeometry& g, const PitchRoot& r, double* c2, double* s2) noexcept {
+  if (r.steps == 0) return RootUse::Ignore;
+  if (!r.converged || !(r.D * r.D >= 1e-6 * r.rows)) return RootUse::Start;
+  const double L2 = r.u.squaredNorm(), uu = r.up.dot(r.u), h = g.h;
+  if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18 || !(L2 - uu * uu >= 1e-18 * L2)) return RootUse::Start;
+  const double inv_D = 1.0 / r.D;
+  const double c = r.X * inv_D, s = r.Y * inv_D;
+  const Vec3 p = g.w3 - g.w23 * g.w2, q = g.w2.cross(p);
+  const Vec3 a3 = g.w23 * g.w2 + c * p + s * q;  // the yaw axis in the pitch link's frame
+  // a3 . (L2 up - (up . u) u): the side of the target line a3 leans to, against the construction's.
+  if (!(g.upright * (L2 * r.up.dot(a3) - h * uu) > 0.0) || !(g.sp2_sign * g.n12.dot(a3) > 0.0)) return RootUse::Start;
+  *c2 = c;
+  *s2 = s;
+  return RootUse::FixedPoint;
 }
 
 }  // namespace detail
@@ -431,6 +509,8 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   double c1 = 1.0, s1 = 0.0, c2 = 1.0, s2 = 0.0;
   double q1 = 0.0, q2 = 0.0;
   bool roll_short = false;  // FixedRoll toward a direction the held roll cannot face exactly
+  bool closed = false;      // NoSideTilt: pitch and roll taken from the pitch root (u_pitch: the target there)
+  Vec3 u_pitch = Vec3::Zero();
   if (opt.rule == NeckRule::NoSideTilt && aim.direction) {
     Vec3 mid = g.w3;
     pitch_roll_split(g, yaw_axis_of_direction(g, up, target), &c1, &s1, &mid);
@@ -457,11 +537,22 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
       const double G = s1 * cphi - c1 * sphi;  // sin(F - phi)
       if (std::abs(G) <= kNeckPitchConverged) break;  // the pass reproduced its pitch: done early
       if (k + 1 == passes) break;
-      if (k == 0) {  // the next pass places O at the pitch Newton finds from this pass's output
-        double cn = c1, sn = s1;
-        if (pitch_newton(g, up, target, &cn, &sn)) {
-          cphi = cn;
-          sphi = sn;
+      if (k == 0) {  // Halley on the fixed-point polynomial from this pass's output
+        const PitchRoot root = pitch_root(g, up, target, c1, s1);
+        const RootUse use = pitch_root_use(g, root, &c2, &s2);
+        if (use == RootUse::FixedPoint) {  // no further pass
+          c1 = root.c;
+          s1 = root.s;
+          u_pitch = root.u;
+          const double sD = root.D < 0.0 ? -1.0 : 1.0;
+          q1 = std::atan2(s1, c1);
+          q2 = std::atan2(sD * root.Y, sD * root.X);
+          closed = true;
+          break;
+        }
+        if (use == RootUse::Start) {  // the next pass places O at the pitch Halley reached
+          cphi = root.c;
+          sphi = root.s;
           prev_G = G;
           prev_step = 0.0;  // no secant from this jump: a later pass, if any, steps plainly first
           continue;
@@ -494,9 +585,11 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
       prev_G = G;
       prev_step = step;
     }
-    sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
-    q1 = std::atan2(s1, c1);
-    q2 = std::atan2(s2, c2);
+    if (!closed) {
+      sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
+      q1 = std::atan2(s1, c1);
+      q2 = std::atan2(s2, c2);
+    }
   } else {
     q2 = opt.roll;
     c2 = std::cos(q2);
@@ -524,7 +617,10 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   }
   if (roll_short) out.limited |= 2u;
   // Yaw from the (possibly clamped) pitch and roll: the best the face can do with them.
-  const double q3 = face_yaw(m, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1)), c1, s1, c2, s2);
+  // (The pitch root already has the target in the pitch link's frame, unless the pitch was clamped.)
+  const double q3 = closed && u1 == q1
+                        ? face_yaw_pitched(g, u_pitch, c2, s2)
+                        : face_yaw(m, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1)), c1, s1, c2, s2);
   const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
   if (u3 != q3) out.limited |= 4u;
   out.q << u1, u2, u3;
