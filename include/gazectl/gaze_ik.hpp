@@ -41,8 +41,10 @@
 // costs nothing against one long function.
 #if defined(__GNUC__)
 #define GAZECTL_HOT_INLINE inline __attribute__((always_inline))
+#define GAZECTL_FLATTEN __attribute__((flatten))
 #else
 #define GAZECTL_HOT_INLINE inline
+#define GAZECTL_FLATTEN
 #endif
 
 namespace gazectl {
@@ -191,18 +193,22 @@ inline double asin_small(double s) noexcept { return atan2_small(s, std::sqrt((1
 // Yaw that turns the face toward `v` given the pitch and roll (as cos, sin): eqs. 25-27. `v` is the
 // target seen from O (the roll/yaw intersection, placed by the pitch), or, for a target at
 // infinity, its direction: only v's direction matters.
-// face_yaw with v already turned back by the pitch (in the pitch link's frame).
-inline double face_yaw_pitched(const IkGeometry& g, const Vec3& v_pitch, double c2, double s2) noexcept {
+// The yaw's subproblem 1 with v already turned back by the pitch (in the pitch link's frame): the
+// yaw is atan2(*y, *x) (0 if both are zero: undefined).
+GAZECTL_HOT_INLINE void face_yaw_pitched(const IkGeometry& g, const Vec3& v_pitch, double c2, double s2, double* x,
+                                         double* y) noexcept {
   // v taken back to the zero pose, where the yaw axis is w3. (The paper takes it from P = O + h a3;
   // a3 maps to w3 here, which the projection normal to w3 below removes.)
   const Vec3 v = rotate(g.w2, c2, -s2, v_pitch);
   // Subproblem 1 about w3 taking face0 to v: cos/sin components against the projected face0.
-  const double x = g.face_p.dot(v), y = g.face_q.dot(v);
-  if (x * x + y * y == 0.0) return 0.0;  // undefined: no yaw (sp1's guard)
-  return std::atan2(y, x);
+  *x = g.face_p.dot(v);
+  *y = g.face_q.dot(v);
 }
 inline double face_yaw(const HeadModel& m, const Vec3& v_base, double c1, double s1, double c2, double s2) noexcept {
-  return face_yaw_pitched(m.ik, rotate(m.ik.w1, c1, -s1, v_base), c2, s2);
+  double x, y;
+  face_yaw_pitched(m.ik, rotate(m.ik.w1, c1, -s1, v_base), c2, s2, &x, &y);
+  if (x * x + y * y == 0.0) return 0.0;  // undefined: no yaw (sp1's guard)
+  return std::atan2(y, x);
 }
 
 // The roll/yaw intersection O at the pitch (c1, s1).
@@ -412,22 +418,21 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
     // rotate (cp, sp) by step (Taylor to step^3; the norm restored: only the point matters)
     // (|step| <= 0.2: the Taylor pair's norm is within step^4 / 12 of 1, and one Newton step for
     // 1 / sqrt(n2), 1.5 - n2 / 2, restores it to ~(n2 - 1)^2; below 0.05, to rounding)
-    const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
+    const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step * (1.0 / 6.0));
     const double cn = cp * cs - sp * sn, snn = sp * cs + cp * sn, n2 = cn * cn + snn * snn;
     const double rn = std::abs(step) < 0.05 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
     cp = cn * rn;
     sp = snn * rn;
     last = std::abs(step);
     r.steps = k + 1;
-    const double h2 = P2 / (2.0 * P1);
-    const double K = h2 * h2 - P3 / (6.0 * P1);
     // X, Y, D at the new point, by Taylor to the second order in the step (the third-order term,
     // under K-sized multiples of step^3, is below rounding once the step is small enough to stop).
     r.X = X.v + step * (X.d1 + 0.5 * step * X.d2);
     r.Y = Y.v + step * (Y.d1 + 0.5 * step * Y.d2);
     r.D = D.v + step * (D.d1 + 0.5 * step * D.d2);
     r.rows = (a1.v * a1.v + b1.v * b1.v) * (a2.v * a2.v + b2.v * b2.v);
-    if (std::abs(K) * last * last * last < kPitchRootDone) {
+    // |K| step^3 < kPitchRootDone, with 12 P1^2 K = 3 P2^2 - 2 P1 P3 (no division).
+    if (std::abs(3.0 * P2 * P2 - 2.0 * P1 * P3) * (last * last * last) < (12.0 * kPitchRootDone) * (P1 * P1)) {
       r.converged = true;
       break;
     }
@@ -493,6 +498,69 @@ inline bool fixed_roll_pitch(const HeadModel& m, const Aim& aim, double roll, do
   return true;
 }
 
+// The no-side-tilt passes after the first one (whose output is (*c1, *s1), with a3 and mid), where
+// the pitch root is not the fixed point: at most `passes` in all. Each pass maps the pitch phi
+// that places O to the pitch F(phi) the construction then gives; the answer is its fixed point.
+// The second pass places O at the root Halley reached (`from_root`: (rc, rs)), or else at the
+// first pass's output; from then on, phi takes a secant step on G(phi) = sin(F(phi) - phi)
+// (guarded: a slope outside (-1.9, -0.1) falls back to the plain step phi <- F), which converges
+// superlinearly even where F contracts slowly (steep, close targets: F' up to ~0.25). phi is
+// carried as (cos, sin); the step's rotation need not be exact, since only the last pass's own
+// consistency sets the residual. False if a pass finds the target inside the r_f radius. Kept out
+// of line: the solve's common path does not run it.
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+inline bool neck_later_passes(const HeadModel& m, const Vec3& up, const Vec3& target, int passes, bool from_root,
+                              double rc, double rs, double* c1, double* s1, Vec3* a3, Vec3* mid) noexcept {
+  // The state after the first pass (phi = 0): G = sin(F(0)), and where the second pass goes.
+  double prev_G = *s1, cphi, sphi, prev_step;
+  if (from_root) {
+    cphi = rc;
+    sphi = rs;
+    prev_step = 0.0;  // no secant from this jump: a later pass, if any, steps plainly first
+  } else {
+    prev_step = atan2_small(*s1, *c1);  // plain step: phi <- F (an intermediate: the fast path is fine)
+    cphi = *c1;
+    sphi = *s1;
+  }
+  for (int k = 1; k < passes; ++k) {
+    *c1 = cphi;
+    *s1 = sphi;
+    if (!neck_pass(m, up, target, c1, s1, a3, mid)) return false;
+    const double G = *s1 * cphi - *c1 * sphi;  // sin(F - phi)
+    if (std::abs(G) <= kNeckPitchConverged) break;  // the pass reproduced its pitch: done early
+    if (k + 1 == passes) break;
+    double step = 0.0;
+    bool secant = false;
+    if (prev_step != 0.0) {
+      const double dG = G - prev_G;
+      const double slope = dG / prev_step;
+      if (slope < -0.1 && slope > -1.9) {
+        step = -G * prev_step / dG;  // -G / slope, not waiting for the slope's division
+        secant = true;
+      }
+    }
+    if (!secant) {  // plain step: phi <- F
+      step = atan2_small(G, *c1 * cphi + *s1 * sphi);  // an intermediate: the fast path is fine
+      cphi = *c1;
+      sphi = *s1;
+    } else {
+      const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
+      const double cn = cphi * cs - sphi * sn, snn = sphi * cs + cphi * sn, n2 = cn * cn + snn * snn;
+      // |n2 - 1| < step^4 / 12, so for |step| < 1e-2 one Newton step for 1/sqrt(n2), 1.5 - n2 / 2
+      // (error 3/8 (n2 - 1)^2 < 3e-19), equals 1/sqrt(n2) to rounding, without a square root and a
+      // division on the loop's critical path.
+      const double r = std::abs(step) < 1e-2 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
+      cphi = cn * r;
+      sphi = snn * r;
+    }
+    prev_G = G;
+    prev_step = step;
+  }
+  return true;
+}
+
 // Neck_IK toward an aim (a point, or a direction: closed form, no passes: O's position does not
 // matter at infinity).
 GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt) noexcept {
@@ -520,70 +588,27 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   } else if (opt.rule == NeckRule::NoSideTilt) {
     const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
     Vec3 a3 = g.upright * up, mid = g.w3;
-    // Each pass maps the pitch phi that places O to the pitch F(phi) the construction then gives;
-    // the answer is its fixed point. From the second pass on, phi takes a secant step on
-    // G(phi) = sin(F(phi) - phi) (guarded: a slope outside (-1.9, -0.1) falls back to the plain
-    // step phi <- F), which converges superlinearly even where F contracts slowly (steep, close
-    // targets: F' up to ~0.25). phi is carried as (cos, sin); the step's rotation need not be
-    // exact, since only the last pass's own consistency sets the residual.
-    double cphi = 1.0, sphi = 0.0, prev_G = 0.0, prev_step = 0.0;
-    for (int k = 0; k < passes; ++k) {
-      c1 = cphi;
-      s1 = sphi;
-      if (!neck_pass(m, up, target, &c1, &s1, &a3, &mid)) {
+    if (!neck_pass(m, up, target, &c1, &s1, &a3, &mid)) {  // the first pass: O at zero pitch
+      out.status = Status::TargetTooClose;
+      return out;
+    }
+    // G = sin(F(0) - 0): a first pass that reproduces its pitch is the fixed point already.
+    if (passes > 1 && std::abs(s1) > kNeckPitchConverged) {
+      const PitchRoot root = pitch_root(g, up, target, c1, s1);
+      const RootUse use = pitch_root_use(g, root, &c2, &s2);
+      if (use == RootUse::FixedPoint) {  // no further pass
+        c1 = root.c;
+        s1 = root.s;
+        u_pitch = root.u;
+        const double sD = root.D < 0.0 ? -1.0 : 1.0;
+        q1 = std::atan2(s1, c1);
+        q2 = std::atan2(sD * root.Y, sD * root.X);
+        closed = true;
+      } else if (!neck_later_passes(m, up, target, passes, use == RootUse::Start, root.c, root.s, &c1, &s1, &a3,
+                                    &mid)) {
         out.status = Status::TargetTooClose;
         return out;
       }
-      const double G = s1 * cphi - c1 * sphi;  // sin(F - phi)
-      if (std::abs(G) <= kNeckPitchConverged) break;  // the pass reproduced its pitch: done early
-      if (k + 1 == passes) break;
-      if (k == 0) {  // Halley on the fixed-point polynomial from this pass's output
-        const PitchRoot root = pitch_root(g, up, target, c1, s1);
-        const RootUse use = pitch_root_use(g, root, &c2, &s2);
-        if (use == RootUse::FixedPoint) {  // no further pass
-          c1 = root.c;
-          s1 = root.s;
-          u_pitch = root.u;
-          const double sD = root.D < 0.0 ? -1.0 : 1.0;
-          q1 = std::atan2(s1, c1);
-          q2 = std::atan2(sD * root.Y, sD * root.X);
-          closed = true;
-          break;
-        }
-        if (use == RootUse::Start) {  // the next pass places O at the pitch Halley reached
-          cphi = root.c;
-          sphi = root.s;
-          prev_G = G;
-          prev_step = 0.0;  // no secant from this jump: a later pass, if any, steps plainly first
-          continue;
-        }
-      }
-      double step = 0.0;
-      bool secant = false;
-      if (k > 0 && prev_step != 0.0) {
-        const double dG = G - prev_G;
-        const double slope = dG / prev_step;
-        if (slope < -0.1 && slope > -1.9) {
-          step = -G * prev_step / dG;  // -G / slope, not waiting for the slope's division
-          secant = true;
-        }
-      }
-      if (!secant) {  // plain step: phi <- F
-        step = atan2_small(G, c1 * cphi + s1 * sphi);  // an intermediate: the fast path is fine
-        cphi = c1;
-        sphi = s1;
-      } else {
-        const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step / 6.0);
-        const double cn = cphi * cs - sphi * sn, snn = sphi * cs + cphi * sn, n2 = cn * cn + snn * snn;
-        // |n2 - 1| < step^4 / 12, so for |step| < 1e-2 one Newton step for 1/sqrt(n2), 1.5 - n2 / 2
-        // (error 3/8 (n2 - 1)^2 < 3e-19), equals 1/sqrt(n2) to rounding, without a square root and a
-        // division on the loop's critical path.
-        const double r = std::abs(step) < 1e-2 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
-        cphi = cn * r;
-        sphi = snn * r;
-      }
-      prev_G = G;
-      prev_step = step;
     }
     if (!closed) {
       sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
@@ -618,9 +643,12 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   if (roll_short) out.limited |= 2u;
   // Yaw from the (possibly clamped) pitch and roll: the best the face can do with them.
   // (The pitch root already has the target in the pitch link's frame, unless the pitch was clamped.)
-  const double q3 = closed && u1 == q1
-                        ? face_yaw_pitched(g, u_pitch, c2, s2)
-                        : face_yaw(m, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1)), c1, s1, c2, s2);
+  double x, y;
+  face_yaw_pitched(g,
+                   closed && u1 == q1 ? u_pitch
+                                      : rotate(g.w1, c1, -s1, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1))),
+                   c2, s2, &x, &y);
+  const double q3 = x * x + y * y == 0.0 ? 0.0 : std::atan2(y, x);  // undefined: no yaw (sp1's guard)
   const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
   if (u3 != q3) out.limited |= 4u;
   out.q << u1, u2, u3;
@@ -628,11 +656,11 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   return out;
 }
 
-// Eye_IK toward the unit direction v (neck-yaw link frame) in which the eye must look: eqs. 12-19 in
-// the virtual gaze frame (eye joints at zero), with the eye constants already in the yaw link frame
-// (IkGeometry::*_yaw), so no frame product is needed. Saturated: the closest gaze within limits.
-GAZECTL_HOT_INLINE EyeSolution eye_ik_unit(const HeadModel& m, const Vec3& v) noexcept {
-  EyeSolution out;
+// Eye_IK's angles toward the direction v (neck-yaw link frame, any non-zero length) in which the
+// eye must look: eqs. 12-19 in the virtual gaze frame (eye joints at zero), with the eye constants
+// already in the yaw link frame (IkGeometry::*_yaw), so no frame product is needed. Saturated: the
+// closest gaze within limits. Sets q, status and limited (not the gaze error: eye_gaze_error).
+GAZECTL_HOT_INLINE void eye_angles(const HeadModel& m, const Vec3& v, EyeSolution* out) noexcept {
   const IkGeometry& g = m.ik;
   const Joint& jt = m.joints[kEyeTilt];
   const Joint& jp = m.joints[kEyePan];
@@ -645,36 +673,53 @@ GAZECTL_HOT_INLINE EyeSolution eye_ik_unit(const HeadModel& m, const Vec3& v) no
     const double t = clamp_circular(tilt, jt.lower, jt.upper);
     const double rho = vf * std::cos(t) - g.sigma * vw * std::sin(t);
     const double p = clamp_circular(std::atan2(su, rho), jp.lower, jp.upper);
-    if (t != tilt) out.limited |= 8u;
-    if (p != pan) out.limited |= 16u;
+    if (t != tilt) out->limited |= 8u;
+    if (p != pan) out->limited |= 16u;
     tilt = t;
     pan = p;
-    out.status = Status::GazeUnreachable;
+    out->status = Status::GazeUnreachable;
   }
-  out.q << tilt, pan;
-  // Residual from the returned angles: the optical axis by FK (cos/sin of tilt and pan).
-  const double cp = std::cos(pan), sp = std::sin(pan), ct = std::cos(tilt), st = std::sin(tilt);
+  out->q << tilt, pan;
+}
+
+// The gaze error [rad] of eye angles q (tilt, pan) against the direction v (neck-yaw link frame):
+// the optical axis by forward kinematics of the angles (their cosines and sines).
+GAZECTL_HOT_INLINE double eye_gaze_error(const HeadModel& m, const EyeVector& q, const Vec3& v) noexcept {
+  const IkGeometry& g = m.ik;
+  const double ct = std::cos(q[0]), st = std::sin(q[0]), cp = std::cos(q[1]), sp = std::sin(q[1]);
   const Vec3 gaze = cp * (ct * g.ef_yaw - g.sigma * st * g.ew_yaw) + g.sigma * sp * g.eu_yaw;
-  out.gaze_error = angle_between_small(gaze, v);
-  return out;
+  return angle_between_small(gaze, v);
+}
+
+// The direction Eye_IK looks along toward an aim in the neck-yaw link frame (from the eye centre to
+// a point, or the direction itself); false (with *out set to eyes centred, TargetTooClose or
+// InvalidInput) if the point is at the eye centre or not finite.
+GAZECTL_HOT_INLINE bool eye_direction(const HeadModel& m, const Vec3& t_yaw, bool direction, Vec3* v,
+                                      EyeSolution* out) noexcept {
+  if (direction) {
+    *v = t_yaw;
+    return true;
+  }
+  *v = t_yaw - m.ik.eye_center_yaw;
+  const double n2 = v->squaredNorm();
+  if (n2 >= 1e-18) return true;
+  const Joint& jt = m.joints[kEyeTilt];
+  const Joint& jp = m.joints[kEyePan];
+  out->q << clamp(0.0, jt.lower, jt.upper), clamp(0.0, jp.lower, jp.upper);
+  out->status = n2 >= 0.0 ? Status::TargetTooClose : Status::InvalidInput;
+  out->gaze_error = kUndefinedError;
+  return false;
 }
 
 // Eye_IK toward an aim given in the neck-yaw link frame (a point t_yaw = T_yaw^-1 target, or a
 // direction R_yaw^T d).
 GAZECTL_HOT_INLINE EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_yaw, bool direction = false) noexcept {
-  if (direction) return eye_ik_unit(m, t_yaw);
-  const Vec3 d = t_yaw - m.ik.eye_center_yaw;
-  const double n = d.norm();
-  if (!(n >= 1e-9)) {
-    EyeSolution out;
-    const Joint& jt = m.joints[kEyeTilt];
-    const Joint& jp = m.joints[kEyePan];
-    out.q << clamp(0.0, jt.lower, jt.upper), clamp(0.0, jp.lower, jp.upper);
-    out.status = n >= 0.0 ? Status::TargetTooClose : Status::InvalidInput;
-    out.gaze_error = kUndefinedError;
-    return out;
-  }
-  return eye_ik_unit(m, d / n);
+  EyeSolution out;
+  Vec3 v;
+  if (!eye_direction(m, t_yaw, direction, &v, &out)) return out;
+  eye_angles(m, v, &out);
+  out.gaze_error = eye_gaze_error(m, out.q, v);
+  return out;
 }
 
 // An aim in the neck-yaw link frame T_yaw: R^T (target - p) for a point, R^T d for a direction.
@@ -712,8 +757,8 @@ inline EyeSolution eye_ik_aim(const HeadModel& m, const Aim& aim, const NeckVect
 }
 
 // The full gaze IK toward an aim; see solve() below.
-inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, const NeckVector* measured_neck,
-                            const NeckOptions& opt) noexcept {
+GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, const NeckVector* measured_neck,
+                                            const NeckOptions& opt) noexcept {
   GazeResult r;
   for (int i = 0; i < kJoints; ++i) r.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
   if (measured_neck != nullptr && !measured_neck->allFinite()) {
@@ -736,7 +781,7 @@ inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, const NeckVector
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
   const Transform T_eye_neck = neck_frame(m, neck_for_eye);  // FK of the returned (or measured) neck
   const Vec3 t_yaw = to_yaw_frame(T_eye_neck, target, dir);  // shared by the head check, Eye_IK, face errors
-  if (too_close || (!dir && (t_yaw - m.ik.P_yaw).norm() < m.head_radius)) {
+  if (too_close || (!dir && (t_yaw - m.ik.P_yaw).squaredNorm() < m.head_radius * m.head_radius)) {
     // The head would have to contain the target: hold the measured neck (or the zero pose, clamped
     // to the limits, when none is given), eyes centred.
     if (measured_neck)
