@@ -14,17 +14,19 @@
 // pitch: a trigonometric polynomial of degree 4 (pitch_root), with no closed-form root we use.
 // Neck_IK therefore runs the first pass (the paper's construction with O where it sits at zero
 // pitch: its residual on iCub reaches 5e-2 rad), then Halley's method on that polynomial from the
-// pass's pitch (no square roots; at most 5 steps, 2-3 in practice: cubic from an error of ~1e-4
-// rad). At the root the construction's second linear condition gives the roll as well (Cramer's
+// pass's pitch (no square roots; at most 5 steps, stopping once the predicted error is below
+// 1e-16 rad: 2 steps for 92% and 1 for 8% of the benchmark's targets, cubic from an error of
+// ~1e-4 rad). At the root the construction's linear conditions give the roll as well (Cramer's
 // rule), so when the root is converged, well conditioned and on the construction's branch it is
-// the fixed point a further pass would reproduce, and the pitch and roll are taken from it. Else
-// (close to the head, far outside the limits) further closed-form passes run, each placing O with
-// the pitch of the previous estimate (the first at the root reached), the later ones taking a
-// guarded secant step: at most kDefaultNeckPasses = 6 passes (fewer once a pass reproduces its
-// pitch to 1e-15 rad), so the time stays bounded. tests/cpp/test_ik.cpp prints the residual against
-// the passes: over 30,000 targets on the whole sphere 0.1-3 m from the head centre (iCub, within
-// limits) one pass and the root leave 2.1e-15 rad of face error / side tilt (one pass alone:
-// 5e-2). The residual is reported in every result, never assumed.
+// the fixed point a further pass would reproduce, and pitch and roll are taken from it, without a
+// second pass. Else (close to the head, far outside the limits) further closed-form passes run,
+// each placing O with the pitch of the previous estimate (the first at the root reached), the later
+// ones taking a guarded secant step: at most kDefaultNeckPasses = 6 passes in all (fewer once a
+// pass reproduces its pitch to 1e-15 rad), so the time stays bounded. tests/cpp/test_ik.cpp prints
+// the residual against the passes: over 30,000 targets on the whole sphere 0.1-3 m from the head
+// centre (iCub, within limits) the first pass and the root leave 2.1e-15 rad of face error / side
+// tilt (the first pass alone: 5e-2), and the angles agree with those the passes alone converge to
+// within 2.5e-15 rad. The residual is reported in every result, never assumed.
 //
 // Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
 // there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
@@ -165,10 +167,13 @@ inline double limit_violation(double x, double lo, double hi) noexcept {
 // atan2(y, x) for the residual errors (near 0 when a solve is exact) and the Neck_IK step size,
 // never for a returned angle. For |y| <= x / 8 the odd Taylor series of atan(y / x) through z^17 is
 // exact to rounding (the first dropped term, z^19 / 19, is below 2^-57 relative); about 25
-// instructions instead of ~140 for glibc's atan2. Everything else goes to std::atan2.
+// instructions instead of ~140 for glibc's atan2. For |y| <= 1e-4 x (an exact solve's residual)
+// z - z^3 / 3 already is (the next term, z^5 / 5, is below 2e-17 relative). Everything else goes
+// to std::atan2.
 inline double atan2_small(double y, double x) noexcept {
   if (x > 0.0 && std::abs(y) <= 0.125 * x) {
     const double z = y / x, z2 = z * z;
+    if (std::abs(y) <= 1e-4 * x) return z - z * z2 * (1.0 / 3);
     double p = 1.0 / 17;
     p = 1.0 / 15 - z2 * p;
     p = 1.0 / 13 - z2 * p;
@@ -188,7 +193,12 @@ inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
 }
 
 // asin(s), |s| <= 1, as atan2(s, sqrt(1 - s^2)) with the fast path: the side tilt is a residual.
-inline double asin_small(double s) noexcept { return atan2_small(s, std::sqrt((1.0 - s) * (1.0 + s))); }
+// For |s| <= 1e-4, s + s^3 / 6 is exact to rounding (the next term, 3 s^5 / 40, is below 1e-17
+// relative), without the square root and the division.
+inline double asin_small(double s) noexcept {
+  if (std::abs(s) <= 1e-4) return s + s * s * s * (1.0 / 6);
+  return atan2_small(s, std::sqrt((1.0 - s) * (1.0 + s)));
+}
 
 // Yaw that turns the face toward `v` given the pitch and roll (as cos, sin): eqs. 25-27. `v` is the
 // target seen from O (the roll/yaw intersection, placed by the pitch), or, for a target at
@@ -733,7 +743,7 @@ inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Trans
                               double* face_error, double* side_tilt, bool direction = false) noexcept {
   const Transform& H = m.T_yaw_head_center;
   const Vec3 d = direction ? t_yaw : Vec3(t_yaw - H.p);
-  *face_error = d.norm() > 1e-12 ? angle_between_small(H.R.col(2), d) : kUndefinedError;
+  *face_error = d.squaredNorm() > 1e-24 ? angle_between_small(H.R.col(2), d) : kUndefinedError;
   const double s = (T_yaw.R * H.R.col(0)).dot(up);
   *side_tilt = asin_small(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
 }

@@ -265,8 +265,10 @@ static void closest_gaze(const HeadModel& m, double scale) {
 
 // The residual of the no-side-tilt rule against the number of construction passes: one pass (the
 // paper's construction, O where it sits at zero pitch) is not exact for iCub's 9.5 mm pitch
-// offset; two are (the second placing O at the pitch that Newton on the fixed-point polynomial
-// finds from the first), and so is the default count, over the whole sphere of targets.
+// offset; two are (after the first, the root of the fixed-point polynomial that Halley's method
+// finds from it, which gives pitch and roll without a second pass when it is the fixed point, or
+// places O for the second pass otherwise), and so is the default count, over the whole sphere of
+// targets.
 static void passes_table(const HeadModel& m, double scale) {
   double worst[kMaxNeckPasses + 1] = {0};
   const long n = check::scaled(100000, scale);
@@ -290,6 +292,55 @@ static void passes_table(const HeadModel& m, double scale) {
   for (int p = 2; p <= 8; ++p) CHECK_MSG(worst[p] <= kTol, "%d passes: %g", p, worst[p]);
 }
 
+
+// The pitch root against the construction's own fixed point. Neck_IK takes the pitch from the root
+// of the degree-4 fixed-point polynomial (Halley) and the roll from the same root (Cramer's rule);
+// the independent route is the paper's construction iterated alone: the first pass, then up to
+// kMaxNeckPasses secant passes, no root, the roll by the pitch-roll split of the last pass and the
+// yaw from those. On seeded targets in front of the head and on the whole sphere (0.1-3 m), wherever
+// those passes reach a fixed point (the last pass reproduces its pitch to 1e-15 rad) and the solve
+// is ok, the two agree to 1e-12 rad in every neck angle, and the solve's face error and side tilt
+// through FK are below 1e-13 rad.
+static void root_vs_passes(const HeadModel& m, double scale, const char* label) {
+  const IkGeometry& g = m.ik;
+  std::mt19937_64 rng(2718);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const Vec3 hc = fk(m, JointVector::Zero()).head_center.p;
+  const long n = check::scaled(60000, scale);
+  long compared = 0, ok = 0;
+  double worst_dq = 0, worst_fk = 0;
+  for (long k = 0; k < n; ++k) {
+    const Vec3 t = k % 2 == 0 ? random_target(rng, m, 0.1, 3.0, deg2rad(80), deg2rad(60))
+                              : Vec3(hc + (0.1 + 2.9 * U(rng)) * Vec3(N(rng), N(rng), N(rng)).normalized());
+    const GazeResult r = solve(m, t);
+    if (r.status != Status::Ok) continue;
+    ++ok;
+    const FkErrors e = fk_errors(m, r.q, t);
+    worst_fk = std::max({worst_fk, e.face, e.tilt});
+    CHECK_MSG(e.face <= 1e-13 && e.tilt <= 1e-13, "%s: face %g side tilt %g through FK", label, e.face, e.tilt);
+    double c1 = 1.0, s1 = 0.0;
+    Vec3 a3 = g.upright * m.up, mid = g.w3;
+    CHECK(detail::neck_pass(m, m.up, t, &c1, &s1, &a3, &mid));
+    CHECK(detail::neck_later_passes(m, m.up, t, kMaxNeckPasses, false, 1.0, 0.0, &c1, &s1, &a3, &mid));
+    double c = c1, s = s1;
+    Vec3 a3_next = a3, mid_next = mid;
+    CHECK(detail::neck_pass(m, m.up, t, &c, &s, &a3_next, &mid_next));
+    if (!(std::abs(s * c1 - c * s1) <= 1e-15)) continue;  // the passes alone did not reach the fixed point
+    ++compared;
+    double c2, s2;
+    detail::sp1(g.w2, g.w3, mid, &c2, &s2);
+    const double q1 = std::atan2(s1, c1), q2 = std::atan2(s2, c2);
+    const double q3 = detail::face_yaw(m, t - detail::neck_pivot(g, c1, s1), c1, s1, c2, s2);
+    const double dq = std::max({std::abs(q1 - r.q[0]), std::abs(q2 - r.q[1]), std::abs(q3 - r.q[2])});
+    worst_dq = std::max(worst_dq, dq);
+    CHECK_MSG(dq <= 1e-12, "%s: root vs passes differ by %g rad", label, dq);
+  }
+  CHECK_MSG(compared > ok * 9 / 10 && ok > n / 5, "%s: compared %ld of %ld ok", label, compared, ok);
+  std::printf("%s: pitch root vs the passes alone: %ld of %ld ok targets compared, max |dq| %.2e rad; "
+              "max face error / side tilt through FK %.2e rad\n",
+              label, compared, ok, worst_dq, worst_fk);
+}
 
 // Look along a direction (a target at infinity): on seeded directions over the whole sphere, the
 // optical axis is parallel to d when the status says reached, the face too (and no side tilt) when
@@ -414,6 +465,9 @@ int main(int argc, char** argv) {
   const HeadModel m = icub();
   random_targets(m, scale, "icub right");
   passes_table(m, scale * 0.3);
+  root_vs_passes(m, scale, "icub right");
+  root_vs_passes(icub(Eye::Left), scale * 0.3, "icub left");
+  root_vs_passes(paper_head(), scale * 0.3, "paper head");
   random_targets(icub(Eye::Left), scale * 0.2, "icub left");
   random_targets(paper_head(), scale * 0.2, "paper head");
   sphere_targets(m, scale);
