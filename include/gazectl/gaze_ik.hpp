@@ -40,7 +40,9 @@
 #include <cstdint>
 
 // Forces inlining of the small hot helpers the solve is split into (GCC/Clang), so that the split
-// costs nothing against one long function.
+// costs nothing against one long function; GAZECTL_FLATTEN inlines every call in an entry point's
+// body (the compiler would otherwise stop inlining small helpers, Eigen's included, once the
+// function is long), library calls and noinline functions apart.
 #if defined(__GNUC__)
 #define GAZECTL_HOT_INLINE inline __attribute__((always_inline))
 #define GAZECTL_FLATTEN __attribute__((flatten))
@@ -825,23 +827,23 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
 
 // Neck_IK: the neck angles that point the face at `target` [m, base frame]. A target farther than
 // kFarTarget is solved as its direction.
-inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
+GAZECTL_FLATTEN inline NeckSolution neck_ik(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
   return detail::neck_ik_aim(m, detail::make_aim(target, false), opt);
 }
 
 // Neck_IK for a target at infinity: the face direction parallel to `direction` (base frame, any
 // non-zero length), closed form (no passes). Zero or non-finite: InvalidInput.
-inline NeckSolution neck_ik_direction(const HeadModel& m, const Vec3& direction, const NeckOptions& opt = {}) noexcept {
+GAZECTL_FLATTEN inline NeckSolution neck_ik_direction(const HeadModel& m, const Vec3& direction, const NeckOptions& opt = {}) noexcept {
   return detail::neck_ik_aim(m, detail::make_aim(direction, true), opt);
 }
 
 // Eye_IK: tilt and pan that point the eye at `target` [m, base frame] from the given neck angles.
-inline EyeSolution eye_ik(const HeadModel& m, const Vec3& target, const NeckVector& neck) noexcept {
+GAZECTL_FLATTEN inline EyeSolution eye_ik(const HeadModel& m, const Vec3& target, const NeckVector& neck) noexcept {
   return detail::eye_ik_aim(m, detail::make_aim(target, false), neck);
 }
 
 // Eye_IK for a target at infinity: the optical axis parallel to `direction` (base frame).
-inline EyeSolution eye_ik_direction(const HeadModel& m, const Vec3& direction, const NeckVector& neck) noexcept {
+GAZECTL_FLATTEN inline EyeSolution eye_ik_direction(const HeadModel& m, const Vec3& direction, const NeckVector& neck) noexcept {
   return detail::eye_ik_aim(m, detail::make_aim(direction, true), neck);
 }
 
