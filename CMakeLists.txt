@@ -4,6 +4,17 @@ project(gazectl VERSION 0.1.0 LANGUAGES CXX)
 option(GAZECTL_BUILD_TESTS "Build the C++ tests (ctest) and examples" OFF)
 option(GAZECTL_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 
+# ISO C++17 (-std=c++17, not GCC's default gnu++17): GNU mode also turns on -ffp-contract=fast,
+# with which GCC 12 compiles gazectl::solve about 1.6x slower (benchmarks/bench_ik: 1262 against
+# 772 ns p50 on one machine in one run), with no FMA instruction involved.
+if(NOT DEFINED CMAKE_CXX_STANDARD)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+endif()
+if(NOT DEFINED CMAKE_CXX_EXTENSIONS)
+  set(CMAKE_CXX_EXTENSIONS OFF)
+endif()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
