@@ -4,9 +4,11 @@ project(gazectl VERSION 0.1.0 LANGUAGES CXX)
 option(GAZECTL_BUILD_TESTS "Build the C++ tests (ctest) and examples" OFF)
 option(GAZECTL_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 
-# ISO C++17 (-std=c++17, not GCC's default gnu++17): GNU mode also turns on -ffp-contract=fast,
-# with which GCC 12 compiles gazectl::solve about 1.6x slower (benchmarks/bench_ik: 1262 against
-# 772 ns p50 on one machine in one run), with no FMA instruction involved.
+# ISO C++17 (-std=c++17, not GCC's default gnu++17): the core needs no GNU extension. On one
+# noisy machine, benchmarks/bench_ik built here gave a solve p50 of 770-1270 ns in GNU mode
+# (1050-1270 in 5 of 6 runs) and 770-1050 ns in ISO mode (770-800 in 4 of 6), alternating in one
+# session; built by hand with g++ -O3 the two modes timed alike, so the cause (code layout, GNU
+# mode's -ffp-contract=fast) is not established.
 if(NOT DEFINED CMAKE_CXX_STANDARD)
   set(CMAKE_CXX_STANDARD 17)
   set(CMAKE_CXX_STANDARD_REQUIRED ON)
