@@ -458,6 +458,12 @@ def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> L
     return written
 
 
+#: Each figure's time, relative (CPU time of the paper's figures, one process): the worker pool runs
+#: the longest first, so that its workers finish together.
+FIGURE_COST: Dict[str, float] = {"torques": 1.35, "joints": 1.1, "gaze_point_error": 1.05, "gaze_direction": 1.0,
+                                 "3d": 1.0, "gaze_point": 0.75}
+
+
 def _jobs(makers: Dict[str, Callable[[], Any]], out_dir: Path, formats: Sequence[str], dpi: int) -> List[Job]:
     """One job per figure maker: draw the figure into ``out_dir/<name>.<format>``; the files."""
     out = Path(out_dir)
@@ -472,6 +478,7 @@ def _jobs(makers: Dict[str, Callable[[], Any]], out_dir: Path, formats: Sequence
             with matplotlib.rc_context({"figure.dpi": dpi}):
                 fig = make()
             return _save(fig, out, name, formats, dpi)
+        run.cost = FIGURE_COST.get(name, 1.0)  # type: ignore[attr-defined]
         return run
 
     return [job(n, m) for n, m in makers.items()]
