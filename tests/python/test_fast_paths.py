@@ -59,18 +59,21 @@ def short_run():
     return model, sim.simulate(model, sc.target, controller=controller_for("tuned"), config=cfg)
 
 
-def test_csv_has_the_bytes_of_savetxt(short_run, tmp_path):
-    """SimResult.to_csv formats blocks of rows at once; the file is what np.savetxt wrote row by row
-    (every float with %.17g, the masks with %d, one header line)."""
+def test_csv_has_the_bytes_of_savetxt(short_run, tmp_path, monkeypatch):
+    """SimResult.to_csv formats blocks of rows at once (in C++); the file is what np.savetxt wrote
+    row by row (every float with %.17g, the masks with %d, one header line), in one block and in
+    several."""
     _, r = short_run
     new = r.to_csv(tmp_path / "new.csv")
+    monkeypatch.setattr(type(r), "_CSV_BLOCK", 256)
+    blocks = r.to_csv(tmp_path / "blocks.csv")
     floats = np.column_stack([a for _, a, _ in r._blocks()])
     ints = np.column_stack([getattr(r, k) for k, _ in r._INT_COLUMNS]).astype(np.float64)
     fmt = ["%.17g"] * floats.shape[1] + ["%d"] * ints.shape[1]
     np.savetxt(tmp_path / "old.csv", np.column_stack([floats, ints]), fmt=fmt, delimiter=",",
                header=",".join(r.columns()), comments="")
-    assert len(r) > 256  # more than one block of rows
-    assert new.read_bytes() == (tmp_path / "old.csv").read_bytes()
+    assert len(r) > 256  # more than one block of 256 rows
+    assert new.read_bytes() == (tmp_path / "old.csv").read_bytes() == blocks.read_bytes()
 
 
 def test_gaze_angles_from_the_batch_fk_equal_one_fk_per_sample(short_run):

@@ -175,6 +175,9 @@ class SimResult:
         cols = [c for _, _, names in self._blocks() for c in names]
         return cols + [c for _, c in self._INT_COLUMNS]
 
+    #: rows formatted per C++ call (bounds the memory of one call)
+    _CSV_BLOCK = 4096
+
     def to_csv(self, path: Union[str, Path]) -> Path:
         """Writes one row per tick with named columns (:meth:`columns`); returns the path. Masks:
         bit i = motor i (``motor_names``). %.17g round-trips every double exactly."""
@@ -185,7 +188,7 @@ class SimResult:
         ints = np.ascontiguousarray(np.column_stack([getattr(self, k) for k, _ in self._INT_COLUMNS]), dtype=np.int64)
         # The bytes of np.savetxt(fmt=["%.17g"] * F + ["%d"] * I, delimiter=",", header=..., comments=""),
         # formatted in C++ a block of rows at a time (src/sim/csv.hpp).
-        block = 4096
+        block = self._CSV_BLOCK
         with open(p, "wb") as f:
             f.write((",".join(self.columns()) + "\n").encode())
             for a in range(0, floats.shape[0], block):
