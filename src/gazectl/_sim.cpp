@@ -490,7 +490,7 @@ NB_MODULE(_sim, m) {
           {
             nb::gil_scoped_release release;
             out.reserve(static_cast<std::size_t>(rows) * static_cast<std::size_t>(24 * nf + 4 * ni + 1));
-            gazectl::sim::append_csv_rows(floats.data(), nf, ints.data(), ni, 0, rows, &out);
+            gazectl::sim::append_csv_rows(floats.data(), nf, ints.data(), ni, rows, &out);
           }
           return nb::bytes(out.data(), out.size());
         },

@@ -16,11 +16,11 @@
 
 namespace gazectl::sim {
 
-// Appends rows r0 .. r1-1 of a row-major (rows x nf) double block and a (rows x ni) int64 block.
-inline void append_csv_rows(const double* f, long nf, const std::int64_t* ints, long ni, long r0, long r1,
+// Appends the rows of a row-major (rows x nf) double block and a (rows x ni) int64 block.
+inline void append_csv_rows(const double* f, long nf, const std::int64_t* ints, long ni, long rows,
                             std::string* out) {
   char buf[40];
-  for (long r = r0; r < r1; ++r) {
+  for (long r = 0; r < rows; ++r) {
     const double* fr = f + r * nf;
     const std::int64_t* ir = ints + r * ni;
     for (long c = 0; c < nf; ++c) {

@@ -38,11 +38,8 @@ def workers_for(jobs: Optional[int], n_jobs: int) -> int:
 
 
 def job_cost(job: Job) -> float:
-    """A job's expected time, relative: its ``cost`` attribute, else 0.1 if it is ``light``, else 1."""
-    cost = getattr(job, "cost", None)
-    if cost is not None:
-        return float(cost)
-    return 0.1 if getattr(job, "light", False) else 1.0
+    """A job's expected time, relative: its ``cost`` attribute, else 1."""
+    return float(getattr(job, "cost", 1.0))
 
 
 def _run(i: int) -> List[Path]:
@@ -63,8 +60,8 @@ def run_jobs(jobs: Sequence[Job], workers: Optional[int] = None,
                 on_done(i)
         return out
     _JOBS = list(jobs)
-    # longest first (a job's ``cost``: its relative time; 1 if not given, 0.1 for a ``light`` one,
-    # e.g. a CSV file), so that the workers finish close together
+    # longest first (a job's ``cost``: its relative time, 1 if not given), so that the workers
+    # finish close together
     order = sorted(range(len(jobs)), key=lambda i: -job_cost(jobs[i]))
     try:
         with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as ex:

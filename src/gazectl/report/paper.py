@@ -203,7 +203,7 @@ def _csv_job(result: Any, path: Path) -> Job:
     def run() -> List[Path]:
         result.to_csv(path)
         return [path]
-    run.light = True  # type: ignore[attr-defined]  # scheduled after the figures (see _pool.run_jobs)
+    run.cost = 0.1  # type: ignore[attr-defined]  # a tenth of a figure: scheduled after them (see _pool.run_jobs)
     return run
 
 

@@ -93,11 +93,7 @@ def _freeze_ticks(fig: Any) -> None:
     """Fix every 2-D axis' tick locations, labels and offset text to the ones the layout just
     computed (``FixedLocator``/``FixedFormatter``): the limits no longer change, so each later draw
     (PNG, SVG) shows the same ticks without running the locators and formatters again. The files
-    are the same (tests/python/test_report.py compares them with unfrozen figures).
-
-    Long lines are not decimated here: matplotlib simplifies every path of 128 vertices or more
-    when it draws it (``path.simplify``, 1/9 px), 2-D and 3-D, and the same test bounds the saved
-    SVG's deviation from the data."""
+    are the same (tests/python/test_report.py compares them with unfrozen figures)."""
     from matplotlib.ticker import FixedFormatter, FixedLocator
 
     for ax in fig.axes:
@@ -441,7 +437,11 @@ FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
 
 
 def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> List[Path]:
-    """Save ``fig`` as ``out/name.<format>`` for each format, close it; the files."""
+    """Save ``fig`` as ``out/name.<format>`` for each format, close it; the files.
+
+    Long lines are saved as they are: matplotlib simplifies every path of 128 vertices or more as
+    it draws it (``path.simplify``, 1/9 px), 2-D and 3-D; tests/python/test_report.py bounds the
+    saved SVG's deviation from the data."""
     import matplotlib
 
     plt = _plt()
