@@ -439,23 +439,29 @@ FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
 def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> List[Path]:
     """Save ``fig`` as ``out/name.<format>`` for each format, close it; the files.
 
-    Long lines are saved as they are: matplotlib simplifies every path of 128 vertices or more as
-    it draws it (``path.simplify``, 1/9 px), 2-D and 3-D; tests/python/test_report.py bounds the
-    saved SVG's deviation from the data."""
+    PNG and SVG together come from one draw (:func:`gazectl.report._both.save_png_svg`) where the
+    figure allows it, else from one ``savefig`` each. Long lines are saved as they are: matplotlib
+    simplifies every path of 128 vertices or more as it draws it (``path.simplify``, 1/9 px), 2-D
+    and 3-D; tests/python/test_report.py bounds the saved SVG's deviation from the data."""
     import matplotlib
 
+    from ._both import save_png_svg
+
     plt = _plt()
-    written = []
+    paths = {fmt: out / f"{name}.{fmt}" for fmt in formats}
     try:
-        for fmt in formats:
-            p = out / f"{name}.{fmt}"
-            # a fixed salt: the SVG's element ids, hence the files, are the same on every rerun
-            with matplotlib.rc_context({"svg.hashsalt": f"gazectl-{name}"}):
-                fig.savefig(p, dpi=dpi, metadata=_metadata(fmt), **_pil_kwargs(fmt))
-            written.append(p)
+        # a fixed salt: the SVG's element ids, hence the files, are the same on every rerun
+        with matplotlib.rc_context({"svg.hashsalt": f"gazectl-{name}"}):
+            rest = list(paths)
+            if "png" in paths and "svg" in paths and abs(float(fig.dpi) - dpi) < 1e-9 and save_png_svg(
+                    fig, paths["png"], paths["svg"], _metadata("png"), _metadata("svg"),
+                    _pil_kwargs("png")["pil_kwargs"]):
+                rest = [f for f in rest if f not in ("png", "svg")]
+            for fmt in rest:
+                fig.savefig(paths[fmt], dpi=dpi, metadata=_metadata(fmt), **_pil_kwargs(fmt))
     finally:
         plt.close(fig)
-    return written
+    return list(paths.values())
 
 
 #: Each figure's time, relative (CPU time of the paper's figures, one process): the worker pool runs
