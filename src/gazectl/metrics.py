@@ -445,17 +445,14 @@ def gaze_rates(model: Any, q: np.ndarray, qd: np.ndarray, target: np.ndarray, h:
     (``h`` [s]; the error is O(h^2 |qd|^2), below 1e-9 relative at head speeds)."""
     q, qd, target = (np.atleast_2d(np.asarray(a, dtype=np.float64)) for a in (q, qd, target))
     k = q.shape[0]
-    Rh = np.empty((2, k, 3, 3))
-    Re = np.empty((2, k, 3, 3))
-    pe = np.empty((2, k, 3))
-    gaze = np.empty((k, 3))
-    p0 = np.empty((k, 3))
-    for i in range(k):
-        for j, sgn in enumerate((-1.0, 1.0)):
-            f = model.fk(q[i] + sgn * h * qd[i])
-            Rh[j, i], Re[j, i], pe[j, i] = f["head_center"][:3, :3], f["eye"][:3, :3], f["eye"][:3, 3]
-        f = model.fk(q[i])
-        gaze[i], p0[i] = f["eye"][:3, 2], f["eye"][:3, 3]
+    # the postures q - h qd, q + h qd and q, each frame's poses from one batch FK call
+    Q = np.concatenate([q - h * qd, q + h * qd, q])
+    Th = model.fk_batch(Q, "head_center")
+    Te = model.fk_batch(Q, "eye")
+    Rh = Th[:2 * k, :3, :3].reshape(2, k, 3, 3)
+    Re = Te[:2 * k, :3, :3].reshape(2, k, 3, 3)
+    pe = Te[:2 * k, :3, 3].reshape(2, k, 3)
+    gaze, p0 = Te[2 * k:, :3, 2], Te[2 * k:, :3, 3]
     w_head = _rotvec(Rh[1] @ np.swapaxes(Rh[0], -1, -2)) / (2 * h)
     w_eye = _rotvec(Re[1] @ np.swapaxes(Re[0], -1, -2)) / (2 * h)
     v_eye = (pe[1] - pe[0]) / (2 * h)
