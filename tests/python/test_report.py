@@ -256,6 +256,42 @@ def test_paper_figures_are_the_same_with_the_fast_layout(tmp_path, monkeypatch):
             assert a.read_bytes() == b.read_bytes(), n
 
 
+@pytest.mark.parametrize("order", [(0, 1, 2), (2, 0, 1)])
+def test_reused_figures_are_the_same_files_as_new_ones(tmp_path, order):
+    """Each 2-D figure drawn for three runs in turn on one reused figure (plots.run_figure_jobs, as
+    `gazectl paper` draws them) gives the same PNG and SVG bytes as a new figure per run
+    (plots.save_figures), whatever the runs' order: runs with other scenarios, phases, profiles
+    and limits (log scale, fixed limits, colour cycle, legends, titles all drawn anew)."""
+    from gazectl.report.paper import controller_for, paper_head, run_scenario
+    from gazectl.scenarios import builtin
+
+    model = paper_head()
+    runs = []
+    for k, (scen_name, profile, duration) in enumerate((("paper-step", "tuned", 2.5), ("paper-moving", "paper", 3.0),
+                                                       ("paper-circle", "paper", 1.5))):
+        scen = builtin(scen_name, model)
+        run = run_scenario(scen, model, controller_for(profile), profile=profile, duration=duration, figures=False)
+        runs.append((run.result, model, scen, tmp_path / "reused" / f"run{k}"))
+    runs = [runs[i] for i in order]
+    names = list(plots.REUSABLE)
+    written = [f for job in plots.run_figure_jobs(runs, names=names) for f in job()]
+    assert len(written) == 2 * len(names) * len(runs)
+    for result, m, scen, out in runs:
+        fresh = tmp_path / "new" / out.name
+        plots.save_figures(result, m, fresh, scen, names=names, jobs=1)
+        assert _names(out) == _names(fresh) and len(_names(out)) == 2 * len(names)
+        for n in _names(out):
+            assert (out / n).read_bytes() == (fresh / n).read_bytes(), (out.name, n)
+
+
+def test_a_figure_is_reused_only_by_the_maker_that_made_it():
+    """_subplots refuses a figure made with other arguments (another maker's grid)."""
+    fig, _ = plots._subplots(None, 2, 1, figsize=(8, 6), sharex=True)
+    with pytest.raises(ValueError, match="not made as subplots"):
+        plots._subplots(fig, 3, 1, figsize=(8, 6.5), sharex=True)
+    plots._plt().close(fig)
+
+
 def test_power_of_ten_labels():
     """The log axes' labels: 10 with the exponent in superscript at every power of ten from 1e-15
     to 1e15 (read back to the value), the value itself elsewhere."""

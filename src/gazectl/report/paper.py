@@ -325,7 +325,8 @@ def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None,
     """Run :data:`PAPER_RUNS` on ``model`` (default ``paper_head()``) and build the summary. With
     ``out_dir``, each run goes to ``out_dir/<key>/`` and the summary to ``out_dir/summary.md`` and
     ``summary.json``. The simulations run here, one after the other; then every run's time series
-    and figures are written by ``jobs`` worker processes at once (None: every CPU; 1: here)."""
+    and figures are written by ``jobs`` worker processes at once (None: every CPU; 1: here), each
+    2-D figure drawn for every run in turn on one reused figure (:func:`plots.run_figure_jobs`)."""
     model = paper_head() if model is None else model
     deferred: List[Job] = []
     outputs: Dict[str, RunOutput] = {}
@@ -336,23 +337,30 @@ def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None,
 
         loader = import_in_background()  # while the simulations run; joined before the workers fork
     bar = Progress(len(runs) * 2 + (len(runs) * 7 if writing else 0), stream=stream, enabled=progress)
-    spans: Dict[str, Tuple[int, int]] = {}
     try:
         for key, scen_name, profile in runs:
             scen = builtin(scen_name, model)
             ctrl = controller_for(profile)
-            first = len(deferred)
+            # the time series now; the figures of all runs below, each figure drawn for every run
+            # on one reused figure (plots.run_figure_jobs)
             outputs[key] = run_scenario(scen, model, ctrl, profile=profile, rate=rate,
                                         out_dir=None if out_dir is None else Path(out_dir) / key,
-                                        figures=figures, progress=bar, deferred=deferred)
-            spans[key] = (first, len(deferred))
+                                        figures=False, progress=bar, deferred=deferred)
+        if writing and figures:
+            from .plots import run_figure_jobs
+
+            deferred = run_figure_jobs([(o.result, model, o.scenario, Path(out_dir) / key / "figures")
+                                        for key, o in outputs.items()]) + deferred
         if loader is not None:
             loader.join()
         if deferred:
             bar.total = bar.done + len(deferred)
             written = run_jobs(deferred, jobs, on_done=lambda i: bar.step(f"files and figures ({i + 1}/{len(deferred)})"))
-            for key, (a, b) in spans.items():
-                outputs[key].files += [f for fs in written[a:b] for f in fs]
+            folder = {Path(out_dir) / key: key for key in outputs}
+            for f in (f for fs in written for f in fs):  # each file to its run (out_dir/<key>/...)
+                run_key = folder.get(f.parent) or folder.get(f.parent.parent)
+                if run_key is not None:
+                    outputs[run_key].files.append(f)
     finally:
         bar.close()
     summary = build_summary(outputs, model)

@@ -153,6 +153,53 @@ class Display:
         return f"{axis} [{self.unit}]"
 
 
+def _subplots(reuse: Any, nrows: int, ncols: int, **kw: Any) -> Tuple[Any, Any]:
+    """``plt.subplots(nrows, ncols, **kw)``; or, with ``reuse`` (a figure this function made with
+    the same arguments, saved since), that figure emptied back to a new one's state
+    (:func:`_empty`), so that its axes, ticks and text metrics are not built again."""
+    spec = (nrows, ncols, sorted(kw.items()))
+    if reuse is not None:
+        if getattr(reuse, "_gazectl_subplots", None) != spec:
+            raise ValueError(f"the figure to reuse was not made as subplots{spec}")
+        _empty(reuse)
+        return reuse, reuse._gazectl_axes
+    fig, axes = _plt().subplots(nrows, ncols, **kw)
+    fig._gazectl_subplots, fig._gazectl_axes = spec, axes
+    return fig, axes
+
+
+def _empty(fig: Any) -> None:
+    """Take ``fig`` (2-D axes made by :func:`_subplots`) back to the state of a new figure: every
+    line, collection, patch, text and legend removed, titles and labels cleared, linear scales with
+    their default locators and formatters (which also undoes the frozen ticks), the colour cycle
+    restarted, the data limits forgotten and autoscaling on, the subplot parameters matplotlib's
+    defaults. The axes, their tick objects and the canvas (with its text metrics) stay.
+    tests/python/test_report.py compares the files of reused and new figures."""
+    import matplotlib
+
+    for ax in fig.axes:
+        for a in [*ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images, *ax.artists]:
+            a.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        for loc in ("left", "center", "right"):
+            ax.set_title("", loc=loc)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.set_xscale("linear")
+        ax.set_yscale("linear")
+        ax.set_prop_cycle(None)
+        ax.ignore_existing_data_limits = True  # the next data sets the limits afresh
+        ax.autoscale(True)
+    for txt in list(fig.texts):
+        if txt is not getattr(fig, "_suptitle", None):
+            txt.remove()
+    if getattr(fig, "_suptitle", None) is not None:
+        fig._suptitle.set_text("")
+    rc = matplotlib.rcParams
+    fig.subplots_adjust(**{k: rc[f"figure.subplot.{k}"] for k in ("left", "right", "bottom", "top", "wspace", "hspace")})
+
+
 def _phase_lines(ax: Any, scenario: Any) -> None:
     if scenario is None:
         return
@@ -289,14 +336,13 @@ def fig_3d(result: Any, model: HeadModel, scenario: Any = None, snapshots: Optio
     return fig
 
 
-def fig_joints(result: Any, model: HeadModel, scenario: Any = None) -> Any:
+def fig_joints(result: Any, model: HeadModel, scenario: Any = None, reuse: Any = None) -> Any:
     """Joint angles vs time (solid), the IK's desired angles (dotted) and the position limits (dashed)."""
-    plt = _plt()
     t = np.asarray(result.t)
     q = np.degrees(np.asarray(result.q))
     qd = np.degrees(np.asarray(result.q_des))
     lo, hi = np.degrees(model.lower), np.degrees(model.upper)
-    fig, axes = plt.subplots(5, 1, figsize=(8, 9), sharex=True)
+    fig, axes = _subplots(reuse, 5, 1, figsize=(8, 9), sharex=True)
     for i, ax in enumerate(axes):
         c = f"C{i}"
         ax.plot(t, q[:, i], color=c, lw=1.5, label="q")
@@ -313,14 +359,13 @@ def fig_joints(result: Any, model: HeadModel, scenario: Any = None) -> Any:
     return fig
 
 
-def fig_gaze_point(result: Any, scenario: Any = None) -> Any:
+def fig_gaze_point(result: Any, scenario: Any = None, reuse: Any = None) -> Any:
     """Gaze point vs target, per coordinate (paper Fig. 10)."""
-    plt = _plt()
     disp = Display(scenario)
     t = np.asarray(result.t)
     tgt = disp.convert(np.asarray(result.target))
     gp = disp.convert(np.asarray(result.gaze_point))
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    fig, axes = _subplots(reuse, 3, 1, figsize=(8, 6.5), sharex=True)
     for k, ax in enumerate(axes):
         ax.plot(t, tgt[:, k], color="tab:red", lw=1.6, label="target")
         ax.plot(t, gp[:, k], color="tab:blue", lw=1.0, ls="--", label="gaze point")
@@ -334,14 +379,13 @@ def fig_gaze_point(result: Any, scenario: Any = None) -> Any:
     return fig
 
 
-def fig_gaze_point_error(result: Any, scenario: Any = None) -> Any:
+def fig_gaze_point_error(result: Any, scenario: Any = None, reuse: Any = None) -> Any:
     """Gaze point minus target per coordinate and its norm (paper Fig. 11), and the gaze error angle
     on a log scale (to show the steady state)."""
-    plt = _plt()
     disp = Display(scenario)
     t = np.asarray(result.t)
     err = disp.vector(np.asarray(result.gaze_point) - np.asarray(result.target))
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (a1, a2) = _subplots(reuse, 2, 1, figsize=(8, 6), sharex=True)
     for k in range(3):
         a1.plot(t, err[:, k], lw=1.0, label="xyz"[k])
     a1.plot(t, np.linalg.norm(err, axis=1), color="k", lw=1.4, label="norm")
@@ -367,12 +411,11 @@ def fig_gaze_point_error(result: Any, scenario: Any = None) -> Any:
     return fig
 
 
-def fig_spherical(result: Any, model: HeadModel, scenario: Any = None) -> Any:
+def fig_spherical(result: Any, model: HeadModel, scenario: Any = None, reuse: Any = None) -> Any:
     """Gaze direction in spherical angles vs the target's, from the eye (paper Figs. 12-13)."""
-    plt = _plt()
     t = np.asarray(result.t)
     a = {k: np.degrees(v) for k, v in gaze_angles(model, result).items()}
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    fig, axes = _subplots(reuse, 2, 2, figsize=(10, 6), sharex=True)
     for col, name in enumerate(("azimuth", "elevation")):
         ax = axes[0, col]
         ax.plot(t, a[f"target_{name}"], color="tab:red", lw=1.6, label="target")
@@ -393,14 +436,13 @@ def fig_spherical(result: Any, model: HeadModel, scenario: Any = None) -> Any:
     return fig
 
 
-def fig_torques(result: Any, model: HeadModel, scenario: Any = None) -> Any:
+def fig_torques(result: Any, model: HeadModel, scenario: Any = None, reuse: Any = None) -> Any:
     """Joint torques with their limits (dashed), and the sliding variables S."""
-    plt = _plt()
     t = np.asarray(result.t)
     tau = np.asarray(result.tau)
     S = np.asarray(result.S)
     lim = np.asarray(model.effort_limit)
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    fig, axes = _subplots(reuse, 2, 2, figsize=(10, 6), sharex=True)
     for col, (grp, title) in enumerate(((range(0, 3), "neck"), (range(3, 5), "eyes"))):
         for i in grp:
             axes[0, col].plot(t, tau[:, i], color=f"C{i}", lw=1.0, label=_JOINT_LABELS[i])
@@ -435,9 +477,20 @@ FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
     "torques": fig_torques,
 }
 
+#: The figures whose maker can draw again on a figure it made before (the 2-D grids; the 3-D view is
+#: made anew each time): name -> maker(result, model, scenario, reuse).
+REUSABLE: Dict[str, Callable[..., Any]] = {
+    "joints": fig_joints,
+    "gaze_point": lambda r, m, s, reuse=None: fig_gaze_point(r, s, reuse),
+    "gaze_point_error": lambda r, m, s, reuse=None: fig_gaze_point_error(r, s, reuse),
+    "gaze_direction": fig_spherical,
+    "torques": fig_torques,
+}
 
-def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> List[Path]:
-    """Save ``fig`` as ``out/name.<format>`` for each format, close it; the files.
+
+def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int, close: bool = True) -> List[Path]:
+    """Save ``fig`` as ``out/name.<format>`` for each format, close it (unless ``close`` is False,
+    and then only on an error); the files.
 
     PNG and SVG together come from one draw (:func:`gazectl.report._both.save_png_svg`) where the
     figure allows it, else from one ``savefig`` each. Long lines are saved as they are: matplotlib
@@ -459,7 +512,10 @@ def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int) -> L
                 rest = [f for f in rest if f not in ("png", "svg")]
             for fmt in rest:
                 fig.savefig(paths[fmt], dpi=dpi, metadata=_metadata(fmt), **_pil_kwargs(fmt))
-    finally:
+    except BaseException:
+        plt.close(fig)
+        raise
+    if close:
         plt.close(fig)
     return list(paths.values())
 
@@ -507,6 +563,47 @@ def figure_jobs(result: Any, model: HeadModel, out_dir: Path, scenario: Any = No
     if unknown:
         raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
     return _jobs({n: (lambda n=n: FIGURES[n](result, model, scenario)) for n in chosen}, out_dir, formats, dpi)
+
+
+#: A figure drawn again on a reused one takes about this fraction of a new one's time (the paper's
+#: runs, one process); it weighs the jobs of :func:`run_figure_jobs` for the pool's ordering.
+REUSED_COST: float = 0.7
+
+
+def run_figure_jobs(runs: Sequence[Tuple[Any, HeadModel, Any, Path]], formats: Sequence[str] = ("png", "svg"),
+                    names: Optional[Sequence[str]] = None, dpi: int = 110) -> List[Job]:
+    """The figures of several runs, each given as (result, model, scenario, figure folder), as jobs:
+    one job per figure of :data:`REUSABLE`, which draws it for every run in turn on one figure
+    (emptied between runs by :func:`_empty`), and one job per run and other figure. They write
+    the files :func:`figure_jobs` writes for each run; a job returns the files it wrote."""
+    chosen = list(FIGURES) if names is None else list(names)
+    unknown = [n for n in chosen if n not in FIGURES]
+    if unknown:
+        raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
+    jobs: List[Job] = []
+    for name in chosen:
+        if name not in REUSABLE or len(runs) < 2:
+            for result, model, scenario, out in runs:
+                jobs += figure_jobs(result, model, out, scenario, formats, [name], dpi)
+            continue
+
+        def run(name: str = name) -> List[Path]:
+            import matplotlib
+
+            fig, files = None, []
+            try:
+                for result, model, scenario, out in runs:
+                    Path(out).mkdir(parents=True, exist_ok=True)
+                    with matplotlib.rc_context({"figure.dpi": dpi}):
+                        fig = REUSABLE[name](result, model, scenario, reuse=fig)
+                    files += _save(fig, Path(out), name, formats, dpi, close=False)
+            finally:
+                if fig is not None:
+                    _plt().close(fig)
+            return files
+        run.cost = FIGURE_COST.get(name, 1.0) * (1.0 + REUSED_COST * (len(runs) - 1))  # type: ignore[attr-defined]
+        jobs.append(run)
+    return jobs
 
 
 def save_figures(result: Any, model: HeadModel, out_dir: Path, scenario: Any = None,
