@@ -477,8 +477,10 @@ FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
     "torques": fig_torques,
 }
 
-#: The figures whose maker can draw again on a figure it made before (the 2-D grids; the 3-D view is
-#: made anew each time): name -> maker(result, model, scenario, reuse).
+#: The figures whose maker can draw again on a figure it made before (the 2-D grids): name ->
+#: maker(result, model, scenario, reuse). The 3-D view is made anew each time: a drawn 3-D axes
+#: keeps where its last draw put its tick labels, and tight_layout measures those, so a reused one
+#: would be laid out otherwise than a new one (tried; the files differed).
 REUSABLE: Dict[str, Callable[..., Any]] = {
     "joints": fig_joints,
     "gaze_point": lambda r, m, s, reuse=None: fig_gaze_point(r, s, reuse),
