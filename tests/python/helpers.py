@@ -52,3 +52,14 @@ def fk_errors(model: gazectl.HeadModel, q: np.ndarray, t: np.ndarray):
         angle(hc[:3, 2], t - hc[:3, 3]),
         abs(float(np.arcsin(np.clip(hc[:3, 0] @ model.up, -1, 1)))),
     )
+
+
+def seg_dist(P: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Distance of each point P (n, 2) to the polyline V (m, 2), brute force over the segments."""
+    A, B = V[:-1], V[1:]
+    AB = B - A
+    L2 = np.einsum("ij,ij->i", AB, AB)
+    AP = P[:, None, :] - A[None, :, :]
+    u = np.clip(np.einsum("nmj,mj->nm", AP, AB) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    D = AP - u[..., None] * AB[None]
+    return np.sqrt(np.min(np.einsum("nmj,nmj->nm", D, D), axis=1))

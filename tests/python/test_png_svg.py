@@ -15,6 +15,8 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
+from helpers import seg_dist  # noqa: E402
+
 from gazectl.report import _both, plots  # noqa: E402
 
 DPI = 110
@@ -136,16 +138,6 @@ def _polyline(svg: str, gid: str, height_pt: float) -> np.ndarray:
     return v
 
 
-def _seg_dist(P: np.ndarray, V: np.ndarray) -> np.ndarray:
-    A, B = V[:-1], V[1:]
-    AB = B - A
-    L2 = np.einsum("ij,ij->i", AB, AB)
-    AP = P[:, None, :] - A[None, :, :]
-    u = np.clip(np.einsum("nmj,mj->nm", AP, AB) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    D = AP - u[..., None] * AB[None]
-    return np.sqrt(np.min(np.einsum("nmj,nmj->nm", D, D), axis=1))
-
-
 @pytest.mark.parametrize("seed", range(16))
 def test_one_draw_gives_savefigs_png_and_an_svg_that_agrees(tmp_path, seed):
     """The same random figure saved twice by savefig and once by save_png_svg (the figure is
@@ -189,7 +181,7 @@ def test_one_draw_gives_savefigs_png_and_an_svg_that_agrees(tmp_path, seed):
     assert len(probes) == len([a for a in fig.axes if a.name == "rectilinear"])
     for gid, P in probes.items():
         V = _polyline(svg_text, gid, height_pt)
-        assert _seg_dist(P, V).max() < 0.5 * 72.0 / DPI, gid
+        assert seg_dist(P, V).max() < 0.5 * 72.0 / DPI, gid
 
 
 def test_data_paths_and_glyph_outlines_agree_to_the_files_precision(tmp_path):

@@ -13,23 +13,14 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
+from helpers import seg_dist  # noqa: E402
+
 from gazectl.report import plots  # noqa: E402
 
 PNG_DPI = 110
 #: `gazectl paper` wrote 72 files before its figures were parallelised: the summary
 #: (md, json), and per run (5) the time series, the metrics and 6 figures in PNG and SVG.
 PAPER_FILE_COUNT = 72
-
-
-def _seg_dist(P: np.ndarray, V: np.ndarray) -> np.ndarray:
-    """Distance of each point P (n, 2) to the polyline V (m, 2), brute force over the segments."""
-    A, B = V[:-1], V[1:]
-    AB = B - A
-    L2 = np.einsum("ij,ij->i", AB, AB)
-    AP = P[:, None, :] - A[None, :, :]
-    u = np.clip(np.einsum("nmj,mj->nm", AP, AB) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    D = AP - u[..., None] * AB[None]
-    return np.sqrt(np.min(np.einsum("nmj,nmj->nm", D, D), axis=1))
 
 
 def _signal(rng, n, noise=None):
@@ -74,7 +65,7 @@ def test_simplified_svg_lines_stay_within_a_sub_pixel_tolerance(tmp_path, seed):
     half_px_pt = 0.5 * 72.0 / PNG_DPI
     for gid, P in full.items():
         V = _svg_polyline(svg, gid, height_pt)
-        d = _seg_dist(P, V)
+        d = seg_dist(P, V)
         assert d.max() < half_px_pt, (gid, d.max() / (72.0 / PNG_DPI), "px")
         if noise < 1e-2:
             assert V.shape[0] < P.shape[0] / 4, (gid, V.shape[0])
@@ -161,7 +152,7 @@ def test_simplified_3d_line_stays_within_a_sub_pixel_tolerance(tmp_path):
     px, py, _ = proj3d.proj_transform(x, y, z, ax.M)  # the projection of the last draw (the SVG's)
     P = ax.transData.transform(np.column_stack([px, py])) * 72.0 / fig.dpi
     V = _svg_polyline(svg_path.read_text(), "probe3d", fig.get_figheight() * 72.0)
-    assert _seg_dist(P, V).max() < 0.5 * 72.0 / PNG_DPI
+    assert seg_dist(P, V).max() < 0.5 * 72.0 / PNG_DPI
     assert V.shape[0] < P.shape[0] / 2
 
 
