@@ -120,11 +120,12 @@ def _save_both(fig, folder: Path):
     return ok, folder / "f.png", folder / "f.svg"
 
 
-def _save_plain(fig, folder: Path):
+def _save_plain(fig, folder: Path, salt: str = "test"):
+    """``fig`` saved by two savefig calls as folder/f.png and folder/f.svg (the report's settings)."""
     import matplotlib
 
     folder.mkdir(parents=True, exist_ok=True)
-    with matplotlib.rc_context({"svg.hashsalt": "test"}):
+    with matplotlib.rc_context({"svg.hashsalt": salt}):
         fig.savefig(folder / "f.png", dpi=DPI, pil_kwargs={"compress_level": plots.PNG_COMPRESS_LEVEL})
         fig.savefig(folder / "f.svg", metadata={"Date": None})
     return folder / "f.png", folder / "f.svg"
@@ -250,12 +251,10 @@ def test_what_one_draw_does_not_forward_falls_back_to_savefig(tmp_path):
         files = plots._save(fig, tmp_path / f"report{k}", "f", ("png", "svg"), DPI)
         assert [f.suffix for f in files] == [".png", ".svg"]
         ref = make()
-        with matplotlib.rc_context({"svg.hashsalt": "gazectl-f"}):
-            ref.savefig(tmp_path / f"ref{k}.png", dpi=DPI, pil_kwargs={"compress_level": plots.PNG_COMPRESS_LEVEL})
-            ref.savefig(tmp_path / f"ref{k}.svg", metadata={"Date": None})
+        png_ref, svg_ref = _save_plain(ref, tmp_path / f"ref{k}", salt="gazectl-f")  # _save's salt
         plt.close(ref)
-        assert files[0].read_bytes() == (tmp_path / f"ref{k}.png").read_bytes()
-        assert files[1].read_bytes() == (tmp_path / f"ref{k}.svg").read_bytes()
+        assert files[0].read_bytes() == png_ref.read_bytes()
+        assert files[1].read_bytes() == svg_ref.read_bytes()
 
 
 def test_a_figure_at_another_dpi_or_with_a_layout_engine_is_saved_by_savefig(tmp_path):
@@ -282,9 +281,7 @@ def test_a_figure_at_another_dpi_or_with_a_layout_engine_is_saved_by_savefig(tmp
     (tmp_path / "r").mkdir()
     files = plots._save(at_100(), tmp_path / "r", "f", ("png", "svg"), DPI)
     ref = at_100()
-    with matplotlib.rc_context({"svg.hashsalt": "gazectl-f"}):
-        ref.savefig(tmp_path / "ref.png", dpi=DPI, pil_kwargs={"compress_level": plots.PNG_COMPRESS_LEVEL})
-        ref.savefig(tmp_path / "ref.svg", metadata={"Date": None})
+    png_ref, svg_ref = _save_plain(ref, tmp_path / "ref", salt="gazectl-f")  # _save's salt
     plt.close(ref)
-    assert files[0].read_bytes() == (tmp_path / "ref.png").read_bytes()
-    assert files[1].read_bytes() == (tmp_path / "ref.svg").read_bytes()
+    assert files[0].read_bytes() == png_ref.read_bytes()
+    assert files[1].read_bytes() == svg_ref.read_bytes()

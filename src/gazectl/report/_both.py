@@ -26,18 +26,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Dict, Optional
 
-#: The renderer methods :class:`_Both` forwards; any other ``draw_*`` (and rasterizing or
-#: filtering) raises :class:`Unsupported`.
-FORWARDED = ("draw_path", "draw_markers", "draw_path_collection", "draw_text", "open_group", "close_group")
-
-
 class Unsupported(Exception):
     """The figure needs a renderer feature the single draw does not forward."""
 
 
 class _Both:
     """The renderer the figure draws into: the Agg renderer answers every query (dpi, text
-    metrics, canvas size), both renderers draw."""
+    metrics, canvas size), both renderers draw. The methods below are all it forwards; any other
+    ``draw_*``, and rasterizing or filtering, raises :class:`Unsupported`."""
 
     def __init__(self, agg: Any, svg: Any, scale: float) -> None:
         from matplotlib.transforms import Affine2D

@@ -467,20 +467,10 @@ def fig_torques(result: Any, model: HeadModel, scenario: Any = None, reuse: Any 
     return fig
 
 
-#: Figure name -> builder(result, model, scenario).
-FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {
-    "3d": lambda r, m, s: fig_3d(r, m, s),
-    "joints": fig_joints,
-    "gaze_point": lambda r, m, s: fig_gaze_point(r, s),
-    "gaze_point_error": lambda r, m, s: fig_gaze_point_error(r, s),
-    "gaze_direction": fig_spherical,
-    "torques": fig_torques,
-}
-
 #: The figures whose maker can draw again on a figure it made before (the 2-D grids): name ->
-#: maker(result, model, scenario, reuse). The 3-D view is made anew each time: a drawn 3-D axes
-#: keeps where its last draw put its tick labels, and tight_layout measures those, so a reused one
-#: would be laid out otherwise than a new one (tried; the files differed).
+#: maker(result, model, scenario, reuse=None). The 3-D view is made anew each time: a drawn 3-D
+#: axes keeps where its last draw put its tick labels, and tight_layout measures those, so a reused
+#: one would be laid out otherwise than a new one (tried; the files differed).
 REUSABLE: Dict[str, Callable[..., Any]] = {
     "joints": fig_joints,
     "gaze_point": lambda r, m, s, reuse=None: fig_gaze_point(r, s, reuse),
@@ -488,6 +478,9 @@ REUSABLE: Dict[str, Callable[..., Any]] = {
     "gaze_direction": fig_spherical,
     "torques": fig_torques,
 }
+
+#: Figure name -> builder(result, model, scenario).
+FIGURES: Dict[str, Callable[[Any, HeadModel, Any], Any]] = {"3d": lambda r, m, s: fig_3d(r, m, s), **REUSABLE}
 
 
 def _save(fig: Any, out: Path, name: str, formats: Sequence[str], dpi: int, close: bool = True) -> List[Path]:
@@ -528,25 +521,40 @@ FIGURE_COST: Dict[str, float] = {"torques": 1.35, "joints": 1.1, "gaze_point_err
                                  "3d": 1.0, "gaze_point": 0.75}
 
 
+def _draw(make: Callable[[], Any], out: Path, name: str, formats: Sequence[str], dpi: int,
+          close: bool = True) -> Tuple[Any, List[Path]]:
+    """Make a figure with ``make()`` and save it into ``out`` (see :func:`_save`); the figure (closed
+    unless ``close`` is False) and the files."""
+    import matplotlib
+
+    out.mkdir(parents=True, exist_ok=True)
+    # The figure at the PNG's dpi: the layout and the PNG then use one Agg renderer, whose text
+    # metrics (most of a figure's cost) are measured once instead of twice.
+    with matplotlib.rc_context({"figure.dpi": dpi}):
+        fig = make()
+    return fig, _save(fig, out, name, formats, dpi, close)
+
+
 def _jobs(makers: Dict[str, Callable[[], Any]], out_dir: Path, formats: Sequence[str], dpi: int) -> List[Job]:
     """One job per figure maker: draw the figure into ``out_dir/<name>.<format>``; the files."""
     out = Path(out_dir)
 
     def job(name: str, make: Callable[[], Any]) -> Job:
         def run() -> List[Path]:
-            import matplotlib
-
-            out.mkdir(parents=True, exist_ok=True)
-            # The figure at the PNG's dpi: the layout and the PNG then use one Agg renderer, whose
-            # text metrics (most of a figure's cost) are measured once instead of twice.
-            with matplotlib.rc_context({"figure.dpi": dpi}):
-                fig = make()
-            return _save(fig, out, name, formats, dpi)
+            return _draw(make, out, name, formats, dpi)[1]
         run.cost = FIGURE_COST.get(name, 1.0)  # type: ignore[attr-defined]
         return run
 
     return [job(n, m) for n, m in makers.items()]
 
+
+def _chosen(names: Optional[Sequence[str]]) -> List[str]:
+    """The figure names asked for (None: all of :data:`FIGURES`), checked."""
+    chosen = list(FIGURES) if names is None else list(names)
+    unknown = [n for n in chosen if n not in FIGURES]
+    if unknown:
+        raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
+    return chosen
 
 def _run(jobs_list: List[Job], jobs: Optional[int]) -> List[Path]:
     from ._pool import run_jobs
@@ -560,11 +568,7 @@ def figure_jobs(result: Any, model: HeadModel, out_dir: Path, scenario: Any = No
                 dpi: int = 110) -> List[Job]:
     """One job per figure (default: all of :data:`FIGURES`): a callable that draws it into
     ``out_dir`` as ``<name>.<format>`` and returns the files written."""
-    chosen = list(FIGURES) if names is None else list(names)
-    unknown = [n for n in chosen if n not in FIGURES]
-    if unknown:
-        raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
-    return _jobs({n: (lambda n=n: FIGURES[n](result, model, scenario)) for n in chosen}, out_dir, formats, dpi)
+    return _jobs({n: (lambda n=n: FIGURES[n](result, model, scenario)) for n in _chosen(names)}, out_dir, formats, dpi)
 
 
 #: A figure drawn again on a reused one takes about this fraction of a new one's time (the paper's
@@ -578,27 +582,20 @@ def run_figure_jobs(runs: Sequence[Tuple[Any, HeadModel, Any, Path]], formats: S
     one job per figure of :data:`REUSABLE`, which draws it for every run in turn on one figure
     (emptied between runs by :func:`_empty`), and one job per run and other figure. They write
     the files :func:`figure_jobs` writes for each run; a job returns the files it wrote."""
-    chosen = list(FIGURES) if names is None else list(names)
-    unknown = [n for n in chosen if n not in FIGURES]
-    if unknown:
-        raise ValueError(f"unknown figures {unknown}; available: {list(FIGURES)}")
     jobs: List[Job] = []
-    for name in chosen:
+    for name in _chosen(names):
         if name not in REUSABLE or len(runs) < 2:
             for result, model, scenario, out in runs:
                 jobs += figure_jobs(result, model, out, scenario, formats, [name], dpi)
             continue
 
         def run(name: str = name) -> List[Path]:
-            import matplotlib
-
             fig, files = None, []
             try:
                 for result, model, scenario, out in runs:
-                    Path(out).mkdir(parents=True, exist_ok=True)
-                    with matplotlib.rc_context({"figure.dpi": dpi}):
-                        fig = REUSABLE[name](result, model, scenario, reuse=fig)
-                    files += _save(fig, Path(out), name, formats, dpi, close=False)
+                    fig, written = _draw(lambda: REUSABLE[name](result, model, scenario, reuse=fig), Path(out),
+                                         name, formats, dpi, close=False)
+                    files += written
             finally:
                 if fig is not None:
                     _plt().close(fig)
