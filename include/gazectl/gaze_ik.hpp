@@ -26,7 +26,7 @@
 // the residual against the passes: over 30,000 targets on the whole sphere 0.1-3 m from the head
 // centre (iCub, within limits) the first pass and the root leave 2.1e-15 rad of face error / side
 // tilt (the first pass alone: 5e-2), and the angles agree with those the passes alone converge to
-// within 2.5e-15 rad. The residual is reported in every result, never assumed.
+// within 2.7e-15 rad. The residual is reported in every result, never assumed.
 //
 // Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
 // there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
@@ -355,7 +355,8 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
 //   P(phi) = X^2 + Y^2 - D^2 = 0,
 // a trigonometric polynomial of degree 4 in phi whose root next to the estimate is the pitch the
 // passes converge to; at that root the roll is atan2(Y, X) (signs by D's). pitch_root finds it by
-// Halley's method from the estimate (the first pass's output): each step costs a few dozen
+// Halley's method from the estimate (the first pass's output), in t = tan(delta / 2) about it,
+// where P times (1 + t^2)^4 is a polynomial of degree 8: each step costs a few dozen
 // multiplications and one division, against a pass's square roots, and converges cubically.
 struct PitchRoot {
   double c = 1.0, s = 0.0;           // the pitch at the root (cos, sin)
@@ -373,86 +374,119 @@ constexpr int kPitchRootSteps = 5;
 // near 1 rad.
 constexpr double kPitchRootDone = 1e-16;
 
-// Value and first three derivatives in phi of a product of two functions given the same way.
+// A trigonometric polynomial of degree 2 in phi: v0 + c1 cos phi + s1 sin phi + c2 cos 2phi + s2 sin 2phi.
+struct Trig2 {
+  double v0, c1, s1, c2, s2;
+};
+// The product of two of degree 1, f0 + fc cos + fs sin (cos^2 = (1 + cos 2) / 2, sin^2 = (1 - cos 2) / 2,
+// cos sin = sin 2 / 2).
+GAZECTL_HOT_INLINE Trig2 trig_product(const double* f, const double* g) noexcept {
+  return Trig2{f[0] * g[0] + 0.5 * (f[1] * g[1] + f[2] * g[2]), f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
+               0.5 * (f[1] * g[1] - f[2] * g[2]), 0.5 * (f[1] * g[2] + f[2] * g[1])};
+}
+GAZECTL_HOT_INLINE Trig2 trig_minus(const Trig2& a, const Trig2& b) noexcept {
+  return Trig2{a.v0 - b.v0, a.c1 - b.c1, a.s1 - b.s1, a.c2 - b.c2, a.s2 - b.s2};
+}
+// A Trig2 about phi0 (cos c, sin c; cos 2phi0 cc, sin 2phi0 ss) as a quartic in t = tan(delta / 2),
+// delta = phi - phi0: (1 + t^2)^2 f(phi0 + delta) = k0 + k1 t + k2 t^2 + k3 t^3 + k4 t^4 (cos delta =
+// (1 - t^2) / (1 + t^2), sin delta = 2t / (1 + t^2), cos 2delta = (1 - 6t^2 + t^4) / (1 + t^2)^2,
+// sin 2delta = 4t (1 - t^2) / (1 + t^2)^2). The scale (1 + t^2)^2 > 0 is common to X, Y and D, so it
+// changes neither the root of P nor the roll (X, Y) / D.
+struct Quartic {
+  double k0, k1, k2, k3, k4;
+};
+GAZECTL_HOT_INLINE Quartic trig_about(const Trig2& f, double c, double s, double cc, double ss) noexcept {
+  const double a = f.c1 * c + f.s1 * s, ap = f.s1 * c - f.c1 * s;  // cos delta, sin delta terms
+  const double b = f.c2 * cc + f.s2 * ss, bp = f.s2 * cc - f.c2 * ss;  // cos 2delta, sin 2delta terms
+  return Quartic{f.v0 + a + b, 2.0 * ap + 4.0 * bp, 2.0 * f.v0 - 6.0 * b, 2.0 * ap - 4.0 * bp, f.v0 - a + b};
+}
+// Value and first three derivatives in t.
 struct Jet3 {
   double v, d1, d2, d3;
 };
-GAZECTL_HOT_INLINE Jet3 jet_product(const Jet3& a, const Jet3& b) noexcept {
-  return Jet3{a.v * b.v, a.d1 * b.v + a.v * b.d1, a.d2 * b.v + 2.0 * a.d1 * b.d1 + a.v * b.d2,
-              a.d3 * b.v + 3.0 * (a.d2 * b.d1 + a.d1 * b.d2) + a.v * b.d3};
+GAZECTL_HOT_INLINE Jet3 quartic_jet(const Quartic& q, double t) noexcept {
+  return Jet3{q.k0 + t * (q.k1 + t * (q.k2 + t * (q.k3 + t * q.k4))), q.k1 + t * (2.0 * q.k2 + t * (3.0 * q.k3 + 4.0 * t * q.k4)),
+              2.0 * q.k2 + t * (6.0 * q.k3 + 12.0 * t * q.k4), 6.0 * q.k3 + 24.0 * t * q.k4};
 }
-GAZECTL_HOT_INLINE Jet3 jet_minus(const Jet3& a, const Jet3& b) noexcept {
-  return Jet3{a.v - b.v, a.d1 - b.d1, a.d2 - b.d2, a.d3 - b.d3};
-}
+GAZECTL_HOT_INLINE Jet3 quartic_jet0(const Quartic& q) noexcept { return Jet3{q.k0, q.k1, 2.0 * q.k2, 6.0 * q.k3}; }
 
 // The root of P next to the estimate (c, s). Stops early once converged; `converged` false if a
 // step is not finite, does not shrink (by half) or exceeds 0.2 rad, or the steps run out (the
 // root is then left at the last good point: still a better estimate than (c, s)).
+// The coefficients are the geometry's linear functions of the target (pitch_table), so they cost
+// 18 dot products; X, Y and D are expanded once into trigonometric polynomials of degree 2 and,
+// about the estimate, into quartics in t = tan(delta / 2): Halley's method then runs on
+// (1 + t^2)^4 P(t) = X~^2 + Y~^2 - D~^2, a polynomial, whose steps move t by addition (no rotation of
+// (cos, sin) to renormalise) and whose derivatives come from Horner's rule.
 GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, const Vec3& target, double c,
                                         double s) noexcept {
-  const Vec3& w1 = g.w1;
-  const Vec3 T = target - g.c1, d = g.c1 - g.O0;
-  // R(-phi) y = y_par + cos(phi) y_perp - sin(phi) (w1 x y): each vector as f0 + cos f_c + sin f_s.
-  const double tw = w1.dot(T), uw = w1.dot(up);
-  const Vec3 M = T.cross(up);
-  const double mw = w1.dot(M);
-  const Vec3 u0 = tw * w1 + d, uc = T - tw * w1, us = -w1.cross(T);
-  const Vec3 v0 = uw * w1, vc = up - uw * w1, vs = -w1.cross(up);
-  const Vec3 n0 = mw * w1 + d.cross(v0), nc = M - mw * w1 + d.cross(vc), ns = -w1.cross(M) + d.cross(vs);
-  const Vec3 p = g.w3 - g.w23 * g.w2, q = g.w2.cross(p);
   // Coefficients [constant, cos, sin] of A1 = u.p, B1 = u.q, C1 = h - w23 u.w2, A2 = n.p, B2 = n.q,
-  // C2 = -w23 n.w2.
-  const double A1[3] = {u0.dot(p), uc.dot(p), us.dot(p)};
-  const double B1[3] = {u0.dot(q), uc.dot(q), us.dot(q)};
-  const double C1[3] = {g.h - g.w23 * u0.dot(g.w2), -g.w23 * uc.dot(g.w2), -g.w23 * us.dot(g.w2)};
-  const double A2[3] = {n0.dot(p), nc.dot(p), ns.dot(p)};
-  const double B2[3] = {n0.dot(q), nc.dot(q), ns.dot(q)};
-  const double C2[3] = {-g.w23 * n0.dot(g.w2), -g.w23 * nc.dot(g.w2), -g.w23 * ns.dot(g.w2)};
+  // C2 = -w23 n.w2 (see pitch_table).
+  double F[6][3];
+  if (up == g.pitch_up) {
+    for (int f = 0; f < 6; ++f)
+      for (int j = 0; j < 3; ++j) F[f][j] = g.pitch_rows[f][j].dot(target) + g.pitch_off[f][j];
+  } else {
+    Vec3 rows[6][3];
+    double off[6][3];
+    pitch_table(g.w1, g.w2, g.w3, g.c1, g.O0, g.h, up, rows, off);
+    for (int f = 0; f < 6; ++f)
+      for (int j = 0; j < 3; ++j) F[f][j] = rows[f][j].dot(target) + off[f][j];
+  }
+  const double *A1 = F[0], *B1 = F[1], *C1 = F[2], *A2 = F[3], *B2 = F[4], *C2 = F[5];
+  // X = C1 B2 - C2 B1, Y = A1 C2 - A2 C1, D = A1 B2 - A2 B1.
+  const Trig2 Xt = trig_minus(trig_product(C1, B2), trig_product(C2, B1));
+  const Trig2 Yt = trig_minus(trig_product(A1, C2), trig_product(A2, C1));
+  const Trig2 Dt = trig_minus(trig_product(A1, B2), trig_product(A2, B1));
+  const double cc = (c - s) * (c + s), ss = 2.0 * c * s;  // cos 2phi0, sin 2phi0
+  const Quartic Xq = trig_about(Xt, c, s, cc, ss), Yq = trig_about(Yt, c, s, cc, ss), Dq = trig_about(Dt, c, s, cc, ss);
   PitchRoot r;
-  double cp = c, sp = s, last = 1e300;
+  double t = 0.0, last = 1e300;
   for (int k = 0; k < kPitchRootSteps; ++k) {
-    // f = f0 + cos f_c + sin f_s: f' = cos f_s - sin f_c, f'' = f0 - f, f''' = -f'.
-    const auto jet = [&](const double* f) {
-      const double v = f[0] + cp * f[1] + sp * f[2], d1 = cp * f[2] - sp * f[1];
-      return Jet3{v, d1, f[0] - v, -d1};
-    };
-    const Jet3 a1 = jet(A1), b1 = jet(B1), k1 = jet(C1), a2 = jet(A2), b2 = jet(B2), k2 = jet(C2);
-    const Jet3 X = jet_minus(jet_product(k1, b2), jet_product(k2, b1));
-    const Jet3 Y = jet_minus(jet_product(a1, k2), jet_product(a2, k1));
-    const Jet3 D = jet_minus(jet_product(a1, b2), jet_product(a2, b1));
-    const Jet3 XX = jet_product(X, X), YY = jet_product(Y, Y), DD = jet_product(D, D);
-    const double P0 = XX.v + YY.v - DD.v, P1 = XX.d1 + YY.d1 - DD.d1;
-    const double P2 = XX.d2 + YY.d2 - DD.d2, P3 = XX.d3 + YY.d3 - DD.d3;
+    const Jet3 X = k == 0 ? quartic_jet0(Xq) : quartic_jet(Xq, t);
+    const Jet3 Y = k == 0 ? quartic_jet0(Yq) : quartic_jet(Yq, t);
+    const Jet3 D = k == 0 ? quartic_jet0(Dq) : quartic_jet(Dq, t);
+    // P~ = X~^2 + Y~^2 - D~^2 and its derivatives in t.
+    const double P0 = X.v * X.v + Y.v * Y.v - D.v * D.v;
+    const double P1 = 2.0 * (X.v * X.d1 + Y.v * Y.d1 - D.v * D.d1);
+    const double P2 = 2.0 * (X.d1 * X.d1 + X.v * X.d2 + Y.d1 * Y.d1 + Y.v * Y.d2 - D.d1 * D.d1 - D.v * D.d2);
+    const double P3 = 2.0 * (3.0 * (X.d1 * X.d2 + Y.d1 * Y.d2 - D.d1 * D.d2) + X.v * X.d3 + Y.v * Y.d3 - D.v * D.d3);
     // Halley: the root of the osculating hyperbola, error e' = K e^3 + O(e^4),
     // K = (P2 / 2 P1)^2 - P3 / (6 P1).
     const double step = -P0 * P1 / (P1 * P1 - 0.5 * P0 * P2);
-    if (!std::isfinite(step) || !(std::abs(step) < 0.5 * last) || std::abs(step) > 0.2) break;
-    // rotate (cp, sp) by step (Taylor to step^3; the norm restored: only the point matters)
-    // (|step| <= 0.2: the Taylor pair's norm is within step^4 / 12 of 1, and one Newton step for
-    // 1 / sqrt(n2), 1.5 - n2 / 2, restores it to ~(n2 - 1)^2; below 0.05, to rounding)
-    const double cs = 1.0 - 0.5 * step * step, sn = step * (1.0 - step * step * (1.0 / 6.0));
-    const double cn = cp * cs - sp * sn, snn = sp * cs + cp * sn, n2 = cn * cn + snn * snn;
-    const double rn = std::abs(step) < 0.05 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
-    cp = cn * rn;
-    sp = snn * rn;
+    // (a step in t of 0.1 turns the pitch by 2 atan(0.1) = 0.2 rad)
+    if (!std::isfinite(step) || !(std::abs(step) < 0.5 * last) || std::abs(step) > 0.1) break;
+    t += step;
     last = std::abs(step);
     r.steps = k + 1;
-    // X, Y, D at the new point, by Taylor to the second order in the step (the third-order term,
+    // X~, Y~, D~ at the new t, by Taylor to the second order in the step (the third-order term,
     // under K-sized multiples of step^3, is below rounding once the step is small enough to stop).
     r.X = X.v + step * (X.d1 + 0.5 * step * X.d2);
     r.Y = Y.v + step * (Y.d1 + 0.5 * step * Y.d2);
     r.D = D.v + step * (D.d1 + 0.5 * step * D.d2);
-    r.rows = (a1.v * a1.v + b1.v * b1.v) * (a2.v * a2.v + b2.v * b2.v);
-    // |K| step^3 < kPitchRootDone, with 12 P1^2 K = 3 P2^2 - 2 P1 P3 (no division).
-    if (std::abs(3.0 * P2 * P2 - 2.0 * P1 * P3) * (last * last * last) < (12.0 * kPitchRootDone) * (P1 * P1)) {
+    // |K| step^3 < kPitchRootDone / 2 (the pitch moves by 2 dt), with 12 P1^2 K = 3 P2^2 - 2 P1 P3.
+    if (std::abs(3.0 * P2 * P2 - 2.0 * P1 * P3) * (last * last * last) < (6.0 * kPitchRootDone) * (P1 * P1)) {
       r.converged = true;
       break;
     }
   }
-  r.c = cp;
-  r.s = sp;
-  r.u = u0 + cp * uc + sp * us;
-  r.up = v0 + cp * vc + sp * vs;
+  // The pitch at t, exactly on the unit circle (to rounding), and X, Y, D without the (1 + t^2)^2.
+  const double t2 = t * t, inv = 1.0 / (1.0 + t2), inv2 = inv * inv;
+  r.c = (c * (1.0 - t2) - 2.0 * s * t) * inv;
+  r.s = (s * (1.0 - t2) + 2.0 * c * t) * inv;
+  r.X *= inv2;
+  r.Y *= inv2;
+  r.D *= inv2;
+  const double cp = r.c, sp = r.s;
+  const double a1 = A1[0] + cp * A1[1] + sp * A1[2], b1 = B1[0] + cp * B1[1] + sp * B1[2];
+  const double a2 = A2[0] + cp * A2[1] + sp * A2[2], b2 = B2[0] + cp * B2[1] + sp * B2[2];
+  r.rows = (a1 * a1 + b1 * b1) * (a2 * a2 + b2 * b2);
+  // The target seen from O and "up", turned back by the pitch: R(-phi) y = y_par + cos y_perp - sin (w1 x y).
+  const Vec3& w1 = g.w1;
+  const Vec3 T = target - g.c1;
+  const double tw = w1.dot(T), uw = w1.dot(up);
+  r.u = (tw * w1 + (g.c1 - g.O0)) + cp * (T - tw * w1) - sp * w1.cross(T);
+  r.up = uw * w1 + cp * (up - uw * w1) - sp * w1.cross(up);
   return r;
 }
 
@@ -463,23 +497,22 @@ enum class RootUse : std::uint8_t {
   Ignore,      // no step taken: the passes go on from the first one's output
 };
 
-// FixedPoint, with the roll (cos, sin), if the root is converged, well conditioned and on the
-// branch the construction takes (its yaw axis leaning with "up" in the vertical plane, and its
-// pitch-roll split on the upright branch), with the target outside the r_f radius and not straight
-// above O (the cases neck_pass treats apart).
-GAZECTL_HOT_INLINE RootUse pitch_root_use(const IkGeometry& g, const PitchRoot& r, double* c2, double* s2) noexcept {
+// FixedPoint if the root is converged, well conditioned and on the branch the construction takes
+// (its yaw axis leaning with "up" in the vertical plane, and its pitch-roll split on the upright
+// branch), with the target outside the r_f radius and not straight above O (the cases neck_pass
+// treats apart). The roll there is (cos, sin) = (X, Y) / D; the branch tests only need signs, so
+// they use the yaw axis scaled by |D| and no division.
+GAZECTL_HOT_INLINE RootUse pitch_root_use(const IkGeometry& g, const PitchRoot& r) noexcept {
   if (r.steps == 0) return RootUse::Ignore;
   if (!r.converged || !(r.D * r.D >= 1e-6 * r.rows)) return RootUse::Start;
   const double L2 = r.u.squaredNorm(), uu = r.up.dot(r.u), h = g.h;
   if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18 || !(L2 - uu * uu >= 1e-18 * L2)) return RootUse::Start;
-  const double inv_D = 1.0 / r.D;
-  const double c = r.X * inv_D, s = r.Y * inv_D;
-  const Vec3 p = g.w3 - g.w23 * g.w2, q = g.w2.cross(p);
-  const Vec3 a3 = g.w23 * g.w2 + c * p + s * q;  // the yaw axis in the pitch link's frame
+  const double sD = r.D < 0.0 ? -1.0 : 1.0;
+  // |D| times the yaw axis in the pitch link's frame, w23 w2 + cos(q2) p + sin(q2) q.
+  const Vec3 a3 = sD * ((g.w23 * r.D) * g.w2 + r.X * g.roll_p + r.Y * g.roll_q);
   // a3 . (L2 up - (up . u) u): the side of the target line a3 leans to, against the construction's.
-  if (!(g.upright * (L2 * r.up.dot(a3) - h * uu) > 0.0) || !(g.sp2_sign * g.n12.dot(a3) > 0.0)) return RootUse::Start;
-  *c2 = c;
-  *s2 = s;
+  if (!(g.upright * (L2 * r.up.dot(a3) - h * uu * std::abs(r.D)) > 0.0) || !(g.sp2_sign * g.n12.dot(a3) > 0.0))
+    return RootUse::Start;
   return RootUse::FixedPoint;
 }
 
@@ -589,8 +622,8 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   double c1 = 1.0, s1 = 0.0, c2 = 1.0, s2 = 0.0;
   double q1 = 0.0, q2 = 0.0;
   bool roll_short = false;  // FixedRoll toward a direction the held roll cannot face exactly
-  bool closed = false;      // NoSideTilt: pitch and roll taken from the pitch root (u_pitch: the target there)
-  Vec3 u_pitch = Vec3::Zero();
+  bool closed = false;      // NoSideTilt: pitch and roll taken from the pitch root (the roll as (X, Y) / D)
+  double root_X = 1.0, root_Y = 0.0, root_D = 1.0, yaw_x = 0.0, yaw_y = 0.0;  // the yaw's (x, y) there, scaled
   if (opt.rule == NeckRule::NoSideTilt && aim.direction) {
     Vec3 mid = g.w3;
     pitch_roll_split(g, yaw_axis_of_direction(g, up, target), &c1, &s1, &mid);
@@ -607,12 +640,22 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
     // G = sin(F(0) - 0): a first pass that reproduces its pitch is the fixed point already.
     if (passes > 1 && std::abs(s1) > kNeckPitchConverged) {
       const PitchRoot root = pitch_root(g, up, target, c1, s1);
-      const RootUse use = pitch_root_use(g, root, &c2, &s2);
+      const RootUse use = pitch_root_use(g, root);
       if (use == RootUse::FixedPoint) {  // no further pass
         c1 = root.c;
         s1 = root.s;
-        u_pitch = root.u;
+        root_X = root.X;
+        root_Y = root.Y;
+        root_D = root.D;
         const double sD = root.D < 0.0 ? -1.0 : 1.0;
+        // The yaw's subproblem 1 (face_yaw_pitched) on the target at the root, turned back by the
+        // roll (X, Y) / D, scaled by |D| (atan2 needs no division): formed before the library
+        // calls below, on which it does not depend (it is used unless a limit clamps the pitch or roll).
+        const Vec3& u = root.u;
+        const double uw2 = g.w2.dot(u);
+        const Vec3 v = sD * ((root.D * uw2) * g.w2 + root.X * (u - uw2 * g.w2) - root.Y * g.w2.cross(u));
+        yaw_x = g.face_p.dot(v);
+        yaw_y = g.face_q.dot(v);
         q1 = std::atan2(s1, c1);
         q2 = std::atan2(sD * root.Y, sD * root.X);
         closed = true;
@@ -642,24 +685,28 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   }
   const double u1 = clamp(q1, m.joints[0].lower, m.joints[0].upper);
   const double u2 = clamp(q2, m.joints[1].lower, m.joints[1].upper);
-  if (u1 != q1) {
-    out.limited |= 1u;
-    c1 = std::cos(u1);
-    s1 = std::sin(u1);
-  }
-  if (u2 != q2) {
-    out.limited |= 2u;
-    c2 = std::cos(u2);
-    s2 = std::sin(u2);
-  }
   if (roll_short) out.limited |= 2u;
-  // Yaw from the (possibly clamped) pitch and roll: the best the face can do with them.
-  // (The pitch root already has the target in the pitch link's frame, unless the pitch was clamped.)
-  double x, y;
-  face_yaw_pitched(g,
-                   closed && u1 == q1 ? u_pitch
-                                      : rotate(g.w1, c1, -s1, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1))),
-                   c2, s2, &x, &y);
+  double x = yaw_x, y = yaw_y;
+  if (u1 != q1) out.limited |= 1u;
+  if (u2 != q2) out.limited |= 2u;
+  if (!closed || u1 != q1 || u2 != q2) {
+    // Yaw from the (possibly clamped) pitch and roll: the best the face can do with them.
+    if (closed) {  // the root's roll, unless clamped below
+      const double inv_D = 1.0 / root_D;
+      c2 = root_X * inv_D;
+      s2 = root_Y * inv_D;
+    }
+    if (u1 != q1) {
+      c1 = std::cos(u1);
+      s1 = std::sin(u1);
+    }
+    if (u2 != q2) {
+      c2 = std::cos(u2);
+      s2 = std::sin(u2);
+    }
+    face_yaw_pitched(g, rotate(g.w1, c1, -s1, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1))), c2, s2,
+                     &x, &y);
+  }
   const double q3 = x * x + y * y == 0.0 ? 0.0 : std::atan2(y, x);  // undefined: no yaw (sp1's guard)
   const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
   if (u3 != q3) out.limited |= 4u;

@@ -89,6 +89,14 @@ struct IkGeometry {
   // The eye in the neck-yaw link frame (tilt joint placement folded in), so that Eye_IK needs no
   // 3x3 product: eye_center_yaw = P_tilt(eye_center), eu_yaw = R_tilt eu, ...
   Vec3 eye_center_yaw, eu_yaw, ew_yaw, ef_yaw;
+  // The pitch root's linear system (gaze_ik.hpp, pitch_root): its 6 coefficients A1, B1, C1, A2, B2, C2,
+  // each [constant, cos, sin] of the pitch, are pitch_rows[f][j] . target + pitch_off[f][j] for
+  // "up" = pitch_up (the model's up; detail::pitch_table builds them for another up).
+  Vec3 pitch_rows[6][3];
+  double pitch_off[6][3] = {};
+  Vec3 pitch_up = Vec3::Zero();
+  // The yaw axis's circle about the roll axis at zero pitch: w23 w2 + cos(q2) roll_p + sin(q2) roll_q.
+  Vec3 roll_p = Vec3::Zero(), roll_q = Vec3::Zero();
 };
 
 struct HeadModel {
@@ -189,6 +197,34 @@ inline void check_joint(const std::string& f, const Joint& j) {
   if ((j.link.inertia - j.link.inertia.transpose()).norm() > 1e-12) fail(f + ".link.inertia", "must be symmetric");
   Eigen::SelfAdjointEigenSolver<Mat3> es(j.link.inertia, Eigen::EigenvaluesOnly);
   if (es.eigenvalues().minCoeff() < -1e-12) fail(f + ".link.inertia", "must be positive semi-definite");
+}
+
+// The pitch root's coefficients as linear functions of the target, for the vertical `up` (see
+// pitch_root in gaze_ik.hpp for the system). In the pitch link's frame the target seen from O is
+// u(phi) = R(-phi) T + d (T = target - c1, d = c1 - O0) and the vertical plane's normal is
+// n(phi) = u x R(-phi) up = R(-phi) (T x up) + d x R(-phi) up. For a constant vector k,
+// R(-phi) y . k = y . R(phi) k = y . [k_par + cos k_perp + sin (w1 x k)] (k_par = (w1 . k) w1), and
+// (d x y) . k = y . (k x d), (T x up) . e = T . (up x e); so each coefficient of u . k and n . k is
+// a constant vector dotted with the target, plus a constant. k runs over p, q and -w23 w2 (with
+// p = w3 - w23 w2, q = w2 x p, the circle of the yaw axis about the roll axis).
+inline void pitch_table(const Vec3& w1, const Vec3& w2, const Vec3& w3, const Vec3& c1, const Vec3& O0, double h,
+                        const Vec3& up, Vec3 rows[6][3], double off[6][3]) noexcept {
+  const double w23 = w2.dot(w3);
+  const Vec3 d = c1 - O0;
+  const Vec3 p = w3 - w23 * w2, q = w2.cross(p);
+  const Vec3 ks[3] = {p, q, -w23 * w2};
+  for (int i = 0; i < 3; ++i) {
+    const Vec3& k = ks[i];
+    const Vec3 e[3] = {w1.dot(k) * w1, k - w1.dot(k) * w1, w1.cross(k)};
+    const Vec3 kd = k.cross(d);
+    const Vec3 ed[3] = {w1.dot(kd) * w1, kd - w1.dot(kd) * w1, w1.cross(kd)};
+    for (int j = 0; j < 3; ++j) {
+      rows[i][j] = e[j];  // u . k: T . e_j (+ d . k in the constant, + h for C1)
+      off[i][j] = -e[j].dot(c1) + (j == 0 ? d.dot(k) + (i == 2 ? h : 0.0) : 0.0);
+      rows[3 + i][j] = up.cross(e[j]);  // n . k: (T x up) . e_j + up . ed_j
+      off[3 + i][j] = up.dot(ed[j]) - rows[3 + i][j].dot(c1);
+    }
+  }
 }
 
 }  // namespace detail
@@ -292,6 +328,10 @@ inline void HeadModel::finalize() {
   g.eu_yaw = T_yaw_tilt.R * g.eu;
   g.ew_yaw = T_yaw_tilt.R * g.ew;
   g.ef_yaw = T_yaw_tilt.R * g.ef;
+  detail::pitch_table(g.w1, g.w2, g.w3, g.c1, g.O0, g.h, up, g.pitch_rows, g.pitch_off);
+  g.pitch_up = up;
+  g.roll_p = g.w3 - g.w23 * g.w2;
+  g.roll_q = g.w2.cross(g.roll_p);
   ik = g;
   finalized_ = true;
 }
