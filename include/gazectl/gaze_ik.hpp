@@ -786,15 +786,21 @@ inline Vec3 to_yaw_frame(const Transform& T_yaw, const Vec3& target, bool direct
   return direction ? Vec3(T_yaw.R.transpose() * target) : Vec3(T_yaw.R.transpose() * (target - T_yaw.p));
 }
 
-// Face error and side tilt [rad] of the neck-yaw link frame T_yaw, with the aim already in that
-// frame (t_yaw); angles are frame-independent, so the face axes need not be taken to the base.
-inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Transform& T_yaw, const Vec3& up,
-                              double* face_error, double* side_tilt, bool direction = false) noexcept {
+// Face error and side tilt [rad] with the aim (t_yaw) and the vertical (up_yaw) already in the
+// neck-yaw link frame; angles are frame-independent, so the face axes need not be taken to the base.
+inline void face_errors_yaw(const HeadModel& m, const Vec3& t_yaw, const Vec3& up_yaw, double* face_error,
+                            double* side_tilt, bool direction = false) noexcept {
   const Transform& H = m.T_yaw_head_center;
   const Vec3 d = direction ? t_yaw : Vec3(t_yaw - H.p);
   *face_error = d.squaredNorm() > 1e-24 ? angle_between_small(H.R.col(2), d) : kUndefinedError;
-  const double s = (T_yaw.R * H.R.col(0)).dot(up);
+  const double s = H.R.col(0).dot(up_yaw);
   *side_tilt = asin_small(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+}
+
+// The same of the neck-yaw link frame T_yaw, with the aim already in that frame (t_yaw).
+inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Transform& T_yaw, const Vec3& up,
+                              double* face_error, double* side_tilt, bool direction = false) noexcept {
+  face_errors_yaw(m, t_yaw, Vec3(T_yaw.R.transpose() * up), face_error, side_tilt, direction);
 }
 
 // Face error and side tilt [rad] of the neck-yaw link frame T_yaw.
@@ -812,7 +818,12 @@ inline EyeSolution eye_ik_aim(const HeadModel& m, const Aim& aim, const NeckVect
     out.gaze_error = kUndefinedError;
     return out;
   }
-  return eye_ik_local(m, to_yaw_frame(neck_frame(m, neck), aim.v, aim.direction), aim.direction);
+  double c[kNeckJoints], s[kNeckJoints];
+  for (int i = 0; i < kNeckJoints; ++i) {
+    c[i] = std::cos(neck[i]);
+    s[i] = std::sin(neck[i]);
+  }
+  return eye_ik_local(m, to_neck_yaw(m, c, s, aim.v, aim.direction), aim.direction);
 }
 
 // The full gaze IK toward an aim; see solve() below.
@@ -838,8 +849,15 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   const bool too_close = ns.status == Status::TargetTooClose;
   // The neck the eyes sit on: measured, or the Neck_IK result (held at its clamped zero if too close).
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
-  const Transform T_eye_neck = neck_frame(m, neck_for_eye);  // FK of the returned (or measured) neck
-  const Vec3 t_yaw = to_yaw_frame(T_eye_neck, target, dir);  // shared by the head check, Eye_IK, face errors
+  // FK of the returned (or measured) neck: the aim and the vertical in its neck-yaw link frame, shared
+  // by the head check, Eye_IK and the face errors.
+  double cn[kNeckJoints], sn[kNeckJoints];
+  for (int i = 0; i < kNeckJoints; ++i) {
+    cn[i] = std::cos(neck_for_eye[i]);
+    sn[i] = std::sin(neck_for_eye[i]);
+  }
+  Vec3 t_yaw, up_yaw;
+  to_neck_yaw(m, cn, sn, target, dir, up, &t_yaw, &up_yaw);
   if (too_close || (!dir && (t_yaw - m.ik.P_yaw).squaredNorm() < m.head_radius * m.head_radius)) {
     // The head would have to contain the target: hold the measured neck (or the zero pose, clamped
     // to the limits, when none is given), eyes centred.
@@ -860,7 +878,7 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   if (measured_neck)
     face_errors_from_frame(m, target, neck_frame(m, ns.q), up, &r.face_error, &r.side_tilt, dir);
   else
-    face_errors_local(m, t_yaw, T_eye_neck, up, &r.face_error, &r.side_tilt, dir);
+    face_errors_yaw(m, t_yaw, up_yaw, &r.face_error, &r.side_tilt, dir);
   if (es.status == Status::GazeUnreachable)
     r.status = Status::GazeUnreachable;
   else if (ns.status == Status::NeckLimited)

@@ -63,6 +63,38 @@ inline Transform neck_frame(const HeadModel& m, const NeckVector& qn) noexcept {
   return neck_frame(m, c, s);
 }
 
+// One factor of the neck chain undone on a vector: the joint's rotation (cos c, sin s) and then its
+// placement, inverted (the translation too unless x is a direction).
+inline Vec3 undo_joint(const Joint& j, double c, double s, const Vec3& x, bool direction) noexcept {
+  const Vec3 a = j.placement.R.transpose() * (direction ? x : Vec3(x - j.placement.p));
+  if (j.axis.x() == 0.0 && j.axis.y() == 0.0 && j.axis.z() == 1.0)  // about z (every DH joint)
+    return Vec3(c * a.x() + s * a.y(), c * a.y() - s * a.x(), a.z());
+  return rotate(j.axis, c, -s, a);
+}
+
+// The inverse of the neck chain applied to vectors instead of composed into T_yaw: `p` taken into the
+// neck-yaw link frame (T_yaw^-1 p, or R_yaw^T p if `direction`), from the cosines and sines of the
+// neck angles. The same forward kinematics as neck_frame (T_yaw = P0 R0 P1 R1 P2 R2, placements P
+// and joint rotations R), undone one factor at a time: a third of the operations of forming the
+// frame and applying its inverse.
+inline Vec3 to_neck_yaw(const HeadModel& m, const double* c, const double* s, const Vec3& p, bool direction) noexcept {
+  Vec3 a = p;
+  for (int i = 0; i < kNeckJoints; ++i) a = undo_joint(m.joints[i], c[i], s[i], a, direction);
+  return a;
+}
+
+// The same for a point (or direction) p and a direction v at once (interleaved: the two chains overlap).
+inline void to_neck_yaw(const HeadModel& m, const double* c, const double* s, const Vec3& p, bool direction,
+                        const Vec3& v, Vec3* p_yaw, Vec3* v_yaw) noexcept {
+  Vec3 a = p, b = v;
+  for (int i = 0; i < kNeckJoints; ++i) {
+    a = undo_joint(m.joints[i], c[i], s[i], a, direction);
+    b = undo_joint(m.joints[i], c[i], s[i], b, true);
+  }
+  *p_yaw = a;
+  *v_yaw = b;
+}
+
 inline Ray gaze_ray(const Frames& f) noexcept { return Ray{f.eye.p, f.eye.R.col(2)}; }
 inline Ray face_ray(const Frames& f) noexcept { return Ray{f.head_center.p, f.head_center.R.col(2)}; }
 
