@@ -98,6 +98,10 @@ namespace detail {
 // The vertical a solve levels against: opt.up if set (normalised), else the model's. False if
 // opt.up is not finite.
 inline bool level_up(const HeadModel& m, const NeckOptions& opt, Vec3* up) noexcept {
+  if (opt.up.squaredNorm() <= 1e-24) {  // none given (the default): the model's, with no square root
+    *up = m.up;
+    return true;
+  }
   const double n = opt.up.norm();
   if (!std::isfinite(n)) return false;
   *up = n > 1e-12 ? Vec3(opt.up / n) : m.up;
@@ -374,31 +378,27 @@ constexpr int kPitchRootSteps = 5;
 // near 1 rad.
 constexpr double kPitchRootDone = 1e-16;
 
-// A trigonometric polynomial of degree 2 in phi: v0 + c1 cos phi + s1 sin phi + c2 cos 2phi + s2 sin 2phi.
-struct Trig2 {
-  double v0, c1, s1, c2, s2;
+// f0 + fc cos(phi) + fs sin(phi) about phi0 (cos c, sin s) as a quadratic in t = tan(delta / 2),
+// delta = phi - phi0: (1 + t^2) f(phi0 + delta) = q0 + q1 t + q2 t^2 (cos delta = (1 - t^2) / (1 + t^2),
+// sin delta = 2t / (1 + t^2)).
+struct Quadratic {
+  double q0, q1, q2;
 };
-// The product of two of degree 1, f0 + fc cos + fs sin (cos^2 = (1 + cos 2) / 2, sin^2 = (1 - cos 2) / 2,
-// cos sin = sin 2 / 2).
-GAZECTL_HOT_INLINE Trig2 trig_product(const double* f, const double* g) noexcept {
-  return Trig2{f[0] * g[0] + 0.5 * (f[1] * g[1] + f[2] * g[2]), f[0] * g[1] + f[1] * g[0], f[0] * g[2] + f[2] * g[0],
-               0.5 * (f[1] * g[1] - f[2] * g[2]), 0.5 * (f[1] * g[2] + f[2] * g[1])};
+GAZECTL_HOT_INLINE Quadratic trig_about(const double* f, double c, double s) noexcept {
+  const double a = f[1] * c + f[2] * s, ap = f[2] * c - f[1] * s;  // the cos delta and sin delta terms
+  return Quadratic{f[0] + a, 2.0 * ap, f[0] - a};
 }
-GAZECTL_HOT_INLINE Trig2 trig_minus(const Trig2& a, const Trig2& b) noexcept {
-  return Trig2{a.v0 - b.v0, a.c1 - b.c1, a.s1 - b.s1, a.c2 - b.c2, a.s2 - b.s2};
-}
-// A Trig2 about phi0 (cos c, sin c; cos 2phi0 cc, sin 2phi0 ss) as a quartic in t = tan(delta / 2),
-// delta = phi - phi0: (1 + t^2)^2 f(phi0 + delta) = k0 + k1 t + k2 t^2 + k3 t^3 + k4 t^4 (cos delta =
-// (1 - t^2) / (1 + t^2), sin delta = 2t / (1 + t^2), cos 2delta = (1 - 6t^2 + t^4) / (1 + t^2)^2,
-// sin 2delta = 4t (1 - t^2) / (1 + t^2)^2). The scale (1 + t^2)^2 > 0 is common to X, Y and D, so it
-// changes neither the root of P nor the roll (X, Y) / D.
+// A quartic k0 + k1 t + ... + k4 t^4: here (1 + t^2)^2 times X, Y or D. The scale (1 + t^2)^2 > 0 is
+// common to the three, so it changes neither the root of P nor the roll (X, Y) / D.
 struct Quartic {
   double k0, k1, k2, k3, k4;
 };
-GAZECTL_HOT_INLINE Quartic trig_about(const Trig2& f, double c, double s, double cc, double ss) noexcept {
-  const double a = f.c1 * c + f.s1 * s, ap = f.s1 * c - f.c1 * s;  // cos delta, sin delta terms
-  const double b = f.c2 * cc + f.s2 * ss, bp = f.s2 * cc - f.c2 * ss;  // cos 2delta, sin 2delta terms
-  return Quartic{f.v0 + a + b, 2.0 * ap + 4.0 * bp, 2.0 * f.v0 - 6.0 * b, 2.0 * ap - 4.0 * bp, f.v0 - a + b};
+// a b - c d, of quadratics.
+GAZECTL_HOT_INLINE Quartic quadratic_det(const Quadratic& a, const Quadratic& b, const Quadratic& c,
+                                         const Quadratic& d) noexcept {
+  return Quartic{a.q0 * b.q0 - c.q0 * d.q0, (a.q0 * b.q1 + a.q1 * b.q0) - (c.q0 * d.q1 + c.q1 * d.q0),
+                 (a.q0 * b.q2 + a.q1 * b.q1 + a.q2 * b.q0) - (c.q0 * d.q2 + c.q1 * d.q1 + c.q2 * d.q0),
+                 (a.q1 * b.q2 + a.q2 * b.q1) - (c.q1 * d.q2 + c.q2 * d.q1), a.q2 * b.q2 - c.q2 * d.q2};
 }
 // Value and first three derivatives in t.
 struct Jet3 {
@@ -414,8 +414,8 @@ GAZECTL_HOT_INLINE Jet3 quartic_jet0(const Quartic& q) noexcept { return Jet3{q.
 // step is not finite, does not shrink (by half) or exceeds 0.2 rad, or the steps run out (the
 // root is then left at the last good point: still a better estimate than (c, s)).
 // The coefficients are the geometry's linear functions of the target (pitch_table), so they cost
-// 18 dot products; X, Y and D are expanded once into trigonometric polynomials of degree 2 and,
-// about the estimate, into quartics in t = tan(delta / 2): Halley's method then runs on
+// 18 dot products; about the estimate they become quadratics in t = tan(delta / 2), and X, Y and D
+// quartics in t (2x2 determinants of those): Halley's method then runs on
 // (1 + t^2)^4 P(t) = X~^2 + Y~^2 - D~^2, a polynomial, whose steps move t by addition (no rotation of
 // (cos, sin) to renormalise) and whose derivatives come from Horner's rule.
 GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, const Vec3& target, double c,
@@ -423,7 +423,8 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
   // Coefficients [constant, cos, sin] of A1 = u.p, B1 = u.q, C1 = h - w23 u.w2, A2 = n.p, B2 = n.q,
   // C2 = -w23 n.w2 (see pitch_table).
   double F[6][3];
-  if (up == g.pitch_up) {
+  const bool tabled = up == g.pitch_up;
+  if (tabled) {
     for (int f = 0; f < 6; ++f)
       for (int j = 0; j < 3; ++j) F[f][j] = g.pitch_rows[f][j].dot(target) + g.pitch_off[f][j];
   } else {
@@ -434,12 +435,11 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
       for (int j = 0; j < 3; ++j) F[f][j] = rows[f][j].dot(target) + off[f][j];
   }
   const double *A1 = F[0], *B1 = F[1], *C1 = F[2], *A2 = F[3], *B2 = F[4], *C2 = F[5];
-  // X = C1 B2 - C2 B1, Y = A1 C2 - A2 C1, D = A1 B2 - A2 B1.
-  const Trig2 Xt = trig_minus(trig_product(C1, B2), trig_product(C2, B1));
-  const Trig2 Yt = trig_minus(trig_product(A1, C2), trig_product(A2, C1));
-  const Trig2 Dt = trig_minus(trig_product(A1, B2), trig_product(A2, B1));
-  const double cc = (c - s) * (c + s), ss = 2.0 * c * s;  // cos 2phi0, sin 2phi0
-  const Quartic Xq = trig_about(Xt, c, s, cc, ss), Yq = trig_about(Yt, c, s, cc, ss), Dq = trig_about(Dt, c, s, cc, ss);
+  // About the estimate, in t: X = C1 B2 - C2 B1, Y = A1 C2 - A2 C1, D = A1 B2 - A2 B1.
+  const Quadratic a1t = trig_about(A1, c, s), b1t = trig_about(B1, c, s), c1t = trig_about(C1, c, s);
+  const Quadratic a2t = trig_about(A2, c, s), b2t = trig_about(B2, c, s), c2t = trig_about(C2, c, s);
+  const Quartic Xq = quadratic_det(c1t, b2t, c2t, b1t), Yq = quadratic_det(a1t, c2t, a2t, c1t);
+  const Quartic Dq = quadratic_det(a1t, b2t, a2t, b1t);
   PitchRoot r;
   double t = 0.0, last = 1e300;
   for (int k = 0; k < kPitchRootSteps; ++k) {
@@ -484,9 +484,14 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
   // The target seen from O and "up", turned back by the pitch: R(-phi) y = y_par + cos y_perp - sin (w1 x y).
   const Vec3& w1 = g.w1;
   const Vec3 T = target - g.c1;
-  const double tw = w1.dot(T), uw = w1.dot(up);
+  const double tw = w1.dot(T);
   r.u = (tw * w1 + (g.c1 - g.O0)) + cp * (T - tw * w1) - sp * w1.cross(T);
-  r.up = uw * w1 + cp * (up - uw * w1) - sp * w1.cross(up);
+  if (tabled) {
+    r.up = g.up_par + cp * g.up_perp - sp * g.up_cross;
+  } else {
+    const double uw = w1.dot(up);
+    r.up = uw * w1 + cp * (up - uw * w1) - sp * w1.cross(up);
+  }
   return r;
 }
 
@@ -611,13 +616,16 @@ inline bool neck_later_passes(const HeadModel& m, const Vec3& up, const Vec3& ta
 GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt) noexcept {
   NeckSolution out;
   const IkGeometry& g = m.ik;
-  for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  // Without a solution: the zero pose clamped to the limits, and why.
+  const auto held = [&](Status status) {
+    for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+    out.status = status;
+    return out;
+  };
   Vec3 up = m.up;
   if (!m.finalized() || !aim.valid || !std::isfinite(opt.roll) || !level_up(m, opt, &up) ||
-      (opt.rule == NeckRule::FixedRoll && (opt.roll < m.joints[kNeckRoll].lower || opt.roll > m.joints[kNeckRoll].upper))) {
-    out.status = Status::InvalidInput;
-    return out;
-  }
+      (opt.rule == NeckRule::FixedRoll && (opt.roll < m.joints[kNeckRoll].lower || opt.roll > m.joints[kNeckRoll].upper)))
+    return held(Status::InvalidInput);
   const Vec3& target = aim.v;
   double c1 = 1.0, s1 = 0.0, c2 = 1.0, s2 = 0.0;
   double q1 = 0.0, q2 = 0.0;
@@ -633,10 +641,7 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
   } else if (opt.rule == NeckRule::NoSideTilt) {
     const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
     Vec3 a3 = g.upright * up, mid = g.w3;
-    if (!neck_pass(m, up, target, &c1, &s1, &a3, &mid)) {  // the first pass: O at zero pitch
-      out.status = Status::TargetTooClose;
-      return out;
-    }
+    if (!neck_pass(m, up, target, &c1, &s1, &a3, &mid)) return held(Status::TargetTooClose);  // O at zero pitch
     // G = sin(F(0) - 0): a first pass that reproduces its pitch is the fixed point already.
     if (passes > 1 && std::abs(s1) > kNeckPitchConverged) {
       const PitchRoot root = pitch_root(g, up, target, c1, s1);
@@ -660,10 +665,8 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
         q2 = std::atan2(sD * root.Y, sD * root.X);
         closed = true;
       } else if (!neck_later_passes(m, up, target, passes, use == RootUse::Start, root.c, root.s, &c1, &s1, &a3,
-                                    &mid)) {
-        out.status = Status::TargetTooClose;
-        return out;
-      }
+                                    &mid))
+        return held(Status::TargetTooClose);
     }
     if (!closed) {
       sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
@@ -675,10 +678,7 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
     c2 = std::cos(q2);
     s2 = std::sin(q2);
     bool exact = true;
-    if (!fixed_roll_pitch(m, aim, q2, &q1, &exact)) {
-      out.status = Status::TargetTooClose;
-      return out;
-    }
+    if (!fixed_roll_pitch(m, aim, q2, &q1, &exact)) return held(Status::TargetTooClose);
     roll_short = !exact;
     c1 = std::cos(q1);
     s1 = std::sin(q1);
@@ -830,14 +830,19 @@ inline EyeSolution eye_ik_aim(const HeadModel& m, const Aim& aim, const NeckVect
 GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, const NeckVector* measured_neck,
                                             const NeckOptions& opt) noexcept {
   GazeResult r;
-  for (int i = 0; i < kJoints; ++i) r.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  // Until solved: the zero pose clamped to the limits (what an invalid or too-close result returns).
+  const auto rest = [&] {
+    for (int i = 0; i < kJoints; ++i) r.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  };
   if (measured_neck != nullptr && !measured_neck->allFinite()) {
+    rest();
     r.status = Status::InvalidInput;
     r.gaze_error = r.face_error = kUndefinedError;
     return r;
   }
   const NeckSolution ns = neck_ik_aim(m, aim, opt);
   if (ns.status == Status::InvalidInput) {
+    rest();
     r.status = Status::InvalidInput;
     r.gaze_error = r.face_error = kUndefinedError;
     return r;
@@ -861,6 +866,7 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   if (too_close || (!dir && (t_yaw - m.ik.P_yaw).squaredNorm() < m.head_radius * m.head_radius)) {
     // The head would have to contain the target: hold the measured neck (or the zero pose, clamped
     // to the limits, when none is given), eyes centred.
+    rest();
     if (measured_neck)
       for (int i = 0; i < kNeckJoints; ++i) r.q[i] = clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
     r.status = Status::TargetTooClose;

@@ -64,11 +64,11 @@ inline Transform neck_frame(const HeadModel& m, const NeckVector& qn) noexcept {
 }
 
 // One factor of the neck chain undone on a vector: the joint's rotation (cos c, sin s) and then its
-// placement, inverted (the translation too unless x is a direction).
-inline Vec3 undo_joint(const Joint& j, double c, double s, const Vec3& x, bool direction) noexcept {
+// placement, inverted (the translation too unless x is a direction). about_z: the axis is +z (every
+// DH joint; IkGeometry::neck_about_z).
+inline Vec3 undo_joint(const Joint& j, bool about_z, double c, double s, const Vec3& x, bool direction) noexcept {
   const Vec3 a = j.placement.R.transpose() * (direction ? x : Vec3(x - j.placement.p));
-  if (j.axis.x() == 0.0 && j.axis.y() == 0.0 && j.axis.z() == 1.0)  // about z (every DH joint)
-    return Vec3(c * a.x() + s * a.y(), c * a.y() - s * a.x(), a.z());
+  if (about_z) return Vec3(c * a.x() + s * a.y(), c * a.y() - s * a.x(), a.z());
   return rotate(j.axis, c, -s, a);
 }
 
@@ -79,7 +79,7 @@ inline Vec3 undo_joint(const Joint& j, double c, double s, const Vec3& x, bool d
 // frame and applying its inverse.
 inline Vec3 to_neck_yaw(const HeadModel& m, const double* c, const double* s, const Vec3& p, bool direction) noexcept {
   Vec3 a = p;
-  for (int i = 0; i < kNeckJoints; ++i) a = undo_joint(m.joints[i], c[i], s[i], a, direction);
+  for (int i = 0; i < kNeckJoints; ++i) a = undo_joint(m.joints[i], m.ik.neck_about_z[i], c[i], s[i], a, direction);
   return a;
 }
 
@@ -88,8 +88,8 @@ inline void to_neck_yaw(const HeadModel& m, const double* c, const double* s, co
                         const Vec3& v, Vec3* p_yaw, Vec3* v_yaw) noexcept {
   Vec3 a = p, b = v;
   for (int i = 0; i < kNeckJoints; ++i) {
-    a = undo_joint(m.joints[i], c[i], s[i], a, direction);
-    b = undo_joint(m.joints[i], c[i], s[i], b, true);
+    a = undo_joint(m.joints[i], m.ik.neck_about_z[i], c[i], s[i], a, direction);
+    b = undo_joint(m.joints[i], m.ik.neck_about_z[i], c[i], s[i], b, true);
   }
   *p_yaw = a;
   *v_yaw = b;

@@ -95,8 +95,12 @@ struct IkGeometry {
   Vec3 pitch_rows[6][3];
   double pitch_off[6][3] = {};
   Vec3 pitch_up = Vec3::Zero();
+  // pitch_up turned back by the pitch phi: R(-phi) up = up_par + cos(phi) up_perp - sin(phi) up_cross.
+  Vec3 up_par = Vec3::Zero(), up_perp = Vec3::Zero(), up_cross = Vec3::Zero();
   // The yaw axis's circle about the roll axis at zero pitch: w23 w2 + cos(q2) roll_p + sin(q2) roll_q.
   Vec3 roll_p = Vec3::Zero(), roll_q = Vec3::Zero();
+  // Each neck joint's axis is exactly +z of its frame (to_neck_yaw's short rotation).
+  bool neck_about_z[3] = {false, false, false};
 };
 
 struct HeadModel {
@@ -330,8 +334,12 @@ inline void HeadModel::finalize() {
   g.ef_yaw = T_yaw_tilt.R * g.ef;
   detail::pitch_table(g.w1, g.w2, g.w3, g.c1, g.O0, g.h, up, g.pitch_rows, g.pitch_off);
   g.pitch_up = up;
+  g.up_par = g.w1.dot(up) * g.w1;
+  g.up_perp = up - g.up_par;
+  g.up_cross = g.w1.cross(up);
   g.roll_p = g.w3 - g.w23 * g.w2;
   g.roll_q = g.w2.cross(g.roll_p);
+  for (int i = 0; i < 3; ++i) g.neck_about_z[i] = joints[i].axis == Vec3::UnitZ();
   ik = g;
   finalized_ = true;
 }
