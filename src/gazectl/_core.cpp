@@ -244,7 +244,14 @@ class ThreadPool {
 };
 
 // work(begin, end) over [0, n), split into contiguous chunks on `threads` threads (0: every core;
-// batches below 4096 run on the calling thread) of the reusable pool, with the GIL released.
+// batches below 4096 run on the calling thread) of the reusable pool, with the GIL released. Each
+// chunk runs a copy of `work` on its own thread's stack, so what it captures by value (options,
+// pointers, sizes) is read from there: read in place, on the calling thread's stack beside what
+// that thread writes while it runs its own chunk, it slowed the other threads down on every item
+// (bench_batch, 2 cores: the 2-thread solve_batch at 1.25-1.45x the 1-thread rate, against 1.8-1.9x
+// for two separate 1-thread batches; 1.8-1.9x with the copies). Capture by value what every item
+// reads, by reference only the model.
+
 template <typename Work>
 void parallel_for(size_t n, int threads, Work&& work) {
   nb::gil_scoped_release release;
@@ -256,7 +263,11 @@ void parallel_for(size_t n, int threads, Work&& work) {
     return;
   }
   using W = std::remove_reference_t<Work>;
-  ThreadPool::instance().run(nt, n, [](void* c, size_t b, size_t e) { (*static_cast<W*>(c))(b, e); },
+  ThreadPool::instance().run(nt, n,
+                             [](void* c, size_t b, size_t e) {
+                               W local(*static_cast<W*>(c));
+                               local(b, e);
+                             },
                              const_cast<void*>(static_cast<const void*>(&work)));
 }
 
@@ -459,7 +470,7 @@ NB_MODULE(_core, m) {
         auto F = new_array<double>({n}, &fe);
         auto T = new_array<double>({n}, &st);
         const double* tp = targets.data();
-        parallel_for(n, threads, [&](size_t begin, size_t end) noexcept {
+        parallel_for(n, threads, [=, &h](size_t begin, size_t end) noexcept {
           gazectl::NeckVector nv;
           for (size_t i = begin; i < end; ++i) {
             const gazectl::GazeResult r =
@@ -602,7 +613,7 @@ NB_MODULE(_core, m) {
         auto FX = new_array<double>({n, 3}, &fx);
         auto FXE = new_array<double>({n}, &fxe);
         const double* tp = targets.data();
-        parallel_for(n, threads, [&](size_t begin, size_t end) noexcept {
+        parallel_for(n, threads, [=, &s](size_t begin, size_t end) noexcept {
           gazectl::NeckVector nv;
           for (size_t i = begin; i < end; ++i) {
             const gazectl::StereoResult r =
@@ -741,7 +752,7 @@ NB_MODULE(_core, m) {
           auto D = new_array<double>({n}, &dist);
           auto B = new_array<std::int8_t>({n}, &branch);
           const double* tp = targets.data();
-          parallel_for(n, threads, [&](size_t begin, size_t end) noexcept {
+          parallel_for(n, threads, [=, &h](size_t begin, size_t end) noexcept {
             gazectl::PanTiltVector mv;
             for (size_t i = begin; i < end; ++i) {
               const gazectl::PanTiltVector* mq = nullptr;
