@@ -427,12 +427,12 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
   if (tabled) {
     for (int f = 0; f < 6; ++f)
       for (int j = 0; j < 3; ++j) F[f][j] = g.pitch_rows[f][j].dot(target) + g.pitch_off[f][j];
-  } else {
-    Vec3 rows[6][3];
-    double off[6][3];
-    pitch_table(g.w1, g.w2, g.w3, g.c1, g.O0, g.h, up, rows, off);
-    for (int f = 0; f < 6; ++f)
-      for (int j = 0; j < 3; ++j) F[f][j] = rows[f][j].dot(target) + off[f][j];
+  } else {  // the rows of u . k from the table, those of n . k for this vertical: e . ((target - c1) x up) + up . ed
+    for (int f = 0; f < 3; ++f)
+      for (int j = 0; j < 3; ++j) F[f][j] = g.pitch_rows[f][j].dot(target) + g.pitch_off[f][j];
+    const Vec3 M = (target - g.c1).cross(up);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) F[3 + i][j] = g.pitch_e[i][j].dot(M) + up.dot(g.pitch_ed[i][j]);
   }
   const double *A1 = F[0], *B1 = F[1], *C1 = F[2], *A2 = F[3], *B2 = F[4], *C2 = F[5];
   // About the estimate, in t: X = C1 B2 - C2 B1, Y = A1 C2 - A2 C1, D = A1 B2 - A2 B1.

@@ -91,9 +91,11 @@ struct IkGeometry {
   Vec3 eye_center_yaw, eu_yaw, ew_yaw, ef_yaw;
   // The pitch root's linear system (gaze_ik.hpp, pitch_root): its 6 coefficients A1, B1, C1, A2, B2, C2,
   // each [constant, cos, sin] of the pitch, are pitch_rows[f][j] . target + pitch_off[f][j] for
-  // "up" = pitch_up (the model's up; detail::pitch_table builds them for another up).
+  // "up" = pitch_up (the model's up). For another up the last three are
+  // pitch_e[i][j] . ((target - c1) x up) + up . pitch_ed[i][j] (detail::pitch_table).
   Vec3 pitch_rows[6][3];
   double pitch_off[6][3] = {};
+  Vec3 pitch_e[3][3], pitch_ed[3][3];
   Vec3 pitch_up = Vec3::Zero();
   // pitch_up turned back by the pitch phi: R(-phi) up = up_par + cos(phi) up_perp - sin(phi) up_cross.
   Vec3 up_par = Vec3::Zero(), up_perp = Vec3::Zero(), up_cross = Vec3::Zero();
@@ -211,8 +213,9 @@ inline void check_joint(const std::string& f, const Joint& j) {
 // (d x y) . k = y . (k x d), (T x up) . e = T . (up x e); so each coefficient of u . k and n . k is
 // a constant vector dotted with the target, plus a constant. k runs over p, q and -w23 w2 (with
 // p = w3 - w23 w2, q = w2 x p, the circle of the yaw axis about the roll axis).
+// e and ed are the vectors e_j and ed_j below, for each k: what the rows of n . k are made of for any up.
 inline void pitch_table(const Vec3& w1, const Vec3& w2, const Vec3& w3, const Vec3& c1, const Vec3& O0, double h,
-                        const Vec3& up, Vec3 rows[6][3], double off[6][3]) noexcept {
+                        const Vec3& up, Vec3 rows[6][3], double off[6][3], Vec3 e_out[3][3], Vec3 ed_out[3][3]) noexcept {
   const double w23 = w2.dot(w3);
   const Vec3 d = c1 - O0;
   const Vec3 p = w3 - w23 * w2, q = w2.cross(p);
@@ -227,8 +230,20 @@ inline void pitch_table(const Vec3& w1, const Vec3& w2, const Vec3& w3, const Ve
       off[i][j] = -e[j].dot(c1) + (j == 0 ? d.dot(k) + (i == 2 ? h : 0.0) : 0.0);
       rows[3 + i][j] = up.cross(e[j]);  // n . k: (T x up) . e_j + up . ed_j
       off[3 + i][j] = up.dot(ed[j]) - rows[3 + i][j].dot(c1);
+      e_out[i][j] = e[j];
+      ed_out[i][j] = ed[j];
     }
   }
+}
+
+// The pitch root's table for the vertical `up` (IkGeometry::pitch_*, up_*); w1, w2, w3, c1, O0 and
+// h already set.
+inline void set_pitch_vertical(IkGeometry* g, const Vec3& up) noexcept {
+  pitch_table(g->w1, g->w2, g->w3, g->c1, g->O0, g->h, up, g->pitch_rows, g->pitch_off, g->pitch_e, g->pitch_ed);
+  g->pitch_up = up;
+  g->up_par = g->w1.dot(up) * g->w1;
+  g->up_perp = up - g->up_par;
+  g->up_cross = g->w1.cross(up);
 }
 
 }  // namespace detail
@@ -332,11 +347,7 @@ inline void HeadModel::finalize() {
   g.eu_yaw = T_yaw_tilt.R * g.eu;
   g.ew_yaw = T_yaw_tilt.R * g.ew;
   g.ef_yaw = T_yaw_tilt.R * g.ef;
-  detail::pitch_table(g.w1, g.w2, g.w3, g.c1, g.O0, g.h, up, g.pitch_rows, g.pitch_off);
-  g.pitch_up = up;
-  g.up_par = g.w1.dot(up) * g.w1;
-  g.up_perp = up - g.up_par;
-  g.up_cross = g.w1.cross(up);
+  detail::set_pitch_vertical(&g, up);
   g.roll_p = g.w3 - g.w23 * g.w2;
   g.roll_q = g.w2.cross(g.roll_p);
   for (int i = 0; i < 3; ++i) g.neck_about_z[i] = joints[i].axis == Vec3::UnitZ();

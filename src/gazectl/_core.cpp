@@ -246,12 +246,11 @@ class ThreadPool {
 // work(begin, end) over [0, n), split into contiguous chunks on `threads` threads (0: every core;
 // batches below 4096 run on the calling thread) of the reusable pool, with the GIL released. Each
 // chunk runs a copy of `work` on its own thread's stack, so what it captures by value (options,
-// pointers, sizes) is read from there: read in place, on the calling thread's stack beside what
-// that thread writes while it runs its own chunk, it slowed the other threads down on every item
-// (bench_batch, 2 cores: the 2-thread solve_batch at 1.25-1.45x the 1-thread rate, against 1.8-1.9x
-// for two separate 1-thread batches; 1.8-1.9x with the copies). Capture by value what every item
-// reads, by reference only the model.
-
+// pointers, sizes) is read from there. Read in place on the calling thread's stack, it slowed the
+// other threads on every item, most likely through cache lines shared with what the calling thread
+// writes while it runs its own chunk (bench_batch, 2 cores: the 2-thread solve_batch at 1.25-1.45x
+// the 1-thread rate, two separate 1-thread batches on two threads at 1.8-1.9x; with the copies,
+// 1.8-1.9x). Capture by value what every item reads, by reference only the model.
 template <typename Work>
 void parallel_for(size_t n, int threads, Work&& work) {
   nb::gil_scoped_release release;

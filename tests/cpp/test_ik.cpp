@@ -161,6 +161,34 @@ static void other_vertical(const HeadModel& m, double scale) {
     CHECK_MSG(tilt <= kTol && face <= kTol, "other vertical: tilt %g face %g", tilt, face);
   }
   CHECK(ok > n / 3);
+  // The pitch root's coefficients for a vertical other than the model's are formed per solve
+  // (e . ((target - c1) x up) + up . ed); the model's own are a table of rows dotted with the target.
+  // The two forms agree: the root for that vertical against the root from a table built for it
+  // (detail::set_pitch_vertical, as finalize builds the model's), from the same first pass.
+  long compared = 0, converged = 0;
+  double worst_root = 0;
+  for (long k = 0; k < n / 10; ++k) {
+    const Vec3 t = random_target(rng, m, 0.15, 3.0, deg2rad(60), deg2rad(40));
+    const Vec3 up = (m.up + 0.25 * Vec3(N(rng), N(rng), N(rng))).normalized();
+    IkGeometry tilted = m.ik;
+    detail::set_pitch_vertical(&tilted, up);
+    double c1 = 1.0, s1 = 0.0;
+    Vec3 a3 = m.ik.upright * up, mid = m.ik.w3;
+    if (!detail::neck_pass(m, up, t, &c1, &s1, &a3, &mid)) continue;
+    const detail::PitchRoot a = detail::pitch_root(m.ik, up, t, c1, s1);
+    const detail::PitchRoot b = detail::pitch_root(tilted, up, t, c1, s1);
+    ++compared;
+    CHECK(a.converged == b.converged && a.steps == b.steps);
+    if (!a.converged || !b.converged) continue;
+    ++converged;
+    const double d = std::max({std::abs(a.c - b.c), std::abs(a.s - b.s), std::abs(a.X / a.D - b.X / b.D),
+                               std::abs(a.Y / a.D - b.Y / b.D), (a.u - b.u).norm(), (a.up - b.up).norm()});
+    worst_root = std::max(worst_root, d);
+    CHECK_MSG(d < 1e-12, "pitch root for another vertical: %g", d);
+  }
+  CHECK(converged > compared / 2);
+  std::printf("pitch root for another vertical vs its table: %ld compared, %ld converged, max difference %.2e\n",
+              compared, converged, worst_root);
   NeckOptions bad;
   bad.up = Vec3(std::nan(""), 0, 1);
   CHECK(solve(m, Vec3(-1, 0, 0.4), bad).status == Status::InvalidInput);
