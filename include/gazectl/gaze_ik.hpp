@@ -428,6 +428,7 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
     for (int f = 0; f < 6; ++f)
       for (int j = 0; j < 3; ++j) F[f][j] = g.pitch_rows[f][j].dot(target) + g.pitch_off[f][j];
   } else {  // the rows of u . k from the table, those of n . k for this vertical: e . ((target - c1) x up) + up . ed
+    // (the u . k loop spelled in both branches: sharing it measured ~1 % slower in the common case)
     for (int f = 0; f < 3; ++f)
       for (int j = 0; j < 3; ++j) F[f][j] = g.pitch_rows[f][j].dot(target) + g.pitch_off[f][j];
     const Vec3 M = (target - g.c1).cross(up);
@@ -486,12 +487,10 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
   const Vec3 T = target - g.c1;
   const double tw = w1.dot(T);
   r.u = (tw * w1 + (g.c1 - g.O0)) + cp * (T - tw * w1) - sp * w1.cross(T);
-  if (tabled) {
+  if (tabled)
     r.up = g.up_par + cp * g.up_perp - sp * g.up_cross;
-  } else {
-    const double uw = w1.dot(up);
-    r.up = uw * w1 + cp * (up - uw * w1) - sp * w1.cross(up);
-  }
+  else
+    r.up = rotate(w1, cp, -sp, up);
   return r;
 }
 
@@ -781,11 +780,6 @@ GAZECTL_HOT_INLINE EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_ya
   return out;
 }
 
-// An aim in the neck-yaw link frame T_yaw: R^T (target - p) for a point, R^T d for a direction.
-inline Vec3 to_yaw_frame(const Transform& T_yaw, const Vec3& target, bool direction = false) noexcept {
-  return direction ? Vec3(T_yaw.R.transpose() * target) : Vec3(T_yaw.R.transpose() * (target - T_yaw.p));
-}
-
 // Face error and side tilt [rad] with the aim (t_yaw) and the vertical (up_yaw) already in the
 // neck-yaw link frame; angles are frame-independent, so the face axes need not be taken to the base.
 inline void face_errors_yaw(const HeadModel& m, const Vec3& t_yaw, const Vec3& up_yaw, double* face_error,
@@ -797,16 +791,14 @@ inline void face_errors_yaw(const HeadModel& m, const Vec3& t_yaw, const Vec3& u
   *side_tilt = asin_small(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
 }
 
-// The same of the neck-yaw link frame T_yaw, with the aim already in that frame (t_yaw).
-inline void face_errors_local(const HeadModel& m, const Vec3& t_yaw, const Transform& T_yaw, const Vec3& up,
-                              double* face_error, double* side_tilt, bool direction = false) noexcept {
-  face_errors_yaw(m, t_yaw, Vec3(T_yaw.R.transpose() * up), face_error, side_tilt, direction);
-}
-
-// Face error and side tilt [rad] of the neck-yaw link frame T_yaw.
-inline void face_errors_from_frame(const HeadModel& m, const Vec3& target, const Transform& T_yaw, const Vec3& up,
-                                   double* face_error, double* side_tilt, bool direction = false) noexcept {
-  face_errors_local(m, to_yaw_frame(T_yaw, target, direction), T_yaw, up, face_error, side_tilt, direction);
+// Face error and side tilt [rad] of the neck posture `neck` (FK of those angles).
+inline void face_errors_at(const HeadModel& m, const Vec3& target, const NeckVector& neck, const Vec3& up,
+                           double* face_error, double* side_tilt, bool direction = false) noexcept {
+  double c[kNeckJoints], s[kNeckJoints];
+  neck_cos_sin(neck, c, s);
+  Vec3 t_yaw, up_yaw;
+  to_neck_yaw(m, c, s, target, direction, up, &t_yaw, &up_yaw);
+  face_errors_yaw(m, t_yaw, up_yaw, face_error, side_tilt, direction);
 }
 
 inline EyeSolution eye_ik_aim(const HeadModel& m, const Aim& aim, const NeckVector& neck) noexcept {
@@ -819,10 +811,7 @@ inline EyeSolution eye_ik_aim(const HeadModel& m, const Aim& aim, const NeckVect
     return out;
   }
   double c[kNeckJoints], s[kNeckJoints];
-  for (int i = 0; i < kNeckJoints; ++i) {
-    c[i] = std::cos(neck[i]);
-    s[i] = std::sin(neck[i]);
-  }
+  neck_cos_sin(neck, c, s);
   return eye_ik_local(m, to_neck_yaw(m, c, s, aim.v, aim.direction), aim.direction);
 }
 
@@ -857,10 +846,7 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   // FK of the returned (or measured) neck: the aim and the vertical in its neck-yaw link frame, shared
   // by the head check, Eye_IK and the face errors.
   double cn[kNeckJoints], sn[kNeckJoints];
-  for (int i = 0; i < kNeckJoints; ++i) {
-    cn[i] = std::cos(neck_for_eye[i]);
-    sn[i] = std::sin(neck_for_eye[i]);
-  }
+  neck_cos_sin(neck_for_eye, cn, sn);
   Vec3 t_yaw, up_yaw;
   to_neck_yaw(m, cn, sn, target, dir, up, &t_yaw, &up_yaw);
   if (too_close || (!dir && (t_yaw - m.ik.P_yaw).squaredNorm() < m.head_radius * m.head_radius)) {
@@ -870,7 +856,7 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
     if (measured_neck)
       for (int i = 0; i < kNeckJoints; ++i) r.q[i] = clamp(neck_for_eye[i], m.joints[i].lower, m.joints[i].upper);
     r.status = Status::TargetTooClose;
-    face_errors_from_frame(m, target, neck_frame(m, NeckVector(r.q.head<3>())), up, &r.face_error, &r.side_tilt);
+    face_errors_at(m, target, NeckVector(r.q.head<3>()), up, &r.face_error, &r.side_tilt);
     const Frames f = fk(m, r.q);
     const Vec3 d = target - f.eye.p;
     r.gaze_error = d.norm() > 1e-12 ? angle_between(f.eye.R.col(2), d) : kUndefinedError;
@@ -882,7 +868,7 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   r.limited = static_cast<std::uint8_t>(ns.limited | es.limited);
   r.gaze_error = es.gaze_error;
   if (measured_neck)
-    face_errors_from_frame(m, target, neck_frame(m, ns.q), up, &r.face_error, &r.side_tilt, dir);
+    face_errors_at(m, target, ns.q, up, &r.face_error, &r.side_tilt, dir);
   else
     face_errors_yaw(m, t_yaw, up_yaw, &r.face_error, &r.side_tilt, dir);
   if (es.status == Status::GazeUnreachable)
@@ -922,7 +908,7 @@ GAZECTL_FLATTEN inline EyeSolution eye_ik_direction(const HeadModel& m, const Ve
 // (base frame, unit; the model's in the overload without it).
 inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
                         double* side_tilt, const Vec3& up) noexcept {
-  detail::face_errors_from_frame(m, target, neck_frame(m, neck), up, face_error, side_tilt);
+  detail::face_errors_at(m, target, neck, up, face_error, side_tilt);
 }
 inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector& neck, double* face_error,
                         double* side_tilt) noexcept {

@@ -54,12 +54,17 @@ inline Transform neck_frame(const HeadModel& m, const double* c, const double* s
   return T;
 }
 
-inline Transform neck_frame(const HeadModel& m, const NeckVector& qn) noexcept {
-  double c[kNeckJoints], s[kNeckJoints];
+// The cosines and sines of the neck angles.
+inline void neck_cos_sin(const NeckVector& qn, double* c, double* s) noexcept {
   for (int i = 0; i < kNeckJoints; ++i) {
     c[i] = std::cos(qn[i]);
     s[i] = std::sin(qn[i]);
   }
+}
+
+inline Transform neck_frame(const HeadModel& m, const NeckVector& qn) noexcept {
+  double c[kNeckJoints], s[kNeckJoints];
+  neck_cos_sin(qn, c, s);
   return neck_frame(m, c, s);
 }
 
