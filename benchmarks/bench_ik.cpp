@@ -13,7 +13,9 @@
 // honesty: every returned angle is an atan2, every residual starts from the returned angles' sincos).
 // "floor" is five of those pairs (p50 of libm_atan2_sincos x 5) and "solve_over_floor" the solve's
 // p50 against it, single calls and blocks, measured in the same run. solve_direction times the
-// direction solve (a target at infinity) on the same targets' directions from the head centre.
+// direction solve (a target at infinity) on the same targets' directions from the head centre;
+// solve_levelled the solve levelled against a vertical 3.1 deg off the model's (NeckOptions.up, as
+// the controller sets it for a tilted base).
 // Each distribution pools `repeats` passes over the targets, after one warm-up pass; p50/p99 use
 // linear interpolation between order statistics (numpy's default).
 //
@@ -234,6 +236,12 @@ int main(int argc, char** argv) {
     const gazectl::GazeResult r = gazectl::solve_direction(m, dirs[i]);
     keep(r);
   });
+  gazectl::NeckOptions levelled;
+  levelled.up = (m.up + Vec3(0.05, 0.02, 0.0)).normalized();
+  const std::string levelled_json = measure(n, repeats, [&](int i) {
+    const gazectl::GazeResult r = gazectl::solve(m, targets[i], levelled);
+    keep(r);
+  });
   gazectl::Frames frames;
   const std::string fk_json = measure(n, repeats, [&](int i) {
     gazectl::fk(m, qs[i], &frames);
@@ -310,6 +318,7 @@ int main(int argc, char** argv) {
   o << "  \"neck_ik_1pass\": " << neck1_json << ",\n";
   o << "  \"libm_atan2_sincos\": " << libm_json << ",\n";
   o << "  \"solve_direction\": " << dir_json << ",\n";
+  o << "  \"solve_levelled\": " << levelled_json << ",\n";
   o << "  \"floor\": {\"single_p50\": " << 5 * libm_single << ", \"block64_p50\": " << 5 * libm_block << "},\n";
   o << "  \"solve_over_floor\": {\"single\": " << solve_single / (5 * libm_single)
     << ", \"block64\": " << solve_block / (5 * libm_block) << "}\n";
