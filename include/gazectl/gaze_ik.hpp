@@ -13,10 +13,10 @@
 // exact only once O is known: the exact condition is a scalar trigonometric equation in the
 // pitch: a trigonometric polynomial of degree 4 (pitch_root), with no closed-form root we use.
 // Neck_IK therefore runs the first pass (the paper's construction with O where it sits at zero
-// pitch: its residual on iCub reaches 5e-2 rad), then Halley's method on that polynomial from the
-// pass's pitch (no square roots; at most 5 steps, stopping once the predicted error is below
-// 1e-16 rad: 2 steps for 92% and 1 for 8% of the benchmark's targets, cubic from an error of
-// ~1e-4 rad). At the root the construction's linear conditions give the roll as well (Cramer's
+// pitch: its residual on iCub reaches 5e-2 rad), then the root of that polynomial next to the
+// pass's pitch (no square roots): one step of series reversion to the sixth order, and Halley's
+// method after it where the series' predicted error is not below 1e-16 rad (at most 5 steps in
+// all; in front of the head the series alone for 92%, one Halley step after it for 8%). At the root the construction's linear conditions give the roll as well (Cramer's
 // rule), so when the root is converged, well conditioned and on the construction's branch it is
 // the fixed point a further pass would reproduce, and pitch and roll are taken from it, without a
 // second pass. Else (close to the head, far outside the limits) further closed-form passes run,
@@ -24,9 +24,9 @@
 // ones taking a guarded secant step: at most kDefaultNeckPasses = 6 passes in all (fewer once a
 // pass reproduces its pitch to 1e-15 rad), so the time stays bounded. tests/cpp/test_ik.cpp prints
 // the residual against the passes: over 30,000 targets on the whole sphere 0.1-3 m from the head
-// centre (iCub, within limits) the first pass and the root leave 2.1e-15 rad of face error / side
+// centre (iCub, within limits) the first pass and the root leave 1.7e-15 rad of face error / side
 // tilt (the first pass alone: 5e-2), and the angles agree with those the passes alone converge to
-// within 2.7e-15 rad. The residual is reported in every result, never assumed.
+// within 1.6e-15 rad. The residual is reported in every result, never assumed.
 //
 // Eye_IK (eqs. 12-19). From the neck angles it is given, the eye centre is fixed (the eye axes meet
 // there); the target direction expressed in the virtual gaze frame (eye joints at zero) gives the
@@ -46,7 +46,9 @@
 #if defined(__GNUC__)
 #define GAZECTL_HOT_INLINE inline __attribute__((always_inline))
 #define GAZECTL_FLATTEN __attribute__((flatten))
+#define GAZECTL_LIKELY(x) __builtin_expect(!!(x), 1)
 #else
+#define GAZECTL_LIKELY(x) (x)
 #define GAZECTL_HOT_INLINE inline
 #define GAZECTL_FLATTEN
 #endif
@@ -195,7 +197,21 @@ inline double atan2_small(double y, double x) noexcept {
 
 // angle_between (types.hpp) with the small-angle fast path above.
 inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
-  return atan2_small(a.cross(b).norm(), a.dot(b));
+  const double s2 = a.cross(b).squaredNorm(), d = a.dot(b);
+  if (d > 0.0 && s2 <= (1.0 / 64) * (d * d)) {  // atan2_small's fast path, the square root beside the reciprocal
+    const double z = std::sqrt(s2) * (1.0 / d), z2 = z * z;
+    if (z <= 1e-4) return z - z * z2 * (1.0 / 3);
+    double p = 1.0 / 17;
+    p = 1.0 / 15 - z2 * p;
+    p = 1.0 / 13 - z2 * p;
+    p = 1.0 / 11 - z2 * p;
+    p = 1.0 / 9 - z2 * p;
+    p = 1.0 / 7 - z2 * p;
+    p = 1.0 / 5 - z2 * p;
+    p = 1.0 / 3 - z2 * p;
+    return z - z * z2 * p;
+  }
+  return std::atan2(std::sqrt(s2), d);
 }
 
 // asin(s), |s| <= 1, as atan2(s, sqrt(1 - s^2)) with the fast path: the side tilt is a residual.
@@ -279,8 +295,9 @@ GAZECTL_HOT_INLINE Aim make_aim(const Vec3& p, bool direction) noexcept {
 
 // Pitch-roll decomposition of the yaw axis a3 (subproblem 2, upright branch): mid = exp(w2 q2) w3,
 // and the pitch (as cos, sin) taking mid to a3. Leaves (c1, s1) unchanged if a3 is degenerate.
-GAZECTL_HOT_INLINE void pitch_roll_split(const IkGeometry& g, const Vec3& a3, double* c1, double* s1, Vec3* mid) noexcept {
-  const double d1 = g.w1.dot(a3), d2 = g.w2.dot(a3), d3 = g.n12.dot(a3);
+// pitch_roll_split_d takes a3 as its dot products with w1, w2 and n12, all the split reads of it.
+GAZECTL_HOT_INLINE void pitch_roll_split_d(const IkGeometry& g, double d1, double d2, double d3, double* c1, double* s1,
+                                           Vec3* mid) noexcept {
   const double alpha = (g.w12 * g.w23 - d1) * g.sp2_inv_den;
   const double beta = (g.w12 * d1 - g.w23) * g.sp2_inv_den;
   const double g2p = (1.0 - alpha * alpha - beta * beta - 2.0 * alpha * beta * g.w12) * g.inv_n12_sq;
@@ -296,10 +313,13 @@ GAZECTL_HOT_INLINE void pitch_roll_split(const IkGeometry& g, const Vec3& a3, do
   // square root, so the normalisation overlaps it instead of following it.
   const double r2 = (beta * beta + g2) * (e * e + d3 * d3);
   if (r2 > 0.0) {
-    const double inv_r = 1.0 / std::sqrt(r2);
+    const double inv_r = std::sqrt(r2) * (1.0 / r2);  // 1 / sqrt(r2): the square root beside the division
     *c1 = x * inv_r;
     *s1 = y * inv_r;
   }
+}
+GAZECTL_HOT_INLINE void pitch_roll_split(const IkGeometry& g, const Vec3& a3, double* c1, double* s1, Vec3* mid) noexcept {
+  pitch_roll_split_d(g, g.w1.dot(a3), g.w2.dot(a3), g.n12.dot(a3), c1, s1, mid);
 }
 
 // One closed-form pass of the virtual-point construction (eqs. 20-21, Algorithm 1) with the
@@ -313,19 +333,27 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
   const Vec3 w = target - neck_pivot(g, *c1, *s1);  // from O, placed by the pitch
   const double L2 = w.squaredNorm();
   if (!(L2 > h * h * (1.0 + 1e-12)) || L2 < 1e-18) return false;
-  const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
   // "Up" within the vertical plane through O and the target; the face has no side tilt there:
   // mv = up - (up . w) w / L2, taken here as L2 * mv so that no square root is needed before it.
   // Each pass is a chain of square roots and divisions (it is latency-bound); the |w| and |mv|
   // normalisations below are independent, so they overlap instead of following one another.
   const double uw = up.dot(w);
-  Vec3 mv = L2 * up - uw * w;
-  const double mn2 = mv.squaredNorm();  // L2^2 sin^2(angle of w from up)
+  // |mv|^2 = L2 B with B = L2 |up|^2 - uw^2 (L2 sin^2 of the angle of w from up).
+  const double B = L2 * up.squaredNorm() - uw * uw;
+  Vec3 mv;
   Vec3 a3;
-  // The fast form needs L2 * mn2 ~ L2^3 finite: any target closer than 1e50 m.
-  if (L2 < 1e100 && mn2 >= 1e-18 * L2 * L2) {
-    // a3 = (h wh + rd mv / |mv|) / L: the yaw axis, perpendicular to the face (eq. 21).
-    a3 = (h / L2) * w + (g.upright * rd / std::sqrt(L2 * mn2)) * mv;
+  // The fast form needs L2 B ~ L2^2 finite: any target closer than 1e50 m.
+  if (GAZECTL_LIKELY(L2 < 1e100 && B >= 1e-18 * L2)) {
+    mv = L2 * up - uw * w;
+    // a3 = (h wh + rd mv / |mv|) / L = kw w + rho mv: the yaw axis, perpendicular to the face (eq. 21),
+    // rho = rd / (L2 sqrt(B)) = sqrt(rd^2 B) / (L2 B): the square root and the division side by side.
+    const double kw = h / L2, rho = g.upright * std::sqrt((L2 - h * h) * B) * (1.0 / (L2 * B));
+    // The split's dot products of a3 from those of w and mv, which need not wait for rho.
+    const double d1 = kw * g.w1.dot(w) + rho * g.w1.dot(mv), d2 = kw * g.w2.dot(w) + rho * g.w2.dot(mv);
+    const double d3 = kw * g.n12.dot(w) + rho * g.n12.dot(mv);
+    *a3_io = kw * w + rho * mv;
+    pitch_roll_split_d(g, d1, d2, d3, c1, s1, mid);
+    return true;
   } else {  // the same with unit vectors (no overflow), and the vertical case
     const Vec3 wh = w / std::sqrt(L2);
     mv = up - up.dot(wh) * wh;
@@ -340,6 +368,7 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
       }
       sign = 1.0;
     }
+    const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
     a3 = (h * wh + (sign * rd / std::sqrt(n2)) * mv) / std::sqrt(L2);
   }
   *a3_io = a3;
@@ -358,25 +387,30 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
 // X = C1 B2 - C2 B1, Y = A1 C2 - A2 C1, D = A1 B2 - A2 B1, and c2^2 + s2^2 = 1 leaves
 //   P(phi) = X^2 + Y^2 - D^2 = 0,
 // a trigonometric polynomial of degree 4 in phi whose root next to the estimate is the pitch the
-// passes converge to; at that root the roll is atan2(Y, X) (signs by D's). pitch_root finds it by
-// Halley's method from the estimate (the first pass's output), in t = tan(delta / 2) about it,
-// where P times (1 + t^2)^4 is a polynomial of degree 8: each step costs a few dozen
-// multiplications and one division, against a pass's square roots, and converges cubically.
+// passes converge to; at that root the roll is atan2(Y, X) (signs by D's). pitch_root finds it from
+// the estimate (the first pass's output) in t = tan(delta / 2) about it, where P times (1 + t^2)^4
+// is a polynomial of degree 8, p0 + p1 t + ... + p8 t^8, whose coefficients are its derivatives at
+// the estimate: one step of series reversion (the root as a power series in p0 / p1) to the sixth
+// order, and Halley's method from there where that step's error is not known to be below rounding.
 struct PitchRoot {
   double c = 1.0, s = 0.0;           // the pitch at the root (cos, sin)
   double X = 0.0, Y = 0.0, D = 0.0;  // the roll there: (cos q2, sin q2) = (X, Y) / D
   double rows = 0.0;                 // (A1^2 + B1^2) (A2^2 + B2^2) there: D^2 / rows is the system's conditioning
   Vec3 u = Vec3::Zero();             // the target seen from O, in the pitch link's frame
   Vec3 up = Vec3::Zero();            // "up" in the pitch link's frame
-  int steps = 0;                     // steps taken
+  int steps = 0;                     // steps taken (the series step counts as one)
   bool converged = false;            // the error left by the last step is predicted below kPitchRootDone
 };
-// At most this many steps (2 in practice: the first pass leaves < 1e-2 rad in front of the head).
+// At most this many steps: the series step and Halley's after it (1 or 2 in practice: the first pass
+// leaves < 1e-2 rad in front of the head).
 constexpr int kPitchRootSteps = 5;
-// Done once the error a step leaves, predicted from its size s as |K| s^3 (K the cubic rate of
-// Halley's method at the estimate), is below this [rad]: under half a rounding unit of a pitch
-// near 1 rad.
+// Done once the error a step leaves is predicted below this [rad] (under half a rounding unit of a
+// pitch near 1 rad): for the series step from its first omitted term, for a Halley step of size s
+// as |K| s^3 (K the cubic rate of Halley's method there).
 constexpr double kPitchRootDone = 1e-16;
+// The series step is taken while |e p2 / p1| (e = -p0 / p1: the ratio its terms shrink by, about)
+// stays below this; beyond, Halley's method starts from the estimate itself.
+constexpr double kPitchSeriesReach = 0.25;
 
 // f0 + fc cos(phi) + fs sin(phi) about phi0 (cos c, sin s) as a quadratic in t = tan(delta / 2),
 // delta = phi - phi0: (1 + t^2) f(phi0 + delta) = q0 + q1 t + q2 t^2 (cos delta = (1 - t^2) / (1 + t^2),
@@ -408,16 +442,47 @@ GAZECTL_HOT_INLINE Jet3 quartic_jet(const Quartic& q, double t) noexcept {
   return Jet3{q.k0 + t * (q.k1 + t * (q.k2 + t * (q.k3 + t * q.k4))), q.k1 + t * (2.0 * q.k2 + t * (3.0 * q.k3 + 4.0 * t * q.k4)),
               2.0 * q.k2 + t * (6.0 * q.k3 + 12.0 * t * q.k4), 6.0 * q.k3 + 24.0 * t * q.k4};
 }
-GAZECTL_HOT_INLINE Jet3 quartic_jet0(const Quartic& q) noexcept { return Jet3{q.k0, q.k1, 2.0 * q.k2, 6.0 * q.k3}; }
+// The quartic at t by Estrin's scheme (a shorter chain of operations than Horner's).
+GAZECTL_HOT_INLINE double quartic_at(const Quartic& q, double t) noexcept {
+  const double t2 = t * t;
+  return (q.k0 + t * q.k1) + t2 * ((q.k2 + t * q.k3) + t2 * q.k4);
+}
+
+// One step of series reversion for the root of p0 + p1 t + ... + p7 t^7 + O(t^8) next to t = 0
+// (Lagrange inversion): with e = -p0 / p1 and r_k = p_k / p1, the root is
+// t = e + c2 e^2 + ... + c6 e^6 + c7 e^7 + O(e^8), the c_k polynomials in the r_k (the classical
+// reversion coefficients, e.g. Abramowitz & Stegun 3.6.25). Returns t to e^6 and sets *err to
+// |c7 e^7|, the first omitted term: the step's error while the terms shrink fast, i.e. while
+// |e r2| (about the ratio between them) is well below 1; *reach to |e r2|. tests/cpp/test_ik.cpp
+// checks it against Newton's method in long double on random polynomials.
+GAZECTL_HOT_INLINE double reversion_step(const double* p, double* err, double* reach) noexcept {
+  const double i1 = 1.0 / p[1], e = -p[0] * i1;
+  const double r2 = p[2] * i1, r3 = p[3] * i1, r4 = p[4] * i1, r5 = p[5] * i1, r6 = p[6] * i1, r7 = p[7] * i1;
+  const double r22 = r2 * r2;
+  const double c2 = -r2, c3 = 2.0 * r22 - r3, c4 = r2 * (5.0 * r3 - 5.0 * r22) - r4;
+  const double c5 = r22 * (14.0 * r22 - 21.0 * r3) + 6.0 * r2 * r4 + 3.0 * r3 * r3 - r5;
+  const double c6 = r22 * (r2 * (84.0 * r3 - 42.0 * r22) - 28.0 * r4) - 28.0 * r2 * r3 * r3 + 7.0 * (r2 * r5 + r3 * r4) - r6;
+  const double c7 = r22 * (r22 * (132.0 * r22 - 330.0 * r3) + 120.0 * r2 * r4 + 180.0 * r3 * r3 - 36.0 * r5) -
+                    72.0 * r2 * r3 * r4 + 8.0 * (r2 * r6 + r3 * r5) - 12.0 * r3 * r3 * r3 + 4.0 * r4 * r4 - r7;
+  const double e2 = e * e, e3 = e2 * e, e5 = e3 * e2, e7 = e5 * e2;
+  *err = std::abs(c7 * e7);
+  *reach = std::abs(e * r2);
+  // Estrin's scheme: a shorter chain of dependent operations than Horner's (the solve waits on it).
+  return (e + e2 * c2) + (e3 * (c3 + e * c4) + e5 * (c5 + e * c6));
+}
 
 // The root of P next to the estimate (c, s). Stops early once converged; `converged` false if a
 // step is not finite, does not shrink (by half) or exceeds 0.2 rad, or the steps run out (the
 // root is then left at the last good point: still a better estimate than (c, s)).
 // The coefficients are the geometry's linear functions of the target (pitch_table), so they cost
 // 18 dot products; about the estimate they become quadratics in t = tan(delta / 2), and X, Y and D
-// quartics in t (2x2 determinants of those): Halley's method then runs on
-// (1 + t^2)^4 P(t) = X~^2 + Y~^2 - D~^2, a polynomial, whose steps move t by addition (no rotation of
-// (cos, sin) to renormalise) and whose derivatives come from Horner's rule.
+// quartics in t (2x2 determinants of those), so (1 + t^2)^4 P(t) = X~^2 + Y~^2 - D~^2 is a
+// polynomial whose coefficients (its derivatives at the estimate) are sums of products of theirs.
+// One step of series reversion from the estimate (reversion_step) is the root to rounding for 92%
+// of bench_ik-like targets (test_ik; the first pass leaves them < 2.3e-3 rad off); where its error is not
+// known to be that small, Halley's method runs from there (or from the estimate, if the series does
+// not reach), its steps moving t by addition (no rotation of (cos, sin) to renormalise), its
+// derivatives by Horner's rule.
 GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, const Vec3& target, double c,
                                         double s) noexcept {
   // Coefficients [constant, cos, sin] of A1 = u.p, B1 = u.q, C1 = h - w23 u.w2, A2 = n.p, B2 = n.q,
@@ -442,35 +507,44 @@ GAZECTL_HOT_INLINE PitchRoot pitch_root(const IkGeometry& g, const Vec3& up, con
   const Quartic Xq = quadratic_det(c1t, b2t, c2t, b1t), Yq = quadratic_det(a1t, c2t, a2t, c1t);
   const Quartic Dq = quadratic_det(a1t, b2t, a2t, b1t);
   PitchRoot r;
-  double t = 0.0, last = 1e300;
-  for (int k = 0; k < kPitchRootSteps; ++k) {
-    const Jet3 X = k == 0 ? quartic_jet0(Xq) : quartic_jet(Xq, t);
-    const Jet3 Y = k == 0 ? quartic_jet0(Yq) : quartic_jet(Yq, t);
-    const Jet3 D = k == 0 ? quartic_jet0(Dq) : quartic_jet(Dq, t);
-    // P~ = X~^2 + Y~^2 - D~^2 and its derivatives in t.
+  // P~ = X~^2 + Y~^2 - D~^2 = p0 + p1 t + ... + p8 t^8: its coefficients to t^7 from the quartics'
+  // (xyd(i, j) = x_i x_j + y_i y_j - d_i d_j of their coefficients i and j).
+  const auto xyd = [&](double Quartic::*i, double Quartic::*j) { return Xq.*i * Xq.*j + Yq.*i * Yq.*j - Dq.*i * Dq.*j; };
+  const auto k0 = &Quartic::k0, k1 = &Quartic::k1, k2 = &Quartic::k2, k3 = &Quartic::k3, k4 = &Quartic::k4;
+  const double p0 = xyd(k0, k0), p1 = 2.0 * xyd(k0, k1), p2 = xyd(k1, k1) + 2.0 * xyd(k0, k2);
+  const double p3 = 2.0 * (xyd(k0, k3) + xyd(k1, k2)), p4 = 2.0 * (xyd(k0, k4) + xyd(k1, k3)) + xyd(k2, k2);
+  const double p5 = 2.0 * (xyd(k1, k4) + xyd(k2, k3)), p6 = 2.0 * xyd(k2, k4) + xyd(k3, k3), p7 = 2.0 * xyd(k3, k4);
+  const double p[8] = {p0, p1, p2, p3, p4, p5, p6, p7};
+  double err, reach;
+  double t = reversion_step(p, &err, &reach);
+  // (a step in t of 0.1 turns the pitch by 2 atan(0.1) = 0.2 rad)
+  if (std::isfinite(t) && reach < kPitchSeriesReach && std::abs(t) <= 0.1) {
+    r.steps = 1;
+    // The pitch moves by 2 dt / (1 + t^2) <= 2 dt, so err < kPitchRootDone / 2 would do; the factor 2
+    // more is for the prediction itself (the omitted terms beyond the first; test_ik measures them).
+    r.converged = err < 0.25 * kPitchRootDone;
+  } else {
+    t = 0.0;
+  }
+  // Else Halley's method from there: the root of the osculating hyperbola, error e' = K e^3 + O(e^4),
+  // K = (P2 / 2 P1)^2 - P3 / (6 P1) (P_k the derivatives of P~ at t).
+  for (double last = 1e300; !r.converged && r.steps < kPitchRootSteps;) {
+    const Jet3 X = quartic_jet(Xq, t), Y = quartic_jet(Yq, t), D = quartic_jet(Dq, t);
     const double P0 = X.v * X.v + Y.v * Y.v - D.v * D.v;
     const double P1 = 2.0 * (X.v * X.d1 + Y.v * Y.d1 - D.v * D.d1);
     const double P2 = 2.0 * (X.d1 * X.d1 + X.v * X.d2 + Y.d1 * Y.d1 + Y.v * Y.d2 - D.d1 * D.d1 - D.v * D.d2);
     const double P3 = 2.0 * (3.0 * (X.d1 * X.d2 + Y.d1 * Y.d2 - D.d1 * D.d2) + X.v * X.d3 + Y.v * Y.d3 - D.v * D.d3);
-    // Halley: the root of the osculating hyperbola, error e' = K e^3 + O(e^4),
-    // K = (P2 / 2 P1)^2 - P3 / (6 P1).
     const double step = -P0 * P1 / (P1 * P1 - 0.5 * P0 * P2);
-    // (a step in t of 0.1 turns the pitch by 2 atan(0.1) = 0.2 rad)
     if (!std::isfinite(step) || !(std::abs(step) < 0.5 * last) || std::abs(step) > 0.1) break;
     t += step;
     last = std::abs(step);
-    r.steps = k + 1;
-    // X~, Y~, D~ at the new t, by Taylor to the second order in the step (the third-order term,
-    // under K-sized multiples of step^3, is below rounding once the step is small enough to stop).
-    r.X = X.v + step * (X.d1 + 0.5 * step * X.d2);
-    r.Y = Y.v + step * (Y.d1 + 0.5 * step * Y.d2);
-    r.D = D.v + step * (D.d1 + 0.5 * step * D.d2);
-    // |K| step^3 < kPitchRootDone / 2 (the pitch moves by 2 dt), with 12 P1^2 K = 3 P2^2 - 2 P1 P3.
-    if (std::abs(3.0 * P2 * P2 - 2.0 * P1 * P3) * (last * last * last) < (6.0 * kPitchRootDone) * (P1 * P1)) {
-      r.converged = true;
-      break;
-    }
+    ++r.steps;
+    // |K| step^3 < kPitchRootDone / 2, with 12 P1^2 K = 3 P2^2 - 2 P1 P3.
+    r.converged = std::abs(3.0 * P2 * P2 - 2.0 * P1 * P3) * (last * last * last) < (6.0 * kPitchRootDone) * (P1 * P1);
   }
+  r.X = quartic_at(Xq, t);
+  r.Y = quartic_at(Yq, t);
+  r.D = quartic_at(Dq, t);
   // The pitch at t, exactly on the unit circle (to rounding), and X, Y, D without the (1 + t^2)^2.
   const double t2 = t * t, inv = 1.0 / (1.0 + t2), inv2 = inv * inv;
   r.c = (c * (1.0 - t2) - 2.0 * s * t) * inv;

@@ -370,6 +370,126 @@ static void root_vs_passes(const HeadModel& m, double scale, const char* label) 
               label, compared, ok, worst_dq, worst_fk);
 }
 
+// The pitch root's series step (detail::reversion_step) against Newton's method in long double on
+// the same coefficients, for seeded random polynomials shaped like the pitch root's: the root tau
+// next to 0, a second root sigma nearby (the construction's other branch), the rest random. Where
+// the step says its error is below rounding (err < 5e-17) it is the root to that; elsewhere its
+// error stays within a small multiple of the predicted err. Then on bench_ik-like targets (in front
+// of the head, 0.3-2 m) the share of roots the series alone finishes.
+static void reversion_series(const HeadModel& m, double scale) {
+  std::mt19937_64 rng(31415);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  // The coefficients themselves, against the inverse series computed another way: the fixed point
+  // t = e - sum_k r_k t^k iterated on power series in e (long double, truncated after e^7), on random
+  // r_k = p_k / p1 and e = -p0 / p1 up to 0.05, where every term of the series counts.
+  double worst_coeff = 0, worst_err = 0;
+  for (long k = 0; k < check::scaled(5000, scale); ++k) {
+    double p[8];
+    p[1] = std::copysign(0.5 + U(rng) * U(rng), U(rng));
+    p[0] = -0.05 * U(rng) * p[1];
+    for (int i = 2; i < 8; ++i) p[i] = 3.0 * U(rng) * std::abs(p[1]);
+    const long double e = -(long double)p[0] / p[1];
+    long double T[8] = {0, 1, 0, 0, 0, 0, 0, 0};
+    for (int it = 0; it < 8; ++it) {
+      long double S[8] = {0, 1, 0, 0, 0, 0, 0, 0}, P[8];
+      for (int j = 0; j < 8; ++j) P[j] = T[j];
+      for (int kk = 2; kk < 8; ++kk) {
+        long double Q[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // P * T, truncated
+        for (int a = 0; a < 8; ++a)
+          for (int b = 0; a + b < 8; ++b) Q[a + b] += P[a] * T[b];
+        for (int j = 0; j < 8; ++j) {
+          P[j] = Q[j];
+          S[j] -= (long double)p[kk] / p[1] * P[j];
+        }
+      }
+      for (int j = 0; j < 8; ++j) T[j] = S[j];
+    }
+    long double t_ref = 0, size = 0, ek = 1;
+    for (int j = 1; j <= 6; ++j) {
+      ek *= e;
+      t_ref += T[j] * ek;
+      size += std::fabs(T[j] * ek);
+    }
+    const long double err_ref = std::fabs(T[7] * ek * e);
+    double err, reach;
+    const double t = detail::reversion_step(p, &err, &reach);
+    const double dc = static_cast<double>(std::fabs(t - t_ref) / size), de = static_cast<double>(std::fabs(err - err_ref) / err_ref);
+    worst_coeff = std::max(worst_coeff, dc);
+    worst_err = std::max(worst_err, de);
+    CHECK_MSG(dc < 1e-12 && de < 1e-9, "reversion coefficients: t off by %g, err off by %g (relative)", dc, de);
+  }
+  std::printf("series reversion vs the inverse series by fixed-point iteration: max relative difference %.1e (t), "
+              "%.1e (predicted error)\n", worst_coeff, worst_err);
+  const long n = check::scaled(20000, scale);
+  long certified = 0, tried = 0;
+  double worst_certified = 0, worst_ratio = 0;
+  for (long k = 0; k < n; ++k) {
+    const double tau = std::copysign(std::pow(10.0, -7.0 + 5.0 * (0.5 + 0.5 * U(rng))), U(rng));  // 1e-7 .. 1e-2
+    const double sigma = std::copysign(0.02 + 0.2 * (0.5 + 0.5 * U(rng)), U(rng));
+    double q[6] = {1.0 + 0.5 * U(rng)};
+    for (int i = 1; i < 6; ++i) q[i] = 3.0 * U(rng);
+    // p = (t - tau) (t - sigma) q(t), degree 7
+    long double a[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    const long double quad[3] = {(long double)tau * sigma, -(long double)tau - sigma, 1.0L};
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 3; ++j) a[i + j] += (long double)q[i] * quad[j];
+    double p[8];
+    for (int i = 0; i < 8; ++i) p[i] = static_cast<double>(a[i]);
+    long double x = 0.0L;  // Newton in long double on the double coefficients, from 0
+    for (int it = 0; it < 60; ++it) {
+      long double v = 0, d = 0;
+      for (int i = 7; i >= 0; --i) {
+        d = d * x + v;
+        v = v * x + p[i];
+      }
+      x -= v / d;
+    }
+    double err, reach;
+    const double t = detail::reversion_step(p, &err, &reach);
+    if (!(reach < detail::kPitchSeriesReach)) continue;
+    ++tried;
+    const double actual = static_cast<double>(std::fabs((long double)t - x));
+    const double rounding = 4e-16 * std::abs(t);
+    if (err < 0.25 * detail::kPitchRootDone) {
+      ++certified;
+      worst_certified = std::max(worst_certified, actual);
+      CHECK_MSG(actual <= 0.5 * detail::kPitchRootDone + rounding, "series step certified but off by %g (t %g)", actual,
+                t);
+    } else {
+      worst_ratio = std::max(worst_ratio, (actual - rounding) / err);
+      CHECK_MSG(actual <= 4.0 * err + rounding, "series step off by %g, predicted %g", actual, err);
+    }
+  }
+  CHECK(tried > n / 2 && certified > tried / 4);
+  // On the pitch roots of targets in front of the head (bench_ik's distribution).
+  const Frames f0 = fk(m, JointVector::Zero());
+  const Vec3 c = f0.head_center.p;
+  Vec3 fwd = f0.head_center.R.col(2);
+  fwd = (fwd - fwd.dot(m.up) * m.up).normalized();
+  const Vec3 lat = m.up.cross(fwd);
+  std::uniform_real_distribution<double> U01(0.0, 1.0);
+  const long nt = check::scaled(20000, scale);
+  long roots = 0, by_series = 0, halley = 0;
+  for (long k = 0; k < nt; ++k) {
+    const double r = 0.3 + 1.7 * U01(rng), az = deg2rad(40) * U(rng), el = deg2rad(25) * U(rng);
+    const Vec3 t = c + r * (std::cos(el) * (std::cos(az) * fwd + std::sin(az) * lat) + std::sin(el) * m.up);
+    double c1 = 1.0, s1 = 0.0;
+    Vec3 a3 = m.ik.upright * m.up, mid = m.ik.w3;
+    if (!detail::neck_pass(m, m.up, t, &c1, &s1, &a3, &mid)) continue;
+    const detail::PitchRoot root = detail::pitch_root(m.ik, m.up, t, c1, s1);
+    ++roots;
+    CHECK(root.converged);
+    if (root.steps == 1) ++by_series;
+    if (root.steps == 2) ++halley;
+  }
+  CHECK_MSG(by_series > roots * 8 / 10, "the series step alone finished %ld of %ld roots", by_series, roots);
+  std::printf("pitch root's series step vs long-double Newton: %ld random polynomials, %ld certified, max error there "
+              "%.2e, elsewhere max (error / predicted) %.2f; in front of the head: %ld roots, %ld by the series "
+              "alone (%.1f%%), %ld with one Halley step after it\n",
+              tried, certified, worst_certified, worst_ratio, roots, by_series, 100.0 * by_series / std::max(1L, roots),
+              halley);
+}
+
 // Look along a direction (a target at infinity): on seeded directions over the whole sphere, the
 // optical axis is parallel to d when the status says reached, the face too (and no side tilt) when
 // ok, angles within limits, never NaN; the same from a measured neck; and the independent route,
@@ -494,6 +614,7 @@ int main(int argc, char** argv) {
   random_targets(m, scale, "icub right");
   passes_table(m, scale * 0.3);
   root_vs_passes(m, scale, "icub right");
+  reversion_series(m, scale);
   root_vs_passes(icub(Eye::Left), scale * 0.3, "icub left");
   root_vs_passes(paper_head(), scale * 0.3, "paper head");
   random_targets(icub(Eye::Left), scale * 0.2, "icub left");
