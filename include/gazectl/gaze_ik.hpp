@@ -172,45 +172,36 @@ inline double limit_violation(double x, double lo, double hi) noexcept {
   return x < lo ? lo - x : (x > hi ? x - hi : 0.0);
 }
 
+// atan(z) for |z| <= 1/8: the odd Taylor series through z^17 is exact to rounding (the first
+// dropped term, z^19 / 19, is below 2^-57 relative); for |z| <= 1e-4 (an exact solve's residual)
+// z - z^3 / 3 already is (the next term, z^5 / 5, is below 2e-17 relative).
+inline double atan_small(double z) noexcept {
+  const double z2 = z * z;
+  if (std::abs(z) <= 1e-4) return z - z * z2 * (1.0 / 3);
+  double p = 1.0 / 17;
+  p = 1.0 / 15 - z2 * p;
+  p = 1.0 / 13 - z2 * p;
+  p = 1.0 / 11 - z2 * p;
+  p = 1.0 / 9 - z2 * p;
+  p = 1.0 / 7 - z2 * p;
+  p = 1.0 / 5 - z2 * p;
+  p = 1.0 / 3 - z2 * p;
+  return z - z * z2 * p;
+}
+
 // atan2(y, x) for the residual errors (near 0 when a solve is exact) and the Neck_IK step size,
-// never for a returned angle. For |y| <= x / 8 the odd Taylor series of atan(y / x) through z^17 is
-// exact to rounding (the first dropped term, z^19 / 19, is below 2^-57 relative); about 25
-// instructions instead of ~140 for glibc's atan2. For |y| <= 1e-4 x (an exact solve's residual)
-// z - z^3 / 3 already is (the next term, z^5 / 5, is below 2e-17 relative). Everything else goes
-// to std::atan2.
+// never for a returned angle: atan_small(y / x) for |y| <= x / 8, about 25 instructions instead of
+// ~140 for glibc's atan2; everything else goes to std::atan2.
 inline double atan2_small(double y, double x) noexcept {
-  if (x > 0.0 && std::abs(y) <= 0.125 * x) {
-    const double z = y / x, z2 = z * z;
-    if (std::abs(y) <= 1e-4 * x) return z - z * z2 * (1.0 / 3);
-    double p = 1.0 / 17;
-    p = 1.0 / 15 - z2 * p;
-    p = 1.0 / 13 - z2 * p;
-    p = 1.0 / 11 - z2 * p;
-    p = 1.0 / 9 - z2 * p;
-    p = 1.0 / 7 - z2 * p;
-    p = 1.0 / 5 - z2 * p;
-    p = 1.0 / 3 - z2 * p;
-    return z - z * z2 * p;
-  }
+  if (x > 0.0 && std::abs(y) <= 0.125 * x) return atan_small(y / x);
   return std::atan2(y, x);
 }
 
-// angle_between (types.hpp) with the small-angle fast path above.
+// angle_between (types.hpp) with the small-angle fast path above; |a x b| / (a . b) as
+// sqrt(|a x b|^2) * (1 / (a . b)), the square root beside the division instead of before it.
 inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
   const double s2 = a.cross(b).squaredNorm(), d = a.dot(b);
-  if (d > 0.0 && s2 <= (1.0 / 64) * (d * d)) {  // atan2_small's fast path, the square root beside the reciprocal
-    const double z = std::sqrt(s2) * (1.0 / d), z2 = z * z;
-    if (z <= 1e-4) return z - z * z2 * (1.0 / 3);
-    double p = 1.0 / 17;
-    p = 1.0 / 15 - z2 * p;
-    p = 1.0 / 13 - z2 * p;
-    p = 1.0 / 11 - z2 * p;
-    p = 1.0 / 9 - z2 * p;
-    p = 1.0 / 7 - z2 * p;
-    p = 1.0 / 5 - z2 * p;
-    p = 1.0 / 3 - z2 * p;
-    return z - z * z2 * p;
-  }
+  if (d > 0.0 && s2 <= (1.0 / 64) * (d * d)) return atan_small(std::sqrt(s2) * (1.0 / d));
   return std::atan2(std::sqrt(s2), d);
 }
 
