@@ -16,13 +16,14 @@
 // pitch: its residual on iCub reaches 5e-2 rad), then the root of that polynomial next to the
 // pass's pitch (no square roots): one step of series reversion to the sixth order, and Halley's
 // method after it where the series' predicted error is not below 1e-16 rad (at most 5 steps in
-// all; in front of the head the series alone for 92%, one Halley step after it for 8%). At the root the construction's linear conditions give the roll as well (Cramer's
-// rule), so when the root is converged, well conditioned and on the construction's branch it is
-// the fixed point a further pass would reproduce, and pitch and roll are taken from it, without a
-// second pass. Else (close to the head, far outside the limits) further closed-form passes run,
-// each placing O with the pitch of the previous estimate (the first at the root reached), the later
-// ones taking a guarded secant step: at most kDefaultNeckPasses = 6 passes in all (fewer once a
-// pass reproduces its pitch to 1e-15 rad), so the time stays bounded. tests/cpp/test_ik.cpp prints
+// all; in front of the head the series alone for 92%, one Halley step after it for 8%). At the
+// root the construction's linear conditions give the roll as well (Cramer's rule), so when the
+// root is converged, well conditioned and on the construction's branch it is the fixed point a
+// further pass would reproduce, and pitch and roll are taken from it, without a second pass.
+// Else (close to the head, far outside the limits) further closed-form passes run, each placing O
+// with the pitch of the previous estimate (the first at the root reached), the later ones taking a
+// guarded secant step: at most kDefaultNeckPasses = 6 passes in all (fewer once a pass reproduces
+// its pitch to 1e-15 rad), so the time stays bounded. tests/cpp/test_ik.cpp prints
 // the residual against the passes: over 30,000 targets on the whole sphere 0.1-3 m from the head
 // centre (iCub, within limits) the first pass and the root leave 1.7e-15 rad of face error / side
 // tilt (the first pass alone: 5e-2), and the angles agree with those the passes alone converge to
@@ -615,7 +616,7 @@ inline bool fixed_roll_pitch(const HeadModel& m, const Aim& aim, double roll, do
 // The no-side-tilt passes after the first one (whose output is (*c1, *s1), with a3 and mid), where
 // the pitch root is not the fixed point: at most `passes` in all. Each pass maps the pitch phi
 // that places O to the pitch F(phi) the construction then gives; the answer is its fixed point.
-// The second pass places O at the root Halley reached (`from_root`: (rc, rs)), or else at the
+// The second pass places O at the root pitch_root reached (`from_root`: (rc, rs)), or else at the
 // first pass's output; from then on, phi takes a secant step on G(phi) = sin(F(phi) - phi)
 // (guarded: a slope outside (-1.9, -0.1) falls back to the plain step phi <- F), which converges
 // superlinearly even where F contracts slowly (steep, close targets: F' up to ~0.25). phi is
