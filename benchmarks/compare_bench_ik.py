@@ -31,7 +31,7 @@ FUNCTIONS = ("solve", "solve_levelled", "solve_direction", "solve_stereo", "neck
 def run_once(binary: str, n: int, repeats: int) -> Dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "bench_ik.json")
-        subprocess.run([binary, "--n", str(n), "--repeats", str(repeats), "--out", out], check=True,
+        subprocess.run([os.path.abspath(binary), "--n", str(n), "--repeats", str(repeats), "--out", out], check=True,
                        stdout=subprocess.DEVNULL)
         with open(out) as f:
             return json.load(f)
