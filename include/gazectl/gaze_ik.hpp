@@ -202,7 +202,8 @@ inline double atan2_small(double y, double x) noexcept {
 // sqrt(|a x b|^2) * (1 / (a . b)), the square root beside the division instead of before it.
 inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
   const double s2 = a.cross(b).squaredNorm(), d = a.dot(b);
-  if (d > 0.0 && s2 <= (1.0 / 64) * (d * d)) return atan_small(std::sqrt(s2) * (1.0 / d));
+  // (d above 1e-300 so that 1 / d stays finite; below, std::atan2 takes any pair)
+  if (d > 1e-300 && s2 <= (1.0 / 64) * (d * d)) return atan_small(std::sqrt(s2) * (1.0 / d));
   return std::atan2(std::sqrt(s2), d);
 }
 
@@ -304,7 +305,7 @@ GAZECTL_HOT_INLINE void pitch_roll_split_d(const IkGeometry& g, double d1, doubl
   // |(x, y)|^2 by Lagrange's identity, (beta^2 + gamma^2) (e^2 + d3^2): available before gamma's
   // square root, so the normalisation overlaps it instead of following it.
   const double r2 = (beta * beta + g2) * (e * e + d3 * d3);
-  if (r2 > 0.0) {
+  if (r2 > 1e-300) {  // (1 / r2 finite; r2 ~ 1 for a unit a3 unless it is degenerate)
     const double inv_r = std::sqrt(r2) * (1.0 / r2);  // 1 / sqrt(r2): the square root beside the division
     *c1 = x * inv_r;
     *s1 = y * inv_r;

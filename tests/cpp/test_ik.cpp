@@ -243,6 +243,14 @@ static void bad_input(const HeadModel& m) {
     const GazeResult r = solve(m, t);
     CHECK(r.status == Status::InvalidInput && finite_out(r));
   }
+  // The residuals' small-angle path on denormal dot products (where 1 / d would overflow): an angle
+  // in [0, pi], never NaN (the squared cross product underflows there, as in angle_between).
+  for (const double d : {1e-310, 4.9e-324, 1e-300})
+    for (const Vec3& b : {Vec3(d, 0, 0), Vec3(d, 0.5 * d, 0), Vec3(d, 0, 0.1 * d)}) {
+      const double a = detail::angle_between_small(Vec3::UnitX(), b);
+      CHECK_MSG(a >= 0.0 && a <= kPi, "angle %g for d %g", a, d);
+      if (b.y() == 0.0 && b.z() == 0.0) CHECK(a == 0.0);
+    }
   NeckVector bad_neck(0.1, nan, 0.0);
   GazeResult r = solve(m, Vec3(-1, 0, 0.35), bad_neck);
   CHECK(r.status == Status::InvalidInput && finite_out(r));
