@@ -333,11 +333,9 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
   const double uw = up.dot(w);
   // |mv|^2 = L2 B with B = L2 |up|^2 - uw^2 (L2 sin^2 of the angle of w from up).
   const double B = L2 * up.squaredNorm() - uw * uw;
-  Vec3 mv;
-  Vec3 a3;
   // The fast form needs L2 B ~ L2^2 finite: any target closer than 1e50 m.
   if (GAZECTL_LIKELY(L2 < 1e100 && B >= 1e-18 * L2)) {
-    mv = L2 * up - uw * w;
+    const Vec3 mv = L2 * up - uw * w;
     // a3 = (h wh + rd mv / |mv|) / L = kw w + rho mv: the yaw axis, perpendicular to the face (eq. 21),
     // rho = rd / (L2 sqrt(B)) = sqrt(rd^2 B) / (L2 B): the square root and the division side by side.
     const double kw = h / L2, rho = g.upright * std::sqrt((L2 - h * h) * B) * (1.0 / (L2 * B));
@@ -347,25 +345,24 @@ inline bool neck_pass(const HeadModel& m, const Vec3& up, const Vec3& target, do
     *a3_io = kw * w + rho * mv;
     pitch_roll_split_d(g, d1, d2, d3, c1, s1, mid);
     return true;
-  } else {  // the same with unit vectors (no overflow), and the vertical case
-    const Vec3 wh = w / std::sqrt(L2);
-    mv = up - up.dot(wh) * wh;
-    double n2 = mv.squaredNorm();
-    double sign = g.upright;
-    if (n2 < 1e-18) {  // target straight above or below O: keep the yaw axis's previous lean
-      mv = *a3_io - a3_io->dot(wh) * wh;
-      n2 = mv.squaredNorm();
-      if (n2 < 1e-24) {
-        mv = g.face0 - g.face0.dot(wh) * wh;
-        n2 = mv.squaredNorm();
-      }
-      sign = 1.0;
-    }
-    const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
-    a3 = (h * wh + (sign * rd / std::sqrt(n2)) * mv) / std::sqrt(L2);
   }
-  *a3_io = a3;
-  pitch_roll_split(g, a3, c1, s1, mid);
+  // The same with unit vectors (no overflow), and the vertical case.
+  const Vec3 wh = w / std::sqrt(L2);
+  Vec3 mv = up - up.dot(wh) * wh;
+  double n2 = mv.squaredNorm();
+  double sign = g.upright;
+  if (n2 < 1e-18) {  // target straight above or below O: keep the yaw axis's previous lean
+    mv = *a3_io - a3_io->dot(wh) * wh;
+    n2 = mv.squaredNorm();
+    if (n2 < 1e-24) {
+      mv = g.face0 - g.face0.dot(wh) * wh;
+      n2 = mv.squaredNorm();
+    }
+    sign = 1.0;
+  }
+  const double rd = std::sqrt(L2 - h * h);  // eq. 20: the virtual point's distance
+  *a3_io = (h * wh + (sign * rd / std::sqrt(n2)) * mv) / std::sqrt(L2);
+  pitch_roll_split(g, *a3_io, c1, s1, mid);
   return true;
 }
 

@@ -469,18 +469,11 @@ static void reversion_series(const HeadModel& m, double scale) {
     }
   }
   CHECK(tried > n / 2 && certified > tried / 4);
-  // On the pitch roots of targets in front of the head (bench_ik's distribution).
-  const Frames f0 = fk(m, JointVector::Zero());
-  const Vec3 c = f0.head_center.p;
-  Vec3 fwd = f0.head_center.R.col(2);
-  fwd = (fwd - fwd.dot(m.up) * m.up).normalized();
-  const Vec3 lat = m.up.cross(fwd);
-  std::uniform_real_distribution<double> U01(0.0, 1.0);
+  // On the pitch roots of targets in front of the head (bench_ik's ranges: 0.3-2 m, +-40 deg, +-25 deg).
   const long nt = check::scaled(20000, scale);
   long roots = 0, by_series = 0, halley = 0;
   for (long k = 0; k < nt; ++k) {
-    const double r = 0.3 + 1.7 * U01(rng), az = deg2rad(40) * U(rng), el = deg2rad(25) * U(rng);
-    const Vec3 t = c + r * (std::cos(el) * (std::cos(az) * fwd + std::sin(az) * lat) + std::sin(el) * m.up);
+    const Vec3 t = random_target(rng, m, 0.3, 2.0, deg2rad(40), deg2rad(25));
     double c1 = 1.0, s1 = 0.0;
     Vec3 a3 = m.ik.upright * m.up, mid = m.ik.w3;
     if (!detail::neck_pass(m, m.up, t, &c1, &s1, &a3, &mid)) continue;
