@@ -128,6 +128,7 @@ LAYERS = (
     ("report",),
     ("experiments",),
     ("view",),
+    ("serve",),
     ("cli",),
 )
 

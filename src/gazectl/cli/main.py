@@ -519,6 +519,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--formats", default="png,svg", help="figure formats for --plot (default png,svg)")
     sw.set_defaults(func=cmd_sweep)
     robustness_cli.add_robustness_parser(sub)
+    from .serve import add_serve_parsers  # gazectl serve, gazectl sim-robot (middleware imported when they run)
+
+    add_serve_parsers(sub)
 
     from ..view.app import add_view_parser  # gazectl view (viser imported only when it runs)
 

@@ -1,0 +1,107 @@
+"""``gazectl serve`` (the controller as a process a robot's stack talks to) and ``gazectl sim-robot``
+(the MuJoCo plant as such a robot), over Zenoh or ROS 2.
+
+Both print one line ``ready ...`` on stdout when they serve, run until SIGINT / SIGTERM (or
+``--duration``), and then print their statistics as one JSON line (and write them to ``--stats``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any, Dict
+
+from ..serve.process import PROFILES, names_arg as _names, profile_config as _config, run_until_stopped as _run_until_stopped
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from ..serve import GazeServer
+    from ..serve.setup import served_head
+
+    transport = args.transport
+    if transport == "ros":
+        from ..serve.ros_front import serve_ros
+
+        return serve_ros(args)
+    sh = served_head(args.head)
+    server = GazeServer(sh.head, _config(args.profile), actuator=args.actuator, rate=args.rate,
+                        joint_names=_names(args.joint_names) or sh.joint_names, comm_timeout=args.comm_timeout,
+                        frames=sh.frames, state_every=args.state_every)
+    from ..serve.zenoh_front import ZenohFront
+
+    front = ZenohFront(server, args.prefix, listen=args.listen or ["tcp/127.0.0.1:7447"], connect=args.connect or [])
+    server.start()
+    print(f"ready zenoh {args.prefix} listen={','.join(args.listen or ['tcp/127.0.0.1:7447'])} "
+          f"joints={','.join(server.joint_names)}", flush=True)
+    return _run_until_stopped(args.duration, server.stats, args.stats, [server.close, front.close])
+
+
+def cmd_sim_robot(args: argparse.Namespace) -> int:
+    from ..serve.setup import served_head
+    from ..serve.sim_robot import SimRobot
+
+    sh = served_head(args.head)
+    plant_head = sh.head
+    if args.head in ("icub", "icub-left"):  # a robot has motors: iCub's rotor inertia at the joints (the report's realistic row)
+        from ..heads.model import icub
+
+        plant_head = icub("left" if args.head == "icub-left" else "right", rotors=True)
+    robot = SimRobot(plant_head, args.actuator, args.flaws, args.rate, args.seed,
+                     joint_names=_names(args.joint_names) or sh.joint_names)
+    if args.transport == "ros":
+        from ..serve.ros_front import RosRobot
+
+        front: Any = RosRobot(robot, args.command_topic, args.command_type)
+    else:
+        from ..serve.zenoh_front import ZenohRobot
+
+        front = ZenohRobot(robot, args.prefix, connect=args.connect or ["tcp/127.0.0.1:7447"], listen=args.listen or [])
+    robot.start()
+    print(f"ready sim-robot {args.transport} joints={','.join(robot.joint_names)} rate={args.rate:g}", flush=True)
+
+    def stats() -> Dict[str, Any]:
+        return {"steps": robot.steps, "late": robot.late, "commands": robot.commands, "dropped": robot.dropped,
+                "latency": robot.latency_stats(), "flaws": robot.flaws}
+
+    return _run_until_stopped(args.duration, stats, args.stats, [robot.stop, front.close])
+
+
+def add_serve_parsers(sub: Any) -> None:
+    sv = sub.add_parser("serve", help="the gaze controller as a process a robot talks to (ROS 2 or Zenoh)")
+    sv.add_argument("--transport", choices=["zenoh", "ros"], default="ros", help="ros (rclpy, default) or zenoh")
+    sv.add_argument("--head", default="icub-stereo",
+                    help="icub, icub-left, icub-stereo (default), paper, a .urdf / .xml file, or (ros) 'description': "
+                         "the robot_description parameter or /robot_description topic, whenever it comes")
+    sv.add_argument("--actuator", choices=["position", "velocity", "torque"], default="position")
+    sv.add_argument("--profile", choices=PROFILES, default="servo",
+                    help="the controller's profile (default servo: ControllerConfig.servo())")
+    sv.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
+    sv.add_argument("--comm-timeout", type=float, default=0.1, help="no joint state this long is comm-timeout [s]")
+    sv.add_argument("--joint-names", help="the robot's names of the motors, comma-separated, in the head's order")
+    sv.add_argument("--state-every", type=int, default=20, help="publish the state every N ticks (default 20)")
+    sv.add_argument("--prefix", default="gazectl/head", help="zenoh: the key prefix (default gazectl/head)")
+    sv.add_argument("--listen", action="append", help="zenoh: an endpoint to listen on (default tcp/127.0.0.1:7447)")
+    sv.add_argument("--connect", action="append", help="zenoh: an endpoint to connect to")
+    sv.add_argument("--command-type", choices=["forward", "trajectory"], default="forward",
+                    help="ros: std_msgs/Float64MultiArray (forward command controller) or trajectory_msgs/JointTrajectory")
+    sv.add_argument("--command-topic", default="/head_controller/commands", help="ros: where the commands go")
+    sv.add_argument("--node-name", default="gaze_controller", help="ros: the node's name (default gaze_controller)")
+    sv.add_argument("--duration", type=float, help="stop after this many seconds (default: until SIGINT/SIGTERM)")
+    sv.add_argument("--stats", help="write the statistics (JSON) here on exit")
+    sv.set_defaults(func=cmd_serve)
+
+    sr = sub.add_parser("sim-robot", help="the MuJoCo plant as a robot for 'gazectl serve' (real time, own process)")
+    sr.add_argument("--transport", choices=["zenoh", "ros"], default="ros")
+    sr.add_argument("--head", default="icub-stereo", help="as for serve")
+    sr.add_argument("--actuator", choices=["position", "velocity", "torque"], default="position")
+    sr.add_argument("--flaws", default="realistic",
+                    help="realistic (default: the robustness report's preset), ideal, or an imperfection text")
+    sr.add_argument("--rate", type=float, default=250.0, help="joint-state rate [Hz] (default 250)")
+    sr.add_argument("--seed", type=int, default=0)
+    sr.add_argument("--joint-names", help="the names it publishes, comma-separated (default the head's)")
+    sr.add_argument("--prefix", default="gazectl/head", help="zenoh: the key prefix")
+    sr.add_argument("--connect", action="append", help="zenoh: the server's endpoint (default tcp/127.0.0.1:7447)")
+    sr.add_argument("--listen", action="append", help="zenoh: an endpoint to listen on")
+    sr.add_argument("--command-type", choices=["forward", "trajectory"], default="forward", help="ros: what it takes")
+    sr.add_argument("--command-topic", default="/head_controller/commands", help="ros: where it takes commands")
+    sr.add_argument("--duration", type=float, help="stop after this many seconds")
+    sr.add_argument("--stats", help="write the statistics (JSON) here on exit")
+    sr.set_defaults(func=cmd_sim_robot)

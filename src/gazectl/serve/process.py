@@ -1,0 +1,48 @@
+"""What ``gazectl serve`` and ``gazectl sim-robot`` share, whatever the transport: the profile by
+name, a list of names from the command line, and running until SIGINT / SIGTERM (or a duration),
+then printing (and writing) the statistics as one JSON line."""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import threading
+from typing import Any, Callable, Dict, List, Optional
+
+__all__ = ["PROFILES", "profile_config", "names_arg", "run_until_stopped"]
+
+PROFILES = ("servo", "tuned", "paper", "minjerk")
+
+
+def profile_config(profile: str) -> Any:
+    from ..control import ControllerConfig
+
+    return {"servo": ControllerConfig.servo, "tuned": ControllerConfig.tuned, "paper": ControllerConfig.paper,
+            "minjerk": ControllerConfig.minimum_jerk}[profile]()
+
+
+def names_arg(text: Optional[str]) -> Optional[List[str]]:
+    return None if not text else [n.strip() for n in text.split(",") if n.strip()]
+
+
+def run_until_stopped(duration: Optional[float], stats: Callable[[], Dict[str, Any]], path: Optional[str],
+                      closers: List[Callable[[], None]]) -> int:
+    done = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: done.set())
+    done.wait(duration)
+    try:
+        out = stats()
+    finally:
+        for close in closers:
+            try:
+                close()
+            except Exception as e:  # noqa: BLE001 (report, go on closing)
+                print(f"gazectl: while closing: {e}", file=sys.stderr)
+    text = json.dumps(out)
+    print(text, flush=True)
+    if path:
+        with open(path, "w") as f:
+            f.write(text + "\n")
+    return 0
