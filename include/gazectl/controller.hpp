@@ -1287,6 +1287,8 @@ class BasicGazeController {
     for (int i = 0; i < N; ++i) mj_[i].reset(i < kNeckJoints ? hold_[i] : 0.0);
     mj_goal_ = hold_;
     diff_.reset();
+    servo_.reset();  // the servo shaper restarts where the head stands too: a goal unchanged since before
+                     // the deactivation is then a jump from HERE, played out by the tracker, not a step
     sent_count_ = 0;
     qd_filt_.setZero();
     q_filt_ = q_meas_;
@@ -1309,6 +1311,7 @@ class BasicGazeController {
     generator_started_ = false;
     goal_q_ = mj_goal_ = hold_;
     diff_.reset();
+    servo_.reset();  // from the measured state, like the generators
   }
 
   // Tick::settled (see motion_settled()), after an active tick's references.

@@ -104,6 +104,42 @@ static void test_states(const typename R::Head& h, double scale) {
   }
 }
 
+// Reactivation with the servo shaper (ControllerConfig.servo in Python: direct references, limits,
+// the filter, the tracker): a head deactivated and moved (a robot restarted elsewhere) and then
+// reactivated and given the SAME target again starts its references from where it stands, within a
+// few ticks' travel at the velocity limit, not at the old goal (the shaper is restarted with the
+// latch; before, its last goal was kept, so an unchanged goal was no jump and passed as a step).
+template <class R>
+static void test_reactivate_servo(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(47);
+  ControllerConfig cfg;
+  cfg.servo.limits = cfg.servo.filter = cfg.servo.track = true;
+  const double dt = 1e-3;
+  for (long k = 0; k < check::scaled(30, scale); ++k) {
+    typename R::Controller c(h, teleport(cfg));
+    const Vec<R> q0 = random_posture<R>(rng, h, 0.3);
+    c.update(meas<R>(q0));
+    const Vec3 target(-1.0, 0.3 * (rng() % 3) - 0.3, 0.3);
+    CHECK(c.look_at_point(target) == CommandStatus::Accepted);
+    MotorVec<R> q = motors<R>(q0);
+    for (int s = 0; s < 2000; ++s) q = c.update(meas_m<R>(q)).q_ref;  // an ideal position servo
+    const MotorVec<R> goal = q;
+    CHECK(c.deactivate() == CommandStatus::Accepted);
+    const Vec<R> q1 = random_posture<R>(rng, h, 0.5);
+    c.update(meas<R>(q1));
+    CHECK(c.activate() == CommandStatus::Accepted && c.look_at_point(target) == CommandStatus::Accepted);
+    const auto& u = c.update(meas<R>(q1));
+    double worst = 0.0, far = 0.0;
+    for (int i = 0; i < R::NM; ++i) {
+      const double v = R::motor(h, i).velocity_limit;
+      worst = std::max(worst, std::abs(u.q_ref[i] - motors<R>(q1)[i]) / (v * dt));
+      far = std::max(far, std::abs(goal[i] - motors<R>(q1)[i]) / (v * dt));
+    }
+    CHECK_MSG(worst <= 3.0, "%s: the first reference after activate() is %.3g ticks' travel from where the head stands "
+              "(the old goal is %.3g ticks away)", R::kName, worst, far);
+  }
+}
+
 // A runaway (the task's: one motor at 50 rad/s for 2,000 ticks; here any motor, 3.5-30x its velocity
 // limit, from random postures): fault within runaway_time (5 ticks at 1 kHz), reason runaway or
 // over_speed (above implausible_speed, a sensor fault: held over hold_time, also 5 ms), the motor
@@ -458,6 +494,7 @@ template <class R>
 static void run_all(double scale) {
   const typename R::Head h = R::make();
   test_states<R>(h, scale);
+  test_reactivate_servo<R>(h, scale);
   test_runaway<R>(h, scale);
   test_glitch<R>(h, scale);
   test_stop<R>(h, scale);
