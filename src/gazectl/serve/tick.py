@@ -126,6 +126,9 @@ def _swap(s: Any, new: Any, q: np.ndarray, qd: np.ndarray, last_look: Any) -> No
     old = s._ctl
     n = 2 if old.pan_tilt else 3
     with s._post_lock:
+        # the commands posted to the old controller since its last tick (a block_neck right after
+        # reconfigure()) are in its mailbox: one tick of it applies them before they are carried over
+        old.update(q, qd)
         for j in range(n):
             lo, hi = old.neck_range(j)
             new.bind_neck(j, lo, hi)
