@@ -146,12 +146,25 @@ def _gaze_error(c: Any) -> float:
     return max(e) if len(e) else math.nan
 
 
+def _freeze_look(s: Any, c: Any, looks: int) -> None:
+    """A look relative to the posture it was given at (a pixel, relative angles) is kept as the point
+    it resolved to: given again later from another posture (after reconfigure() or comm-restored) it
+    would be another target."""
+    with s._lock:
+        if s._last_look is None or s._looks_posted != looks or not c.has_target:
+            return
+        kind, args = s._last_look
+        if kind == "look_at_pixel" or (kind == "look_at_angles" and args[3]):
+            s._last_look = ("look_at_point", (c.target.copy(),))
+
+
 def _motion(s: Any, c: Any, looks: int) -> None:
     o = s.options
     t = s._clock()
     changed = False
     if looks > s._looks_applied:
         s._looks_applied = looks
+        _freeze_look(s, c, looks)
         e0 = _gaze_error(c)
         m: Dict[str, Any] = {"onset": t, "e0": e0, "done": False, "saccade_done": True, "next": 0, "since": None}
         s._emit("motion-onset", f"a motion starts, gaze error {math.degrees(e0):.3g} deg", error=e0)
