@@ -13,6 +13,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
+from ..control import GazeController
 from .types import Command, ServeState
 
 __all__ = ["run_ticks"]
@@ -70,10 +71,12 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
         s._comm_ok = True
         s._emit("comm-restored", "joint states arrive again")
         if auto_inactive and c.state == "inactive":
-            c.activate()
-            c.set_state(q, qd)
-            if last_look is not None:
-                getattr(c, last_look[0])(*last_look[1])
+            # a new controller latched at this measurement: activate() keeps the servo shaping's
+            # state (its tracker would play the old posture -> this one out as a saccade: a spring back)
+            prev = s._prev_state
+            _swap(s, GazeController(c.head, c.config, s.rate, safety=c.safety), q, qd, last_look, restore=True)
+            s._prev_state = prev
+            c = s._ctl
         auto_inactive = False
     T = None
     if R is not None:
@@ -122,18 +125,19 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
     return auto_inactive
 
 
-def _swap(s: Any, new: Any, q: np.ndarray, qd: np.ndarray, last_look: Any) -> None:
+def _swap(s: Any, new: Any, q: np.ndarray, qd: np.ndarray, last_look: Any, restore: bool = False) -> None:
     old = s._ctl
     n = 2 if old.pan_tilt else 3
     with s._post_lock:
         # the commands posted to the old controller since its last tick (a block_neck right after
-        # reconfigure()) are in its mailbox: one tick of it applies them before they are carried over
-        old.update(q, qd)
+        # reconfigure()) are in its mailbox: one tick of it (at its own last measurement) applies them
+        # before they are carried over
+        old.update(old.to_motors(old.measured_q), old.to_motors(old.measured_qd))
         for j in range(n):
             lo, hi = old.neck_range(j)
             new.bind_neck(j, lo, hi)
         new.set_state(q, qd)
-        if old.state != "active":
+        if old.state != "active" and not (restore and old.state == "inactive"):
             new.deactivate() if old.state == "inactive" else None
         elif last_look is not None:
             getattr(new, last_look[0])(*last_look[1])
