@@ -56,7 +56,10 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
     q, qd, stamp, arrival, _ = latest
     fresh = seq != s._consumed
     s._consumed = seq
-    if pending is not None:
+    if pending is not None and s._ctl.state == "fault":  # a fault is left by reset() only: the swap waits
+        with s._lock:
+            s._pending_ctl = s._pending_ctl or pending
+    elif pending is not None:
         _swap(s, pending, q, qd, last_look)
     c = s._ctl
     # the robot's silence, and its return
