@@ -95,6 +95,8 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
     if tick.state != s._prev_state:
         s._prev_state = tick.state
         if tick.state == "fault":
+            with s._lock:  # the controller forgets its look at reset(): nothing to give again later
+                s._last_look = None
             s._emit("fault", f"controller fault: {tick.reason}" + (f" on {tick.reason_motor}" if tick.reason_motor else "")
                     + "; the joints are held (reset(), then activate())", reason=tick.reason, motor=tick.reason_motor)
         else:
