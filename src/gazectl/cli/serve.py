@@ -8,6 +8,7 @@ Both print one line ``ready ...`` on stdout when they serve, run until SIGINT / 
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any, Dict
 
 from ..serve.process import PROFILES, names_arg as _names, profile_config as _config, run_until_stopped as _run_until_stopped
@@ -27,7 +28,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
                         frames=sh.frames, state_every=args.state_every)
     from ..serve.zenoh_front import ZenohFront
 
-    front = ZenohFront(server, args.prefix, listen=args.listen or ["tcp/127.0.0.1:7447"], connect=args.connect or [])
+    try:
+        front = ZenohFront(server, args.prefix, listen=args.listen or ["tcp/127.0.0.1:7447"], connect=args.connect or [])
+    except OSError as e:  # a port in use, an endpoint that does not parse
+        print(f"gazectl serve: error: {e}", file=sys.stderr)
+        return 2
     server.start()
     print(f"ready zenoh {args.prefix} listen={','.join(args.listen or ['tcp/127.0.0.1:7447'])} "
           f"joints={','.join(server.joint_names)}", flush=True)
@@ -44,7 +49,8 @@ def cmd_sim_robot(args: argparse.Namespace) -> int:
         from ..heads.model import icub
 
         plant_head = icub("left" if args.head == "icub-left" else "right", rotors=True)
-    robot = SimRobot(plant_head, args.actuator, args.flaws, args.rate, args.seed,
+    q0 = None if not args.q0 else [float(v) for v in args.q0.split(",")]
+    robot = SimRobot(plant_head, args.actuator, args.flaws, args.rate, args.seed, q0,
                      joint_names=_names(args.joint_names) or sh.joint_names)
     if args.transport == "ros":
         from ..serve.ros_front import RosRobot
@@ -96,6 +102,7 @@ def add_serve_parsers(sub: Any) -> None:
                     help="realistic (default: the robustness report's preset), ideal, or an imperfection text")
     sr.add_argument("--rate", type=float, default=250.0, help="joint-state rate [Hz] (default 250)")
     sr.add_argument("--seed", type=int, default=0)
+    sr.add_argument("--q0", help="the initial posture [rad], comma-separated (default zero)")
     sr.add_argument("--joint-names", help="the names it publishes, comma-separated (default the head's)")
     sr.add_argument("--prefix", default="gazectl/head", help="zenoh: the key prefix")
     sr.add_argument("--connect", action="append", help="zenoh: the server's endpoint (default tcp/127.0.0.1:7447)")

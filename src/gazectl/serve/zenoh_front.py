@@ -15,9 +15,10 @@ key                             direction  payload
                                            ``{"ok": false, "error": "...", "reason": "..."}``
 ==============================  =========  ==========================================================
 
-The methods are :data:`gazectl.serve.rpc.METHODS`. The session listens on ``tcp/127.0.0.1:7447``
-by default with multicast scouting off: nothing outside the host reaches it unless ``listen`` (or
-``connect``) says otherwise. A listen port in use is an error that names it.
+The methods are :data:`gazectl.serve.rpc.METHODS`. The server's session is a Zenoh router listening
+on ``tcp/127.0.0.1:7447`` by default, multicast scouting off: the robot and the clients connect to
+it in client mode, and nothing outside the host reaches it unless ``listen`` (or ``connect``) says
+otherwise (``--listen tcp/0.0.0.0:7447`` opens it). A listen port in use is an error that names it.
 """
 
 from __future__ import annotations
@@ -44,11 +45,13 @@ def _import_zenoh() -> Any:
     return zenoh
 
 
-def zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> Any:
-    """A peer configuration: these endpoints, multicast scouting off (loopback only by default)."""
+def zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "client") -> Any:
+    """A configuration: ``mode`` ("router" for the server, which routes between the robot and its
+    clients; "client" for those, which connect to it), these endpoints, multicast scouting off
+    (loopback only by default)."""
     zenoh = _import_zenoh()
     c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
+    c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
     if listen:
         c.insert_json5("listen/endpoints", json.dumps(list(listen)))
@@ -57,10 +60,10 @@ def zenoh_config(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> Any
     return c
 
 
-def open_session(listen: Sequence[str] = (), connect: Sequence[str] = ()) -> Any:
+def open_session(listen: Sequence[str] = (), connect: Sequence[str] = (), mode: str = "client") -> Any:
     zenoh = _import_zenoh()
     try:
-        return zenoh.open(zenoh_config(listen, connect))
+        return zenoh.open(zenoh_config(listen, connect, mode))
     except Exception as e:  # noqa: BLE001 (zenoh.ZError)
         what = str(e)
         if "in use" in what:
@@ -92,7 +95,7 @@ class ZenohFront:
         self.server = server
         self.prefix = prefix.rstrip("/")
         self._own = session is None
-        self.session = open_session(listen, connect) if session is None else session
+        self.session = open_session(listen, connect, "router") if session is None else session
         p = self.prefix
         s = self.session
         self._pub_cmd = s.declare_publisher(f"{p}/commands")

@@ -1,0 +1,115 @@
+"""``gazectl serve`` end to end, over Zenoh and over ROS 2: the robot is a separate process
+(``gazectl sim-robot``: the MuJoCo plant on position servos with the realistic preset's flaws, in
+real time), the server another, this test's driver (``benchmarks/serve_drill.py``) the client: goals
+in a row judged by the plant's ground truth, a streamed target, the robot frozen and resumed, killed
+and restarted elsewhere, malformed input. As root, where ``unshare -n`` works, the three run in a
+private network namespace with only loopback.
+
+The bounds are the realistic plant's: 4,096-count encoders (0.088 deg per count), 5 ms of delay and
+the noise keep the eyes within about 0.1 deg, not on the dot (the controller alone, in-process:
+0.09-0.13 deg); ``benchmarks/bench_serve.py`` measures 100 goals, on this plant and on the ideal one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DRILL = Path(__file__).resolve().parents[2] / "benchmarks" / "serve_drill.py"
+SUCCEEDED = 4  # action_msgs/msg/GoalStatus.STATUS_SUCCEEDED
+
+
+def _private_network() -> list:
+    """The command prefix for a private network namespace with loopback only, or [] without one."""
+    if os.name != "posix" or os.geteuid() != 0 or not (shutil.which("unshare") and shutil.which("ip")):
+        return []
+    try:
+        probe = subprocess.run(["unshare", "-n", "sh", "-c", "ip link set lo up"], capture_output=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return []
+    return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" "$@"'] if probe.returncode == 0 else []
+
+
+def _drill(request: dict, timeout: float = 240.0) -> dict:
+    env = dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(random.randint(1, 100)),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.pop("ROS_STATIC_PEERS", None)
+    proc = subprocess.Popen(_private_network() + [sys.executable, str(DRILL)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    try:
+        out, err = proc.communicate(json.dumps(request), timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+    assert proc.returncode == 0, f"the drill failed:\n{err[-4000:]}"
+    return json.loads(out)
+
+
+def _check(d: dict, comm_timeout: float) -> None:
+    goals = d["goals"]
+    assert goals and all(g["accepted"] and g["status"] == SUCCEEDED for g in goals), goals
+    means = sorted(g["mean_deg"] for g in goals)
+    # on target by the plant's ground truth (mean over 100 ms after the result): the median within
+    # 0.15 deg, every goal within 0.3 deg. The controller in-process on the same plant holds 0.09-0.13
+    # deg (bench_servo's realistic final errors): the servers and the transport add no error beyond it
+    assert means[len(means) // 2] <= 0.15 and means[-1] <= 0.3, means
+    assert d["pursuit"]["samples"] > 20 and d["pursuit"]["rms_deg"] < 1.0, d["pursuit"]
+    st = d["stall"]
+    assert st["comm_timeout_after_s"] is not None and st["comm_timeout_after_s"] <= comm_timeout + 0.06, st
+    assert st["state_during"] == "inactive" and st["comm_ok_during"] is False, st
+    assert st["restored_after_s"] is not None and st["restored_after_s"] < 0.5 and st["gaze_after_deg"] < 0.3, st
+    rs = d["restart"]
+    assert rs["comm_timeout_seen"] and rs["restored_seen"], rs
+    # no stale posture: the first references after the restart start where the robot now stands
+    assert rs["old_posture_minus_q0"] > 0.2 and rs["first_q_ref_minus_q0"] < 0.3 * rs["old_posture_minus_q0"], rs
+    assert rs["gaze_after_deg"] < 0.3, rs  # and the last target is carried on
+    m = d["malformed"]
+    assert (m["nan_target"], m["unknown_frame"], m["joint_names"]) == ("non_finite", "unknown_frame", "joint_names"), m
+    assert m["goal_while_inactive_accepted"] is False and m["goal_after_activate"] == SUCCEEDED, m
+    kinds = set(d["events"])
+    assert {"motion-onset", "motion-done", "comm-timeout", "comm-restored", "rejected", "inactive", "active"} <= kinds
+    assert d["robot_stats"]["dropped"] == 0 and d["robot_stats"]["commands"] > 100
+    assert d["server_stats"]["rejected"] >= 3 and d["server_stats"]["commands_dropped"] == 0
+
+
+REQUEST = {"goals": 6, "pursuit": 2.0, "stall": True, "restart": True, "malformed": True, "comm_timeout": 0.1}
+
+
+def test_zenoh_end_to_end():
+    pytest.importorskip("zenoh", reason='eclipse-zenoh is not installed (pip install "gazectl[zenoh]")')
+    d = _drill(dict(REQUEST, transport="zenoh"))
+    _check(d, 0.1)
+    lat = d["robot_stats"]["latency"]
+    assert lat["n"] > 1000  # every command carried the stamp of the state it answered
+
+
+def test_ros_end_to_end_point_head():
+    pytest.importorskip("rclpy", reason='rclpy is not installed (pip install "gazectl[ros]" ./ros/control_msgs)')
+    pytest.importorskip("control_msgs.action", reason="control_msgs is not installed (pip install ./ros/control_msgs)")
+    d = _drill(dict(REQUEST, transport="ros"))
+    _check(d, 0.1)
+    for g in d["goals"]:
+        assert g["feedback"], "PointHead feedback (pointing_angle_error) arrives during each goal"
+        if g.get("min_duration"):
+            assert g["time"] >= g["min_duration"], g  # min_duration honoured
+
+
+def test_zenoh_port_in_use_is_a_clear_error():
+    pytest.importorskip("zenoh")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(1)
+        port = s.getsockname()[1]
+        r = subprocess.run([sys.executable, "-m", "gazectl.cli", "serve", "--transport", "zenoh", "--listen",
+                            f"tcp/127.0.0.1:{port}", "--duration", "1"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "in use" in r.stderr and str(port) in r.stderr, r.stderr[-2000:]
