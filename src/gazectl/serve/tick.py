@@ -80,6 +80,9 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
             _swap(s, GazeController(c.head, c.config, s.rate, safety=c.safety), q, qd, last_look, restore=True)
             s._prev_state = prev
             c = s._ctl
+            if last_look is not None:  # the look given again is a motion (motion-onset, wait_motion_done)
+                with s._post_lock, s._lock:
+                    s._looks_posted += 1
         auto_inactive = False
     T = None
     if R is not None:
