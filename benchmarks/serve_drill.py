@@ -11,7 +11,8 @@ many seeded random targets in a row), ``seed``, ``robot_rate`` [Hz], ``server_ra
 ``flaws`` (sim-robot's --flaws), ``command_type`` ("forward" | "trajectory"; ros), ``pursuit``
 (seconds of a streamed circling target), ``stall`` (freeze the robot for 0.5 s), ``restart`` (kill
 the robot, start it again from another posture), ``malformed`` (NaN target, unknown frame, wrong
-joint names, a goal while inactive), ``comm_timeout`` [s], ``port`` (zenoh).
+joint names, a goal while inactive), ``comm_timeout`` [s], ``port`` (zenoh), ``echo`` (seconds: the
+robot against ``serve_echo.py`` instead of the server, the transport's own round trip).
 
 As root, run it inside ``unshare -n`` (loopback only): the tests and ``bench_serve.py`` do.
 Everything measured goes to stdout as one JSON object. Units: seconds, radians (``*_deg``: degrees).
@@ -112,6 +113,29 @@ def _after(client: Any, head: Any, target: np.ndarray, window: float) -> Dict[st
             "max_deg": math.degrees(float(np.max(errs))) if errs else math.nan}
 
 
+def _echo(req: Dict[str, Any], transport: str, env: Dict[str, str], ep: str, robot_rate: float, seed: int,
+          rargs: List[str], ros_cmd: List[str]) -> Dict[str, Any]:
+    """The baseline: the robot against serve_echo.py (each state straight back as a command)."""
+    from pathlib import Path
+
+    echo = subprocess.Popen([sys.executable, str(Path(__file__).with_name("serve_echo.py")), transport, ep],
+                            stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        if not echo.stdout.readline().startswith("ready"):
+            raise RuntimeError("serve_echo.py did not start")
+        robot = Proc(["sim-robot", "--transport", transport, "--head", HEAD, "--rate", str(robot_rate), "--flaws",
+                      req.get("flaws", "realistic"), "--seed", str(seed)] + rargs + ros_cmd, env)
+        robot.ready()
+        time.sleep(float(req["echo"]))
+        return {"request": req, "transport": transport, "echo": True, "robot_stats": robot.stop()}
+    finally:
+        echo.send_signal(signal.SIGINT)
+        try:
+            echo.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            echo.kill()
+
+
 def run(req: Dict[str, Any]) -> Dict[str, Any]:
     import gazectl
 
@@ -130,6 +154,8 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
     comm_timeout = float(req.get("comm_timeout", 0.1))
     topic = "/head_controller/joint_trajectory" if ctype == "trajectory" else "/head_controller/commands"
     ros_cmd = ["--command-type", ctype, "--command-topic", topic] if transport == "ros" else []
+    if req.get("echo"):
+        return _echo(req, transport, env, ep, robot_rate, seed, rargs, ros_cmd)
     server = Proc(["serve", "--transport", transport, "--head", HEAD, "--rate", str(req.get("server_rate", 1000.0)),
                    "--comm-timeout", str(comm_timeout)] + zargs + ros_cmd, env)
     out: Dict[str, Any] = {"request": req, "transport": transport}
