@@ -15,9 +15,11 @@
 
 #include "gazectl/types.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -159,6 +161,22 @@ namespace detail {
   throw std::invalid_argument("invalid head model: " + field + ": " + what);
 }
 
+// A measured amount in a refusal: 3 significant digits ("3.2e-06", "0.0127"), not std::to_string's
+// fixed 6 decimals (which prints 2e-12 as 0.000000).
+inline std::string amount(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  std::string s = buf;
+  const std::size_t e = s.find("e-0") != std::string::npos ? s.find("e-0") : s.find("e+0");
+  if (e != std::string::npos) s.erase(e + 2, 1);  // 1e-09 -> 1e-9, as the docs write it
+  return s;
+}
+
+// "<measured> <unit>; allowed <tolerance>": the tail of a refusal whose condition is off.
+inline std::string off_by(double measured, const char* unit, double allowed = kGeomTol) {
+  return "off by " + amount(measured) + " " + unit + "; allowed " + amount(allowed) + " " + unit;
+}
+
 inline void check_finite(const std::string& field, double v) {
   if (!std::isfinite(v)) fail(field, "must be finite, got " + std::to_string(v));
 }
@@ -252,9 +270,11 @@ inline void set_pitch_vertical(IkGeometry* g, const Vec3& up) noexcept {
 }  // namespace detail
 
 inline void HeadModel::finalize() {
+  using detail::amount;
   using detail::fail;
+  using detail::off_by;
   finalized_ = false;  // until every check below has passed
-  constexpr double kGeomTol = 1e-9;  // [m] / [rad]: structural conditions the algebraic IK relies on
+  // kGeomTol (types.hpp) [m] / [rad]: the structural conditions the algebraic IK relies on.
   for (int i = 0; i < kJoints; ++i) {
     const std::string f = std::string("joints[") + std::to_string(i) + "] (" + joint_name(i) + ")";
     const Joint& j = joints[i];
@@ -282,26 +302,31 @@ inline void HeadModel::finalize() {
   g.w2 = Tj[1].R * joints[1].axis;
   g.w3 = Tj[2].R * joints[2].axis;
   g.c1 = Tj[0].p;
-  if (g.w1.cross(g.w2).norm() < 1e-6) fail("joints[0..1].axis", "neck pitch and roll axes must not be parallel");
+  if (g.w1.cross(g.w2).norm() < 1e-6)
+    fail("joints[0..1].axis", "neck pitch and roll axes must not be parallel (they are " +
+                                  amount(std::asin(std::min(1.0, g.w1.cross(g.w2).norm()))) + " rad apart)");
   Vec3 a, b;
-  if (g.w2.cross(g.w3).norm() < 1e-6) fail("joints[1..2].axis", "neck roll and yaw axes must not be parallel");
+  if (g.w2.cross(g.w3).norm() < 1e-6)
+    fail("joints[1..2].axis", "neck roll and yaw axes must not be parallel (they are " +
+                                  amount(std::asin(std::min(1.0, g.w2.cross(g.w3).norm()))) + " rad apart)");
   detail::closest_points(Tj[1].p, g.w2, Tj[2].p, g.w3, &a, &b);
   if ((a - b).norm() > kGeomTol)
-    fail("joints[1..2]", "the algebraic Neck_IK needs the neck roll and yaw axes to intersect; they miss by " +
-                             std::to_string((a - b).norm()) + " m");
+    fail("joints[1..2]", "the algebraic Neck_IK needs the neck roll and yaw axes to intersect; they miss each other: " +
+                             off_by((a - b).norm(), "m"));
   g.O0 = 0.5 * (a + b);
 
   const Transform T_hc = Tj[2] * T_yaw_head_center;
   g.face0 = T_hc.R.col(2);
   g.lateral0 = T_hc.R.col(0);
   if (std::abs(g.face0.dot(g.w3)) > kGeomTol)
-    fail("T_yaw_head_center", "the face direction (head-centre z) must be perpendicular to the neck-yaw axis");
+    fail("T_yaw_head_center", "the face direction (head-centre z) must be perpendicular to the neck-yaw axis; " +
+                                  off_by(std::asin(std::min(1.0, std::abs(g.face0.dot(g.w3)))), "rad"));
   if (std::abs(g.lateral0.dot(g.w3)) > kGeomTol)
-    fail("T_yaw_head_center", "the face lateral axis (head-centre x) must be perpendicular to the neck-yaw axis");
+    fail("T_yaw_head_center", "the face lateral axis (head-centre x) must be perpendicular to the neck-yaw axis; " +
+                                  off_by(std::asin(std::min(1.0, std::abs(g.lateral0.dot(g.w3)))), "rad"));
   detail::closest_points(T_hc.p, g.face0, Tj[2].p, g.w3, &a, &b);
   if ((a - b).norm() > kGeomTol)
-    fail("T_yaw_head_center", "the face line must intersect the neck-yaw axis; it misses by " +
-                                  std::to_string((a - b).norm()) + " m");
+    fail("T_yaw_head_center", "the face line must intersect the neck-yaw axis; it misses it: " + off_by((a - b).norm(), "m"));
   const Vec3 P0 = 0.5 * (a + b);
   g.h = (P0 - g.O0).dot(g.w3);
   g.hc_offset = (T_hc.p - P0).dot(g.face0);
@@ -319,27 +344,39 @@ inline void HeadModel::finalize() {
     g.Oc = g.w1.cross(d0);
   }
   const double wu = g.w3.dot(up);
-  if (std::abs(wu) < 1e-6) fail("up", "the neck-yaw axis at q = 0 must not be horizontal");
+  if (std::abs(wu) < 1e-6)
+    fail("up", "the neck-yaw axis at q = 0 must not be horizontal (it is " + amount(std::asin(std::min(1.0, std::abs(wu)))) +
+                   " rad from the horizontal)");
   g.upright = wu > 0.0 ? 1.0 : -1.0;
-  if (std::abs(g.lateral0.dot(up)) > 1e-6)
-    fail("T_yaw_head_center", "the face must have no side tilt at q = 0 (lateral axis horizontal)");
+  if (std::abs(g.lateral0.dot(up)) > kGeomTol)
+    fail("T_yaw_head_center", "the face must have no side tilt at q = 0 (lateral axis horizontal); " +
+                                  off_by(std::asin(std::min(1.0, std::abs(g.lateral0.dot(up)))), "rad") +
+                                  " (the base frame's up is tilted against the neck: a held torso posture? express the "
+                                  "head in a link after the held joints)");
 
   // Eye: both eye axes must pass through one point (the eye centre), and the camera sits there.
   const Transform& T_tilt_pan = joints[kEyePan].placement;
   g.eu = joints[kEyeTilt].axis;
   g.ew = T_tilt_pan.R * joints[kEyePan].axis;
   g.ef = T_tilt_pan.R * T_pan_eye.R.col(2);
-  if (g.eu.cross(g.ew).norm() < 1e-6) fail("joints[3..4].axis", "eye tilt and pan axes must not be parallel");
+  if (g.eu.cross(g.ew).norm() < 1e-6)
+    fail("joints[3..4].axis", "eye tilt and pan axes must not be parallel (they are " +
+                                  amount(std::asin(std::min(1.0, g.eu.cross(g.ew).norm()))) + " rad apart)");
   detail::closest_points(Vec3::Zero(), g.eu, T_tilt_pan.p, g.ew, &a, &b);
   if ((a - b).norm() > kGeomTol)
-    fail("joints[3..4]", "the eye tilt and pan axes must intersect (at the eye centre); they miss by " +
-                             std::to_string((a - b).norm()) + " m");
+    fail("joints[3..4]", "the eye tilt and pan axes must intersect (at the eye centre); they miss each other: " +
+                             off_by((a - b).norm(), "m"));
   g.eye_center = 0.5 * (a + b);
   const Vec3 cam = T_tilt_pan.apply(T_pan_eye.p);
   if ((cam - g.eye_center).norm() > kGeomTol)
-    fail("T_pan_eye", "the camera origin must sit at the eye centre (where the eye axes meet)");
-  if (std::abs(g.eu.dot(g.ew)) > kGeomTol || std::abs(g.eu.dot(g.ef)) > kGeomTol || std::abs(g.ew.dot(g.ef)) > kGeomTol)
-    fail("joints[3..4] / T_pan_eye", "the eye tilt axis, pan axis and optical axis must be mutually perpendicular at zero");
+    fail("T_pan_eye", "the camera origin must sit at the eye centre (where the eye axes meet); " +
+                          off_by((cam - g.eye_center).norm(), "m"));
+  {
+    const double worst = std::max({std::abs(g.eu.dot(g.ew)), std::abs(g.eu.dot(g.ef)), std::abs(g.ew.dot(g.ef))});
+    if (worst > kGeomTol)
+      fail("joints[3..4] / T_pan_eye", "the eye tilt axis, pan axis and optical axis must be mutually perpendicular at "
+                                       "zero; " + off_by(std::asin(std::min(1.0, worst)), "rad"));
+  }
   g.sigma = g.eu.dot(g.ew.cross(g.ef)) > 0.0 ? 1.0 : -1.0;
   g.sp2_inv_den = 1.0 / g.sp2_den;
   g.inv_n12_sq = 1.0 / g.n12_sq;

@@ -83,9 +83,10 @@ struct PanTiltHead {
   Transform T_tilt_camera;                    // tilt link -> camera frame
   Vec3 optical_axis = Vec3::UnitZ();          // camera frame [unit]
   Vec3 up = Vec3::UnitZ();                    // the vertical (opposite to gravity), base frame [unit]
-  // The largest optical_skew finalize accepts [rad]. Above 1e-12 the look-at is no longer exact
-  // (it solves with the optical axis projected onto the tilt plane) and says so by its residual.
-  double max_optical_skew = 1e-9;
+  // The largest optical_skew finalize accepts [rad] (default kGeomTol, types.hpp). Above the file's
+  // rounding the look-at is no longer exact (it solves with the optical axis projected onto the
+  // tilt plane) and says so by its residual.
+  double max_optical_skew = kGeomTol;
   // Targets closer than this to ik.head_center are inside the head: target_too_close, posture
   // held [m]. Negative (the default): the camera's distance from the head centre at zero.
   double head_radius = -1.0;
@@ -129,8 +130,8 @@ inline void PanTiltHead::finalize() {
   g.ua1 = g.u.dot(g.a1);
   g.axes_angle = std::acos(detail::clamp(std::abs(g.ua1), 0.0, 1.0));
   if (g.axes_angle < 1e-6)
-    fail("joints[0..1].axis", "the pan and tilt axes must not be parallel (angle " + std::to_string(rad2deg(g.axes_angle)) +
-                                  " deg): the head could not aim up or down");
+    fail("joints[0..1].axis", "the pan and tilt axes must not be parallel (angle " + detail::amount(g.axes_angle) +
+                                  " rad; allowed no less than 1e-06 rad): the head could not aim up or down");
   {  // distance between the pan axis (through the pan link origin) and the tilt axis line
     const Vec3 n = g.a1.cross(g.u);
     g.axes_distance = std::abs(n.dot(g.tp)) / n.norm();
@@ -138,12 +139,13 @@ inline void PanTiltHead::finalize() {
   g.along = g.a2.dot(g.dc);
   g.optical_skew = std::asin(detail::clamp(std::abs(g.along), 0.0, 1.0));
   if (std::abs(g.along) > 1.0 - 1e-9)
-    fail("T_tilt_camera / optical_axis", "the optical axis must not be parallel to the tilt axis");
+    fail("T_tilt_camera / optical_axis", "the optical axis must not be parallel to the tilt axis (angle " +
+                                             detail::amount(std::acos(std::min(1.0, std::abs(g.along)))) + " rad)");
   if (g.optical_skew > max_optical_skew)
     fail("T_tilt_camera / optical_axis",
          "the closed-form look-at needs the optical axis perpendicular to the tilt axis; it is " +
-             std::to_string(rad2deg(g.optical_skew)) + " deg out of that plane (allowed: max_optical_skew = " +
-             std::to_string(rad2deg(max_optical_skew)) + " deg)");
+             detail::amount(g.optical_skew) + " rad out of that plane; allowed " + detail::amount(max_optical_skew) +
+             " rad (max_optical_skew)");
   g.dcp = (g.dc - g.along * g.a2).normalized();
   g.ocp = g.oc - g.a2.dot(g.oc) * g.a2;
   g.b = g.ocp.dot(g.dcp);

@@ -51,26 +51,53 @@ struct StereoHead {
 
 inline void StereoHead::finalize() {
   using detail::fail;
+  using detail::off_by;
   finalized_ = false;
   right.finalize();
   left.finalize();
+  // The two eye models must describe one head: the same neck and tilt joints, the same face, the
+  // same eye triad. Equal to kGeomTol [m] / [rad] (types.hpp), as every structural condition: a
+  // file's rounding (the two eye frames of a published URDF differ by ~2e-12 rad) is accepted.
+  auto rot_angle = [](const Mat3& A, const Mat3& B) {  // the angle of the rotation A^T B [rad] (via its quaternion)
+    return std::abs(Eigen::AngleAxisd(Mat3(A.transpose() * B)).angle());
+  };
   for (int i = 0; i <= kEyeTilt; ++i) {
     const std::string f = std::string("left.joints[") + std::to_string(i) + "] (" + joint_name(i) + ")";
     const Joint &a = right.joints[i], &b = left.joints[i];
-    if ((a.placement.R - b.placement.R).norm() > 1e-12 || (a.placement.p - b.placement.p).norm() > 1e-12)
-      fail(f + ".placement", "must equal the right eye model's: one neck and one tilt joint for both eyes");
-    if ((a.axis - b.axis).norm() > 1e-12) fail(f + ".axis", "must equal the right eye model's");
+    const double dR = rot_angle(a.placement.R, b.placement.R), dp = (a.placement.p - b.placement.p).norm();
+    if (dR > kGeomTol)
+      fail(f + ".placement", "must equal the right eye model's (one neck and one tilt joint for both eyes); the rotations "
+                             "differ: " + off_by(dR, "rad"));
+    if (dp > kGeomTol)
+      fail(f + ".placement", "must equal the right eye model's (one neck and one tilt joint for both eyes); the positions "
+                             "differ: " + off_by(dp, "m"));
+    const double da = angle_between(a.axis, b.axis);
+    if (da > kGeomTol) fail(f + ".axis", "must equal the right eye model's; " + off_by(da, "rad"));
     if (a.lower != b.lower || a.upper != b.upper) fail(f + ".lower/upper", "must equal the right eye model's");
   }
-  if ((right.T_yaw_head_center.matrix() - left.T_yaw_head_center.matrix()).norm() > 1e-12)
-    fail("left.T_yaw_head_center", "must equal the right eye model's");
+  {
+    const Transform &a = right.T_yaw_head_center, &b = left.T_yaw_head_center;
+    const double dR = rot_angle(a.R, b.R), dp = (a.p - b.p).norm();
+    if (dR > kGeomTol) fail("left.T_yaw_head_center", "must equal the right eye model's; the rotations differ: " + off_by(dR, "rad"));
+    if (dp > kGeomTol) fail("left.T_yaw_head_center", "must equal the right eye model's; the positions differ: " + off_by(dp, "m"));
+  }
   const IkGeometry &gr = right.ik, &gl = left.ik;
   // Both eye centres on the common tilt axis (through the tilt joint frame's origin along eu),
   // with the same eye triad.
-  if (gr.eye_center.cross(gr.eu).norm() > 1e-9 || gl.eye_center.cross(gl.eu).norm() > 1e-9)
-    fail("left/right eye centres", "both eye centres must lie on the common tilt axis");
-  if ((gr.eu - gl.eu).norm() > 1e-12 || (gr.ew - gl.ew).norm() > 1e-12 || (gr.ef - gl.ef).norm() > 1e-12)
-    fail("left.joints[4] (eye_pan)", "both eyes need the same pan axis and optical axis at zero");
+  {
+    const double off = std::max(gr.eye_center.cross(gr.eu).norm(), gl.eye_center.cross(gl.eu).norm());
+    if (off > kGeomTol) fail("left/right eye centres", "both eye centres must lie on the common tilt axis; " + off_by(off, "m"));
+  }
+  {
+    const double du = angle_between(gr.eu, gl.eu), dw = angle_between(gr.ew, gl.ew), df = angle_between(gr.ef, gl.ef);
+    if (du > kGeomTol) fail("left.joints[3] (eye_tilt)", "both eyes need the same tilt axis; they differ by " + detail::amount(du) +
+                                                             " rad; allowed " + detail::amount(kGeomTol) + " rad");
+    if (std::max(dw, df) > kGeomTol)
+      fail("left.joints[4] (eye_pan)", "both eyes need the same pan axis and optical axis at zero; they differ by " +
+                                           detail::amount(std::max(dw, df)) + " rad (pan axes " + detail::amount(dw) +
+                                           ", optical axes " + detail::amount(df) + "); allowed " +
+                                           detail::amount(kGeomTol) + " rad");
+  }
   if ((gr.eye_center - gl.eye_center).dot(gr.eu) <= 0.0)
     fail("right/left", "the right eye must lie on the +tilt-axis side of the left eye");
   for (const auto& [name, v] : {std::pair<const char*, double>{"version_lower", version_lower}, {"version_upper", version_upper},

@@ -101,6 +101,13 @@ inline Transform dh_transform(double a, double d, double alpha, double theta) no
 }
 
 constexpr double kPi = 3.14159265358979323846;
+
+// The geometric tolerance of the closed forms, [m] and [rad], stated once: how far a model's
+// structural conditions (axes that meet, are perpendicular, or are the same for both eyes; a camera
+// at the eye centre; a face with no side tilt) may be off and still be solved exactly. A published
+// file's rounding (1e-12 and below) is well within it. The Python loaders use the same value
+// (gazectl.GEOMETRIC_TOLERANCE, checked equal by the tests).
+constexpr double kGeomTol = 1e-9;
 constexpr double deg2rad(double deg) noexcept { return deg * kPi / 180.0; }
 constexpr double rad2deg(double rad) noexcept { return rad * 180.0 / kPi; }
 

@@ -294,6 +294,7 @@ NB_MODULE(_core, m) {
   m.attr("DEFAULT_NECK_PASSES") = gazectl::kDefaultNeckPasses;
   m.attr("MAX_NECK_PASSES") = gazectl::kMaxNeckPasses;
   m.attr("UNDEFINED_ERROR") = gazectl::kUndefinedError;
+  m.attr("GEOMETRIC_TOLERANCE") = gazectl::kGeomTol;  // [m] / [rad] (types.hpp)
 
   nb::class_<HeadModel>(m, "HeadModel")
       .def_ro("name", &HeadModel::name)

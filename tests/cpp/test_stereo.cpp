@@ -188,6 +188,30 @@ static void bad_input(const StereoHead& s) {
   CHECK_THROWS_WITH(bad.finalize(), "right eye must lie on the +tilt-axis side");
 }
 
+// The two eye models of one head, as read from a file: equal to kGeomTol (the file's rounding, here
+// the left pan joint turned by 2e-12 rad about the tilt axis, is one head, and solves to 1e-9 rad);
+// 3.2e-6 rad is refused with the amount and the tolerance.
+static void eyes_to_the_tolerance(const StereoHead& s) {
+  CHECK(kGeomTol == 1e-9);
+  auto turned = [&](double delta) {
+    StereoHead t = s;
+    const Mat3 R = axis_rotation(t.left.joints[kEyeTilt].axis, delta);
+    t.left.joints[kEyePan].placement.R = R * t.left.joints[kEyePan].placement.R;
+    t.left.joints[kEyePan].placement.p = R * t.left.joints[kEyePan].placement.p;
+    t.left.finalize();
+    return t;
+  };
+  StereoHead ok = turned(2e-12);
+  ok.finalize();
+  CHECK(ok.finalized());
+  const Vec3 target = fk(s.right, JointVector::Zero()).head_center.apply(Vec3(0.05, 0.02, 0.8));
+  const StereoResult r = solve_stereo(ok, target);
+  CHECK(r.status == Status::Ok && r.gaze_error_right <= kTol && r.gaze_error_left <= kTol);
+  StereoHead bad = turned(3.2e-6);
+  CHECK_THROWS_WITH(bad.finalize(), "both eyes need the same pan axis and optical axis at zero; they differ by 3.2e-6 rad");
+  CHECK_THROWS_WITH(bad.finalize(), "allowed 1e-9 rad");
+}
+
 
 // Both eyes along a direction: both optical axes parallel to d (vergence 0) when reached, within
 // every limit, never NaN; the same as the stereo point solve of hc + R d for R = 1e12 m (the
@@ -244,6 +268,7 @@ int main(int argc, char** argv) {
   random_stereo(s, scale);
   approaching(s);
   bad_input(s);
+  eyes_to_the_tolerance(s);
   closest_gaze(s, scale);
   directions(s, scale);
   return check::finish("test_stereo");
