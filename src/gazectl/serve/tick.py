@@ -145,6 +145,9 @@ def _swap(s: Any, new: Any, q: np.ndarray, qd: np.ndarray, last_look: Any, resto
             lo, hi = old.neck_range(j)
             new.bind_neck(j, lo, hi)
         new.set_state(q, qd)
+        # latched at this posture by one tick at rest: a new controller whose first measurement is
+        # refused (a speed spike) would otherwise hold its zero posture, not where the head is
+        new.update(q, np.zeros_like(qd))
         if old.state != "active" and not (restore and old.state == "inactive"):
             new.deactivate() if old.state == "inactive" else None
         elif last_look is not None:
