@@ -26,7 +26,7 @@ from .heads.model import (
 from .heads.stereo import STEREO_JOINT_NAMES, StereoHead, icub_stereo
 from .control import ControllerConfig, ControlTick, GazeController, Intrinsics
 from .heads.pan_tilt import PAN_TILT_JOINTS, PanTiltHead, make_pan_tilt
-from .descriptions import from_mjcf, from_urdf, load_mjcf, load_model, load_urdf, model_from_dict, to_mjcf, to_urdf
+from .descriptions import GEOMETRIC_TOLERANCE, from_mjcf, from_urdf, load_mjcf, load_model, load_urdf, model_from_dict, to_mjcf, to_urdf
 
 _moved.install()
 
@@ -37,6 +37,7 @@ __all__ = [
     "JOINT_NAMES",
     "MAX_NECK_PASSES",
     "UNDEFINED_ERROR",
+    "GEOMETRIC_TOLERANCE",
     "BatchResult",
     "GazeResult",
     "HeadModel",

@@ -369,9 +369,11 @@ def test_bad_input(tmp_path):
         gazectl.from_urdf(PR2, camera_frames=["base_link"])
     with pytest.raises(ValueError, match="no frame named 'nope'"):
         gazectl.from_urdf(PR2, camera_frames=["nope"])
-    with pytest.raises(ValueError, match=r"cannot solve this chain: optical axis perpendicular to the tilt axis: off by 90 deg"):
+    with pytest.raises(ValueError, match=r"cannot solve this chain: optical axis perpendicular to the tilt axis "
+                       r"\('head_tilt_joint', 'head_plate_frame'\): off by 90 deg = 1\.571 rad; allowed 1e-9 rad"):
         gazectl.from_urdf(PR2, optical_axis="+y", camera_frames=["head_plate_frame"])
-    with pytest.raises(ValueError, match=r"right eye: optical axis perpendicular to the (tilt|pan) axis.*: off by 90 deg"):
+    with pytest.raises(ValueError, match=r"right eye: optical axis perpendicular to the (tilt|pan) axis.*\('r_eye', "
+                       r"'(eyes_tilt|r_eye_pan_joint)'\): off by 90 deg"):
         gazectl.from_urdf(ICUB, eye="right", optical_axis="+x")
     with pytest.raises(ValueError, match="camera frame 'eyes_tilt_frame' \\(right\\) is not on the chain"):
         gazectl.from_urdf(ICUB, eye="right", camera_frames=["eyes_tilt_frame"])

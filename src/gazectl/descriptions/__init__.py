@@ -13,9 +13,10 @@ from ..heads.base import register_writer
 from .mjcf_export import to_mjcf
 from .model_file import load_model, model_from_dict
 from .read import from_mjcf, from_urdf, load_mjcf, load_urdf
+from .recognition import GEOMETRIC_TOLERANCE
 from .urdf_export import to_urdf
 
 register_writer("urdf", to_urdf)
 register_writer("mjcf", to_mjcf)
 
-__all__ = ["from_mjcf", "from_urdf", "load_mjcf", "load_model", "load_urdf", "model_from_dict", "to_mjcf", "to_urdf"]
+__all__ = ["GEOMETRIC_TOLERANCE", "from_mjcf", "from_urdf", "load_mjcf", "load_model", "load_urdf", "model_from_dict", "to_mjcf", "to_urdf"]

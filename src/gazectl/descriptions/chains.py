@@ -55,29 +55,74 @@ def _check_chain(tree: _Tree, chain: Sequence[str]) -> None:
                              f"(its ancestors: {tree.ancestors(tree.joints[b].parent)})")
 
 
-def _camera_default(tree: _Tree, last_joint: str, hint: str = "") -> str:
-    """A frame carried by `last_joint` (or its descendants): an optical frame (rgb first), a camera
-    frame, else the joint's child link."""
-    below = [f for f in tree.frames.values() if f.joint is not None and last_joint in tree.ancestors(f.joint)]
-    def rank(f: _Frame) -> Tuple[int, int, int, str]:
+# Sensor frames that are not the camera a head aims: an IMU inside a depth camera, the depth or
+# infrared imagers of an RGB-D unit. Used only when nothing else is carried by the head.
+_NOT_THE_CAMERA = re.compile(r"imu|gyro|accel|depth|infra|(^|_)ir(\d|_|$)|laser|lidar|sonar", re.IGNORECASE)
+_COLOUR = re.compile(r"rgb|colou?r", re.IGNORECASE)
+_CAMERA_WORD = re.compile(r"camera|cam|optical", re.IGNORECASE)
+
+
+def _camera_rank(f: _Frame) -> Tuple[int, str]:
+    """(tier, why): 0 a camera the file declares (an MJCF <camera>), 1 a colour optical frame, 2
+    another camera optical frame, 3 a camera frame that is not optical, 4 a sensor frame that is not
+    the camera (IMU, depth, infrared), 5 any other frame."""
+    n = f.name
+    if f.kind == "camera":
+        return 0, "a camera the file declares (MJCF <camera>: looks along its -z)"
+    if _NOT_THE_CAMERA.search(n):
+        return 4, f"a sensor frame that is not the camera ({_NOT_THE_CAMERA.search(n).group(0)}): only if nothing else"
+    if "optical" in n.lower():
+        if _COLOUR.search(n):
+            return 1, "a colour (rgb) optical frame"
+        return 2, "a camera optical frame"
+    if _CAMERA_WORD.search(n):
+        return 3, "a camera frame, not an optical one (the optical axis is then the axis pointing forward)"
+    return 5, "a frame on the head, not named as a camera"
+
+
+def _camera_candidates(tree: _Tree, last_joint: str, hint: str = "") -> List[Tuple[str, str]]:
+    """The frames carried by `last_joint` (or its descendants) that could be its camera, best first,
+    each with why: by tier (:func:`_camera_rank`), then the eye's side (`hint`: "r" / "l"), then the
+    shorter name."""
+    below = [f for f in tree.frames.values() if f.joint is not None and last_joint in tree.ancestors(f.joint)
+             and f.kind != "joint"]  # a URDF fixed joint's frame is its child link's
+    def side(f: _Frame) -> int:
         n = f.name.lower()
-        return (0 if "optical" in n else 1, 0 if hint and hint in n else 1, 0 if "rgb" in n else 1,
-                f"{len(n):04d}{n}")
-    optical = [f for f in below if "optical" in f.name.lower() or "camera" in f.name.lower() or "cam" in f.name.lower()]
-    if optical:
-        return min(optical, key=rank).name
-    own = [f for f in below if f.joint == last_joint and np.allclose(f.placement, np.eye(4), atol=1e-12)]
-    if own:
-        return min(own, key=lambda f: len(f.name)).name
-    if below:
-        return min(below, key=rank).name
-    raise ValueError(f"{tree.source}: no frame is carried by joint {last_joint!r}; name the camera frame")
+        return 0 if hint and re.search(rf"(^|_){hint}(_|$)|^{hint}(?=[a-z]*eye)|{'right' if hint == 'r' else 'left'}", n) else 1
+    ranked = sorted(below, key=lambda f: (_camera_rank(f)[0], side(f), len(f.name), f.name))
+    out = []
+    for f in ranked:
+        tier, why = _camera_rank(f)
+        if tier <= 4:
+            out.append((f.name, why))
+    if not out:
+        own = [f for f in below if f.joint == last_joint and np.allclose(f.placement, np.eye(4), atol=1e-12)]
+        pool = own or ranked
+        for f in sorted(pool, key=lambda f: (len(f.name), f.name))[:5]:
+            out.append((f.name, "no camera frame on the head: the joint's own link, aimed along its forward axis"
+                        if f in own else _camera_rank(f)[1]))
+    return out
+
+
+def _camera_default(tree: _Tree, last_joint: str, hint: str = "") -> Tuple[str, Tuple[str, ...]]:
+    """The camera frame carried by `last_joint` (or its descendants), and the candidates with why one
+    won (``"name: reason"``, best first): a declared camera, a colour optical frame, another optical
+    frame, a camera frame; IMU, depth and infrared frames only if nothing else; else the joint's
+    child link."""
+    cands = _camera_candidates(tree, last_joint, hint)
+    if not cands:
+        raise ValueError(f"{tree.source}: no frame is carried by joint {last_joint!r}; name the camera frame")
+    return cands[0][0], tuple(f"{n}: {why}" for n, why in cands[:16])
 
 
 _AXES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z": (2, 1.0), "-z": (2, -1.0)}
 
 
-def _optical_axis(spec: Any, frame: str, T_base_cam: np.ndarray, forward: np.ndarray) -> Tuple[np.ndarray, str]:
+def _optical_axis(spec: Any, frame: str, T_base_cam: np.ndarray, forward: np.ndarray,
+                  kind: str = "frame") -> Tuple[np.ndarray, str]:
+    """The optical axis in the camera frame and why: given; -z of an MJCF <camera> (MuJoCo's
+    convention: a camera looks along its -z, y up in the image); +z of a ROS optical frame (REP 103:
+    z forward, x right, y down); else the frame axis pointing forward at zero."""
     if spec is not None:
         if isinstance(spec, str):
             if spec not in _AXES:
@@ -90,6 +135,8 @@ def _optical_axis(spec: Any, frame: str, T_base_cam: np.ndarray, forward: np.nda
         if v.shape != (3,) or not np.all(np.isfinite(v)) or np.linalg.norm(v) < 1e-12:
             raise ValueError(f"optical_axis must be a finite non-zero 3-vector (camera frame), got {spec!r}")
         return v / np.linalg.norm(v), f"{frame}: {np.round(v / np.linalg.norm(v), 6).tolist()} (given)"
+    if kind == "camera":
+        return np.array([0.0, 0.0, -1.0]), f"{frame}: -z (an MJCF <camera>: MuJoCo's cameras look along their -z)"
     if "optical" in frame.lower():
         return np.array([0.0, 0.0, 1.0]), f"{frame}: +z (ROS optical-frame convention)"
     # The frame axis that points forward at the zero posture.
@@ -127,12 +174,12 @@ def _perp_dev_deg(u: np.ndarray, v: np.ndarray) -> float:
     return abs(90.0 - math.degrees(_angle(u, v)))
 
 
-def _cond_mm(name: str, metres: float, note: str = "", tol_m: float = _EXACT_M) -> Condition:
-    return Condition(name, metres * 1e3, "mm", tol_m * 1e3, metres <= tol_m, note)
+def _cond_mm(name: str, metres: float, note: str = "", tol_m: float = _EXACT_M, elements: Sequence[str] = ()) -> Condition:
+    return Condition(name, metres * 1e3, "mm", tol_m * 1e3, metres <= tol_m, note, tuple(elements))
 
 
-def _cond_deg(name: str, deg: float, note: str = "", tol_rad: float = _EXACT_RAD) -> Condition:
-    return Condition(name, deg, "deg", math.degrees(tol_rad), deg <= math.degrees(tol_rad), note)
+def _cond_deg(name: str, deg: float, note: str = "", tol_rad: float = _EXACT_RAD, elements: Sequence[str] = ()) -> Condition:
+    return Condition(name, deg, "deg", math.degrees(tol_rad), deg <= math.degrees(tol_rad), note, tuple(elements))
 
 
 def _frame_with_z(R: np.ndarray, axis_in_frame: np.ndarray) -> np.ndarray:
@@ -154,7 +201,7 @@ def _violations(conditions: Sequence[Condition]) -> List[Condition]:
 def _raise_violated(source: str, structure: str, conditions: Sequence[Condition]) -> None:
     bad = _violations(conditions)
     if bad:
-        detail = "; ".join(f"{c.name}: off by {c.value:.4g} {c.unit} (allowed {c.tolerance:.3g} {c.unit})" for c in bad)
+        detail = "; ".join(f"{c.where()}: {c.amount()}" for c in bad)
         raise ValueError(f"{source}: the algebraic IK of a {structure} cannot solve this chain: {detail}")
 
 

@@ -11,8 +11,9 @@ Units: metres, radians, kilograms; reported deviations in mm and degrees.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
-from typing import Any, List, Mapping, Optional, Sequence
+from typing import Any, Callable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -78,8 +79,10 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
             raise ValueError("a 2-joint (pan-tilt) neck takes no eye_joints")
         if camera_frames is not None and len(camera_frames) != 1:
             raise ValueError(f"a pan-tilt head has one camera; camera_frames names {len(camera_frames)}")
-        return _build_pan_tilt(tree, neck[0], neck[1], base_link, camera_frames[0] if camera_frames else None,
-                               optical_axis, fixed_joints, u, max_optical_skew, name)
+        def build(base: Optional[str], up_: np.ndarray) -> LoadedHead:
+            return _build_pan_tilt(tree, neck[0], neck[1], base, camera_frames[0] if camera_frames else None,
+                                   optical_axis, fixed_joints, up_, max_optical_skew, name)
+        return _with_base(tree, neck[0], base_link, fixed_joints, u, build)
     if eye_joints is not None:
         eyes = tuple(_check_joint(tree, n, f"eye_joints[{i}]") for i, n in enumerate(_names(eye_joints, "eye_joints")))
         if len(eyes) not in (2, 3):
@@ -104,8 +107,64 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
         if len(camera_frames) != len(cams):
             raise ValueError(f"camera_frames must name one frame per eye ({len(cams)}), got {len(camera_frames)}")
         cams = list(camera_frames)
-    return _build_eye_head(tree, neck, eyes[0], eyes[1:], cams, optical_axis, base_link, fixed_joints, u,
-                           head_radius, face_frame, name, vergence_max)
+
+    def build_eyes(base: Optional[str], up_: np.ndarray) -> LoadedHead:
+        return _build_eye_head(tree, neck, eyes[0], eyes[1:], cams, optical_axis, base, fixed_joints, up_,
+                               head_radius, face_frame, name, vergence_max)
+    return _with_base(tree, neck[0], base_link, fixed_joints, u, build_eyes)
+
+
+def _held_link(tree: _Tree, first: str, fixed_joints: Optional[Mapping[str, float]]) -> Optional[Tuple[str, str]]:
+    """(the link after the last joint held away from zero above the head, that joint), or None."""
+    held = {k: float(v) for k, v in (fixed_joints or {}).items()
+            if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool)}
+    for j in tree.ancestors(tree.joints[first].parent):  # nearest the head first
+        if held.get(j, 0.0) != 0.0 and tree.joints[j].child:
+            return tree.joints[j].child, j
+    return None
+
+
+def _with_base(tree: _Tree, first: str, base_link: Optional[str], fixed_joints: Optional[Mapping[str, float]],
+               up: np.ndarray, build: Callable[[Optional[str], np.ndarray], LoadedHead]) -> LoadedHead:
+    """Build the head on the right base. Default: the root link, or (MJCF) the root body whose free
+    joint is the moving base. If joints above the head are held away from zero and the head cannot
+    be solved exactly on the root (a held torso tilts the neck against the root's vertical), it is
+    built on the link after the last held joint, with ``up`` (the root's vertical) carried into that
+    link at the upright posture (every joint at zero), and the recognition says so."""
+    extra = list(tree.notes)
+    floating = tree.base_of.get(first)
+    if base_link is None and floating is not None:
+        base_link = floating
+        extra.append(f"base: {floating!r}, the floating base (its free joint is the robot's motion in the world): "
+                     "targets and poses are in its frame")
+    after = _held_link(tree, first, fixed_joints)
+    try:
+        loaded = build(base_link, up)
+    except ValueError as e:
+        if after is None or after[0] == base_link or base_link not in (None, floating):
+            if after is not None and after[0] != base_link:
+                raise ValueError(f"{e} (joint {after[1]!r} is held at {float(fixed_joints[after[1]]):.6g}: "  # type: ignore[index]
+                                 f"try base_link={after[0]!r}, the link after it)") from None
+            raise
+        link, joint = after
+        R0 = tree.frame_pose(link, {})[:3, :3]
+        if base_link is not None:
+            R0 = tree.frame_pose(base_link, {})[:3, :3].T @ R0
+        up_link = R0.T @ up
+        try:
+            loaded = build(link, up_link)
+        except ValueError as e2:
+            raise ValueError(f"{e} (joint {joint!r} is held at {float(fixed_joints[joint]):.6g}; on "  # type: ignore[index]
+                             f"base_link={link!r}, the link after it, the head is refused too: {e2})") from None
+        root = base_link or tree.root
+        why = str(e).split("cannot solve this chain: ", 1)[-1].split("invalid head model: ", 1)[-1]
+        extra.append(f"base: {link!r}, the link after the held joint {joint!r} (= {float(fixed_joints[joint]):.6g}): "  # type: ignore[index]
+                     f"on {root!r} the held posture tilts the head ({why}); targets and poses are in {link!r}'s frame, "
+                     f"and up there is {(np.round(up_link, 9) + 0.0).tolist()} ({root!r}'s vertical at the upright posture, "
+                     "every joint at 0)")
+    if extra:
+        loaded = LoadedHead(loaded.head, replace(loaded.recognition, notes=tuple(extra) + loaded.recognition.notes))
+    return loaded
 
 
 def load_urdf(
@@ -129,15 +188,20 @@ def load_urdf(
 
     Args:
         path: the URDF file.
-        base_link: the link poses are expressed in (default: the root link).
+        base_link: the link poses are expressed in (default: the root link; with joints above the
+            head held away from zero where the root cannot take the head, the link after the last
+            held joint, said in the recognition's notes).
         neck_joints: 2 names (pan, tilt) or 3 (pitch, roll, yaw); default: recognised by name.
         eye_joints: (tilt, pan) for one eye or (tilt, right pan, left pan); default: recognised.
-        camera_frames: one frame per eye (or the pan-tilt camera); default: an optical / camera
-            frame carried by the last joint (rgb first), else the eye link.
+        camera_frames: one frame per eye (or the pan-tilt camera); default: among the frames carried
+            by the last joint, a colour (rgb) optical frame, then another camera optical frame, then
+            a camera frame; IMU, depth and infrared frames only if nothing else; else the eye link.
+            The recognition lists the candidates and why the first won.
         optical_axis: ``"+x"`` ... ``"-z"`` or a 3-vector in the camera frame, or one per eye;
             default: +z for ROS optical frames, else the frame axis pointing forward at zero.
         fixed_joints: angles [rad] (or positions [m]) at which other joints are held (default 0).
-        up: the vertical in the base frame (default +z).
+        up: the vertical in the base frame (default +z; given in the root's frame when the base is
+            chosen after held joints).
         eye: with two eyes and no eye_joints: ``"both"`` (a StereoHead), ``"right"`` or ``"left"``.
         max_optical_skew: pan-tilt: the largest angle [rad] of the optical axis out of the plane
             normal to the tilt axis accepted (beyond 1e-9 the look-at is approximate and reports
@@ -176,21 +240,13 @@ def load_mjcf(
     **options: Any,
 ) -> LoadedHead:
     """:func:`load_urdf` for an MJCF file, through MuJoCo's parser (``pip install 'gazectl[mjcf]'``).
-    Links are MuJoCo bodies (the base defaults to ``world``); cameras and sites are frames too. A
-    MuJoCo camera looks along its -z axis, which is the default optical axis of camera frames."""
+    Links are MuJoCo bodies (the base defaults to ``world``, or to the root body whose ``<freejoint/>``
+    is the floating base: that joint is read as the robot's motion in the world, not a head joint);
+    cameras and sites are frames too. A ``<camera>`` the file declares on the head is the camera
+    (before any optical or camera-named frame); a MuJoCo camera looks along its -z axis (y up in
+    the image), which is the default optical axis of camera frames."""
     tree = _read_mjcf(path)
-    if optical_axis is None and camera_frames is not None:
-        cams = (camera_frames,) if isinstance(camera_frames, str) else tuple(camera_frames)
-        if all(_is_mujoco_camera(path, c) for c in cams):
-            optical_axis = "-z"  # MuJoCo's camera convention
     return _load(tree, base_link, neck_joints, eye_joints, camera_frames, optical_axis, fixed_joints, **options)
-
-
-def _is_mujoco_camera(path: PathLike, name: str) -> bool:
-    import mujoco
-
-    m = mujoco.MjModel.from_xml_path(str(path))
-    return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, name) >= 0
 
 
 def from_mjcf(path: PathLike, base_link: Optional[str] = None, neck_joints: Optional[Sequence[str]] = None,

@@ -1,6 +1,7 @@
 """What a robot file's loader recognised: the geometric conditions the algebraic IK relies on,
 measured on the file (:class:`Condition`), the joints and frames chosen (:class:`Recognition`), and the
-loaded head with them (:class:`LoadedHead`). Tolerances: [m] and [rad], as the C++ core's finalize."""
+loaded head with them (:class:`LoadedHead`). Tolerances: :data:`GEOMETRIC_TOLERANCE` [m] and [rad], the
+C++ core's ``gazectl::kGeomTol`` (the value its finalize checks the same conditions with)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,20 @@ from dataclasses import dataclass
 from typing import Any, Dict, Tuple
 
 
+#: The geometric tolerance of the closed forms [m] and [rad], stated once for the loaders and the
+#: C++ core (``gazectl::kGeomTol`` in types.hpp; the tests check they agree): how far a structural
+#: condition (axes that meet or are perpendicular, the camera at the eye centre, both eyes alike, a
+#: face with no side tilt) may be off and still be solved exactly. A published file's rounding
+#: (1e-12 and below) is well within it.
+GEOMETRIC_TOLERANCE = 1e-9
+_EXACT_M = GEOMETRIC_TOLERANCE
+_EXACT_RAD = GEOMETRIC_TOLERANCE
 
-# Geometric tolerance of the closed forms (as the C++ core's finalize): [m] and [rad].
-_EXACT_M = 1e-9
-_EXACT_RAD = 1e-9
+
+def _amount(v: float) -> str:
+    """A measured amount in a message, 4 significant digits: 0.0573, 3.2e-6, 1e-9, 1.569."""
+    out = f"{v:.4g}"
+    return out.replace("e-0", "e-").replace("e+0", "e+")
 
 # Joint-name patterns common in robot descriptions, full match, case-insensitive, in priority order.
 _NECK3 = {
@@ -45,6 +56,7 @@ class Condition:
         tolerance: the largest deviation accepted, in ``unit``.
         holds: value <= tolerance.
         note: how a deviation within the tolerance is handled (or "" when it must be exact).
+        elements: the file's joints and frames it is measured on (names as in the file).
     """
 
     name: str
@@ -53,6 +65,19 @@ class Condition:
     tolerance: float
     holds: bool
     note: str = ""
+    elements: Tuple[str, ...] = ()
+
+    def where(self) -> str:
+        """The condition's name with the file's elements: "eye: tilt and pan axes intersect ('eyes_tilt', 'r_eye')"."""
+        return f"{self.name} ({', '.join(repr(e) for e in self.elements)})" if self.elements else self.name
+
+    def amount(self) -> str:
+        """The measured deviation and the allowed one, in the condition's unit and in SI (m, rad)."""
+        si, k = ("rad", math.pi / 180.0) if self.unit == "deg" else ("m", 1e-3) if self.unit == "mm" else (self.unit, 1.0)
+        if self.tolerance == 0.0:
+            return f"{_amount(self.value)} {self.unit}; must not be 0 (the axes must not be parallel)"
+        return (f"off by {_amount(self.value)} {self.unit} = {_amount(self.value * k)} {si}; allowed "
+                f"{_amount(self.tolerance * k)} {si}")
 
     def describe(self) -> str:
         mark = "ok" if self.holds else "VIOLATED"
@@ -62,7 +87,8 @@ class Condition:
             bound = "must not be 0"
         else:
             bound = f"tolerance {self.tolerance:.3g} {self.unit}"
-        return f"{self.name}: {self.value:.3g} {self.unit} ({bound}) {mark}"
+        on = f", on {', '.join(repr(e) for e in self.elements)}" if self.elements else ""
+        return f"{self.name}: {self.value:.3g} {self.unit} ({bound}{on}) {mark}"
 
 
 @dataclass(frozen=True)
@@ -79,7 +105,10 @@ class Recognition:
         optical_axes: each camera's optical axis in its frame and why it was chosen.
         held: every other joint and the angle it is held at [rad or m].
         conditions: the geometric conditions measured.
-        notes: anything else worth knowing (placeholder limits, a constructed face frame, ...).
+        notes: anything else worth knowing (placeholder limits, a constructed face frame, a base
+            chosen after held joints, a root free joint read as the moving base, ...).
+        camera_candidates: per camera, the frames that could be it, best first, each with why
+            (``"name: reason"``); the first won.
     """
 
     source: str
@@ -92,6 +121,7 @@ class Recognition:
     held: Dict[str, float]
     conditions: Tuple[Condition, ...]
     notes: Tuple[str, ...]
+    camera_candidates: Tuple[Tuple[str, ...], ...] = ()
 
     def describe(self) -> str:
         lines = [
@@ -102,6 +132,12 @@ class Recognition:
             f"eye joints: {', '.join(self.eye_joints) if self.eye_joints else '(none)'}",
             f"camera frames: {', '.join(self.camera_frames)}",
             f"optical axes: {'; '.join(self.optical_axes)}",
+        ]
+        for cam, cands in zip(self.camera_frames, self.camera_candidates):
+            if cands:
+                lines.append(f"camera candidates for {cam} (best first; the first won):")
+                lines += [f"  {k + 1}. {c}" for k, c in enumerate(cands)]
+        lines += [
             f"held joints: {len(self.held)} (at {self._held_summary()})",
             "conditions of the closed form:",
         ]

@@ -29,6 +29,7 @@ class _Joint:
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
     armature: float = 0.0      # the rotor inertia at the joint [kg m^2] (MJCF joint armature; URDF has none)
+    child: str = ""            # the link (MJCF body) the joint moves
 
 
 @dataclass
@@ -36,6 +37,7 @@ class _Frame:
     name: str
     joint: Optional[str]       # the moving joint it is fixed to, None for the root
     placement: np.ndarray      # 4x4 in that joint's frame (or the root's)
+    kind: str = "frame"        # "link", "joint" (a URDF fixed joint), "camera" (an MJCF <camera>: looks along -z), "site", "frame"
 
 
 @dataclass
@@ -44,6 +46,10 @@ class _Tree:
     root: str
     joints: Dict[str, _Joint]
     frames: Dict[str, _Frame]
+    # MJCF: a root body's free joint is read as the moving base (not a joint of the tree): the
+    # joints below such a body -> its name, and what the reader noted about it.
+    base_of: Dict[str, str] = field(default_factory=dict)
+    notes: List[str] = field(default_factory=list)
 
     def ancestors(self, joint: Optional[str]) -> List[str]:
         out: List[str] = []
@@ -96,6 +102,10 @@ def _tree_from_pinocchio(model: Any, source: str) -> _Tree:
     import pinocchio as pin
 
     joints: Dict[str, _Joint] = {}
+    child_link = {}
+    for f in model.frames:  # the link a joint moves: the body frame right after the joint's own frame
+        if f.type == pin.FrameType.BODY and f.parentJoint > 0 and f.parentJoint not in child_link:
+            child_link[f.parentJoint] = f.name
     for j in range(1, model.njoints):
         jm = model.joints[j]
         name = model.names[j]
@@ -133,6 +143,7 @@ def _tree_from_pinocchio(model: Any, source: str) -> _Tree:
             mass=float(inertia.mass),
             com=np.array(inertia.lever, dtype=float),
             inertia=np.array(inertia.inertia, dtype=float),
+            child=child_link.get(j, ""),
         )
     frames: Dict[str, _Frame] = {}
     root = ""
@@ -143,8 +154,9 @@ def _tree_from_pinocchio(model: Any, source: str) -> _Tree:
             root = f.name
         if f.name in joints and f.type == pin.FrameType.JOINT:
             continue
+        kind = "link" if f.type == pin.FrameType.BODY else "joint" if f.type == pin.FrameType.FIXED_JOINT else "frame"
         frames.setdefault(f.name, _Frame(f.name, None if f.parentJoint == 0 else model.names[f.parentJoint],
-                                         _se3_to_np(f.placement)))
+                                         _se3_to_np(f.placement), kind))
     return _Tree(source=source, root=root or "universe", joints=joints, frames=frames)
 
 
@@ -193,31 +205,54 @@ def _pose(pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
     return T
 
 
+_MJ_JOINT_TYPES = {0: "free", 1: "ball", 2: "slide", 3: "hinge"}
+
+
 def _tree_from_mujoco(m: Any, source: str) -> _Tree:
     """MuJoCo's compiled model as a tree: one moving joint per body at most (hinge / slide); a
-    joint frame sits at the joint's anchor with the body's orientation."""
+    joint frame sits at the joint's anchor with the body's orientation. A free joint on a root
+    body (a floating base: every MuJoCo Menagerie humanoid) is read as the moving base: the body
+    is held at its pose in the file (qpos0), and the head below it is expressed in its frame."""
     import mujoco
 
     def name_of(obj: Any, i: int) -> str:
         return mujoco.mj_id2name(m, obj, i) or f"{'body' if obj == mujoco.mjtObj.mjOBJ_BODY else 'joint'}_{i}"
 
+    def joint_label(j: int) -> str:  # a joint as the file has it: its name, or what it is and where
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        kind = _MJ_JOINT_TYPES.get(int(m.jnt_type[j]), "unknown")
+        body = name_of(mujoco.mjtObj.mjOBJ_BODY, int(m.jnt_bodyid[j]))
+        return f"{kind} joint {name!r} of body {body!r}" if name else f"the unnamed {kind} joint of body {body!r}"
+
     joints: Dict[str, _Joint] = {}
     frames: Dict[str, _Frame] = {}
+    base_of: Dict[str, str] = {}
+    notes: List[str] = []
+    floating: Dict[int, str] = {}  # root body -> its name, for a body whose free joint is the moving base
     # body -> (moving joint it is carried by, pose of the body in that joint's frame)
     carried: Dict[int, Tuple[Optional[str], np.ndarray]] = {0: (None, np.eye(4))}
     for b in range(1, m.nbody):
         parent_joint, T_pj_parent = carried[int(m.body_parentid[b])]
         T_pj_body = T_pj_parent @ _pose(m.body_pos[b], m.body_quat[b])
         nj = int(m.body_jntnum[b])
+        bname = name_of(mujoco.mjtObj.mjOBJ_BODY, b)
+        if nj == 1 and int(m.jnt_type[int(m.body_jntadr[b])]) == int(mujoco.mjtJoint.mjJNT_FREE) \
+                and int(m.body_parentid[b]) == 0:
+            floating[b] = bname
+            notes.append(f"{joint_label(int(m.body_jntadr[b]))} (a floating base) is read as the moving base: not a "
+                         f"joint of the head; the body is held at its pose in the file")
+            nj = 0
         if nj > 1:
-            raise ValueError(f"{source}: body {name_of(mujoco.mjtObj.mjOBJ_BODY, b)!r} has {nj} joints; "
+            raise ValueError(f"{source}: body {bname!r} has {nj} joints "
+                             f"({', '.join(joint_label(int(m.body_jntadr[b]) + k) for k in range(nj))}); "
                              "gazectl reads one joint per body")
         if nj == 1:
             j = int(m.body_jntadr[b])
             jtype = int(m.jnt_type[j])
             if jtype not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
-                raise ValueError(f"{source}: joint {name_of(mujoco.mjtObj.mjOBJ_JOINT, j)!r} is not a hinge or a "
-                                 "slide; gazectl reads fixed-base chains of hinges")
+                where = ("a free joint is read as the moving base only on a root body (a child of the world)"
+                         if jtype == int(mujoco.mjtJoint.mjJNT_FREE) else "gazectl reads chains of hinges and slides")
+                raise ValueError(f"{source}: {joint_label(j)} is not a hinge or a slide; {where}")
             anchor = np.eye(4)
             anchor[:3, 3] = m.jnt_pos[j]
             jname = name_of(mujoco.mjtObj.mjOBJ_JOINT, j)
@@ -236,22 +271,25 @@ def _tree_from_mujoco(m: Any, source: str) -> _Tree:
                 kind="revolute" if jtype == int(mujoco.mjtJoint.mjJNT_HINGE) else "prismatic",
                 lower=lo, upper=hi, velocity=0.0, effort=effort,
                 mass=float(m.body_mass[b]), com=np.asarray(m.body_ipos[b], dtype=float) - anchor[:3, 3],
-                inertia=I_body, armature=float(m.dof_armature[int(m.jnt_dofadr[j])]),
+                inertia=I_body, armature=float(m.dof_armature[int(m.jnt_dofadr[j])]), child=bname,
             )
+            root = int(m.body_rootid[b])
+            if root in floating:
+                base_of[jname] = floating[root]
             carried[b] = (jname, T_j_body)
         else:
             carried[b] = (parent_joint, T_pj_body)
         owner, T_owner_body = carried[b]
-        frames[name_of(mujoco.mjtObj.mjOBJ_BODY, b)] = _Frame(name_of(mujoco.mjtObj.mjOBJ_BODY, b), owner, T_owner_body)
+        frames[bname] = _Frame(bname, owner, T_owner_body, "link")
     for c in range(m.ncam):
         owner, T_owner_body = carried[int(m.cam_bodyid[c])]
         cname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, c) or f"camera_{c}"
-        frames[cname] = _Frame(cname, owner, T_owner_body @ _pose(m.cam_pos[c], m.cam_quat[c]))
+        frames[cname] = _Frame(cname, owner, T_owner_body @ _pose(m.cam_pos[c], m.cam_quat[c]), "camera")
     for s in range(m.nsite):
         owner, T_owner_body = carried[int(m.site_bodyid[s])]
         sname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site_{s}"
-        frames.setdefault(sname, _Frame(sname, owner, T_owner_body @ _pose(m.site_pos[s], m.site_quat[s])))
-    frames["world"] = _Frame("world", None, np.eye(4))
-    return _Tree(source=source, root="world", joints=joints, frames=frames)
+        frames.setdefault(sname, _Frame(sname, owner, T_owner_body @ _pose(m.site_pos[s], m.site_quat[s]), "site"))
+    frames["world"] = _Frame("world", None, np.eye(4), "link")
+    return _Tree(source=source, root="world", joints=joints, frames=frames, base_of=base_of, notes=notes)
 
 
