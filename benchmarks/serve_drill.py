@@ -142,9 +142,10 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
     transport = req.get("transport", "ros")
     seed = int(req.get("seed", 0))
     head = gazectl.icub()
+    # this process is the client: it must be on the robot's and the server's ROS domain
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(1, 100)))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    env.setdefault("ROS_DOMAIN_ID", str(random.Random(os.getpid()).randint(1, 100)))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     port = int(req.get("port", 17447 + os.getpid() % 1000))
     robot_rate = float(req.get("robot_rate", 250.0 if transport == "ros" else 1000.0))
     ep = f"tcp/127.0.0.1:{port}"
@@ -156,22 +157,29 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
     ros_cmd = ["--command-type", ctype, "--command-topic", topic] if transport == "ros" else []
     if req.get("echo"):
         return _echo(req, transport, env, ep, robot_rate, seed, rargs, ros_cmd)
-    server = Proc(["serve", "--transport", transport, "--head", HEAD, "--rate", str(req.get("server_rate", 1000.0)),
+    late_description = transport == "ros" and bool(req.get("description"))
+    server = Proc(["serve", "--transport", transport, "--head", "description" if late_description else HEAD, "--rate", str(req.get("server_rate", 1000.0)),
                    "--comm-timeout", str(comm_timeout)] + zargs + ros_cmd, env)
     out: Dict[str, Any] = {"request": req, "transport": transport}
     robot = None
     client = None
     try:
-        out["server_ready"] = server.ready()
+        if late_description:  # the server waits for the robot's /robot_description
+            time.sleep(1.0)
+            out["server_waiting"] = server.p.poll() is None
+        else:
+            out["server_ready"] = server.ready()
 
         def start_robot(q0: Optional[str] = None) -> Proc:
             r = Proc(["sim-robot", "--transport", transport, "--head", HEAD, "--rate", str(robot_rate), "--flaws",
-                      req.get("flaws", "realistic"), "--seed", str(seed)] + (["--q0", q0] if q0 else []) + rargs + ros_cmd,
-                     env)
+                      req.get("flaws", "realistic"), "--seed", str(seed)] + (["--q0", q0] if q0 else []) + rargs + ros_cmd
+                     + (["--publish-description"] if late_description else []), env)
             r.ready()
             return r
 
         robot = start_robot()
+        if late_description:
+            out["server_ready"] = server.ready()
         if transport == "ros":
             from gazectl.serve.client import RosClient
 
@@ -196,6 +204,13 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
             except Exception as e:  # noqa: BLE001 (CallFailed: recorded)
                 return {"accepted": False, "status": None, "time": time.time() - t0, "error": str(e)}
 
+        # ---- parameters at run time (ros) ----
+        if transport == "ros" and req.get("parameters"):
+            ok = client.set_parameters(gaze_tolerance=0.0015)
+            bad = client.set_parameters(vor_gain=5.0)
+            bad2 = client.set_parameters(neck_time=-1.0)
+            out["parameters"] = {"good": ok, "vor_gain_5": bad, "neck_time_negative": bad2,
+                                 "gaze_tolerance_now": client.get_parameters(["gaze_tolerance"])[0]}
         # ---- goals in a row ----
         goals = []
         for i, p in enumerate(random_targets(head, int(req.get("goals", 10)), seed)):
@@ -234,8 +249,8 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
             ev = client.wait_event("comm-timeout", t0, 2.0)
             time.sleep(0.5)
             st = client.latest.get("state", {})
-            os.kill(robot.p.pid, signal.SIGCONT)
             t1 = time.time()
+            os.kill(robot.p.pid, signal.SIGCONT)
             back = client.wait_event("comm-restored", t1, 3.0)
             time.sleep(1.0)
             out["stall"] = {"comm_timeout_after_s": None if ev is None else ev["time"] - t0,

@@ -96,8 +96,14 @@ def test_zenoh_end_to_end():
 def test_ros_end_to_end_point_head():
     pytest.importorskip("rclpy", reason='rclpy is not installed (pip install "gazectl[ros]" ./ros/control_msgs)')
     pytest.importorskip("control_msgs.action", reason="control_msgs is not installed (pip install ./ros/control_msgs)")
-    d = _drill(dict(REQUEST, transport="ros"))
+    d = _drill(dict(REQUEST, transport="ros", description=True, parameters=True))
+    # the server started before the robot and waited for its /robot_description (a late description)
+    assert d["server_waiting"] and "head=robot_description" in d["server_ready"], d["server_ready"]
     _check(d, 0.1)
+    p = d["parameters"]  # run-time parameters: a good value taken, bad ones refused with the reason
+    assert p["good"] == [[True, ""]] and abs(p["gaze_tolerance_now"] - 0.0015) < 1e-15, p
+    assert not p["vor_gain_5"][0][0] and "vor_gain" in p["vor_gain_5"][0][1], p
+    assert not p["neck_time_negative"][0][0] and "neck_time" in p["neck_time_negative"][0][1], p
     for g in d["goals"]:
         assert g["feedback"], "PointHead feedback (pointing_angle_error) arrives during each goal"
         if g.get("min_duration"):

@@ -243,8 +243,13 @@ def test_round_trip_head_model(tmp_path, cases_scale):
     for model in (gazectl.icub("right"), gazectl.icub("left"), gazectl.paper_head()):
         p = tmp_path / f"{model.name}_{model.eye_side}.urdf"
         p.write_text(model.to_urdf())
-        back = gazectl.from_urdf(p, base_link="base", eye_joints=["eye_tilt", "eye_pan"])
-        assert isinstance(back, gazectl.HeadModel)
+        named = gazectl.from_urdf(p, base_link="base", eye_joints=["eye_tilt", "eye_pan"])
+        # recognised as it is (the one eye's pan "eye_pan" names no side): what gazectl serve reads
+        # from a robot_description gazectl wrote
+        back = gazectl.from_urdf(p, eye=model.eye_side)
+        assert isinstance(back, gazectl.HeadModel) and isinstance(named, gazectl.HeadModel)
+        for frame in ("eye", "head_center", "eye_pan"):
+            assert np.abs(named.fk(np.zeros(5))[frame] - back.fk(np.zeros(5))[frame]).max() <= 1e-15
         for name in ("lower", "upper", "velocity_limit", "effort_limit"):
             assert np.allclose(getattr(back, name), getattr(model, name), rtol=0, atol=1e-15)
         for i in range(5):

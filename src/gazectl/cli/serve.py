@@ -11,12 +11,13 @@ import argparse
 import sys
 from typing import Any, Dict
 
-from ..serve.process import PROFILES, names_arg as _names, profile_config as _config, run_until_stopped as _run_until_stopped
+from ..serve.process import PROFILES, names_arg as _names, profile_config as _config, prompt_threads, run_until_stopped as _run_until_stopped
 
 def cmd_serve(args: argparse.Namespace) -> int:
     from ..serve import GazeServer
     from ..serve.setup import served_head
 
+    prompt_threads()
     transport = args.transport
     if transport == "ros":
         from ..serve.ros_front import serve_ros
@@ -43,6 +44,7 @@ def cmd_sim_robot(args: argparse.Namespace) -> int:
     from ..serve.setup import served_head
     from ..serve.sim_robot import SimRobot
 
+    prompt_threads()
     sh = served_head(args.head)
     plant_head = sh.head
     if args.head in ("icub", "icub-left"):  # a robot has motors: iCub's rotor inertia at the joints (the report's realistic row)
@@ -55,7 +57,8 @@ def cmd_sim_robot(args: argparse.Namespace) -> int:
     if args.transport == "ros":
         from ..serve.ros_front import RosRobot
 
-        front: Any = RosRobot(robot, args.command_topic, args.command_type)
+        front: Any = RosRobot(robot, args.command_topic, args.command_type,
+                              description=sh.head.to_urdf() if args.publish_description else None)
     else:
         from ..serve.zenoh_front import ZenohRobot
 
@@ -109,6 +112,8 @@ def add_serve_parsers(sub: Any) -> None:
     sr.add_argument("--listen", action="append", help="zenoh: an endpoint to listen on")
     sr.add_argument("--command-type", choices=["forward", "trajectory"], default="forward", help="ros: what it takes")
     sr.add_argument("--command-topic", default="/head_controller/commands", help="ros: where it takes commands")
+    sr.add_argument("--publish-description", action="store_true",
+                    help="ros: publish the head's URDF on /robot_description (latched), as robot_state_publisher does")
     sr.add_argument("--duration", type=float, help="stop after this many seconds")
     sr.add_argument("--stats", help="write the statistics (JSON) here on exit")
     sr.set_defaults(func=cmd_sim_robot)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .build import _build_eye_head, _build_pan_tilt
 from .chains import _check_joint, _match, _names, _rotational
-from .recognition import Condition, LoadedHead, Recognition, _EYE_PAN, _EYE_TILT, _NECK3, _PAN_TILT
+from .recognition import Condition, LoadedHead, Recognition, _EYE_PAN, _EYE_PAN_ONE, _EYE_TILT, _NECK3, _PAN_TILT
 from .tree import PathLike, _Tree, _read_mjcf, _read_urdf
 from .urdf_export import head_to_urdf, pan_tilt_to_urdf
 
@@ -90,6 +90,8 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
     else:
         tilt_eye = _match(tree, _EYE_TILT, "eye tilt")
         pans = {side: _match(tree, pats, f"{side} eye pan") for side, pats in _EYE_PAN.items()}
+        if not any(pans.values()):  # one eye whose pan names no side: the eye asked for (right unless "left")
+            pans["left" if eye == "left" else "right"] = _match(tree, _EYE_PAN_ONE, "eye pan")
         if tilt_eye is None or not any(pans.values()):
             raise ValueError(
                 f"{tree.source}: a 3-joint neck ({', '.join(neck)}) needs eye joints (a tilt and a pan per eye: "

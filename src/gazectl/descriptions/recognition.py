@@ -42,6 +42,8 @@ _EYE_PAN = {
     "right": (r"r(ight)?_?eye(_?pan|_?yaw|_?version)?(_joint)?", r"eye_?r(ight)?(_?pan)?(_joint)?"),
     "left": (r"l(eft)?_?eye(_?pan|_?yaw|_?version)?(_joint)?", r"eye_?l(eft)?(_?pan)?(_joint)?"),
 }
+#: One eye's pan without a side (gazectl's own export of a one-eye head names it ``eye_pan``).
+_EYE_PAN_ONE = (r"eyes?_?(pan|yaw|version)(_joint)?",)
 _FACE_FRAME = r"head_?cent(er|re)(_frame)?"
 
 

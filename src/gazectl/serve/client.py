@@ -236,6 +236,26 @@ class RosClient(_Listener):
             time.sleep(0.002)
         raise TimeoutError(f"{method}: no reply on {self.ns}/rpc/reply within {timeout} s")
 
+    def set_parameters(self, timeout: float = 5.0, **values: Any) -> List[tuple]:
+        """Set the server node's parameters; one (successful, reason) per parameter."""
+        from rclpy.parameter import Parameter
+        from rclpy.parameter_client import AsyncParameterClient
+
+        pc = AsyncParameterClient(self.node, self.ns)
+        if not pc.wait_for_services(timeout_sec=timeout):
+            raise TimeoutError(f"{self.ns}'s parameter services are not up")
+        r = self._wait(pc.set_parameters([Parameter(k, value=v) for k, v in values.items()]), timeout)
+        return [(bool(x.successful), x.reason) for x in r.results]
+
+    def get_parameters(self, names: Sequence[str], timeout: float = 5.0) -> List[Any]:
+        from rclpy.parameter import parameter_value_to_python
+        from rclpy.parameter_client import AsyncParameterClient
+
+        pc = AsyncParameterClient(self.node, self.ns)
+        pc.wait_for_services(timeout_sec=timeout)
+        r = self._wait(pc.get_parameters(list(names)), timeout)
+        return [parameter_value_to_python(v) for v in r.values]
+
     def trigger(self, name: str, timeout: float = 5.0) -> Any:
         c = self._triggers[name]
         if not c.wait_for_service(timeout_sec=timeout):

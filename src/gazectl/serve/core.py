@@ -150,7 +150,7 @@ class GazeServer:
         self._neck_held = False
         self._gyro: Optional[Tuple[np.ndarray, float]] = None
         # the tick thread's own
-        self._consumed = -1
+        self._consumed = 0  # the joint states taken by the tick (none yet: nothing to tick for)
         self._comm_ok = True
         self._last_hold = -math.inf
         self._tick_count = 0

@@ -10,7 +10,17 @@ import sys
 import threading
 from typing import Any, Callable, Dict, List, Optional
 
-__all__ = ["PROFILES", "profile_config", "names_arg", "run_until_stopped"]
+__all__ = ["PROFILES", "profile_config", "names_arg", "run_until_stopped", "prompt_threads"]
+
+#: Python's thread switch interval in the serving processes [s]: a thread waiting for the interpreter
+#: (the tick, woken by a joint state the middleware's thread just took in) gets it within this time
+#: of asking, not within CPython's default 5 ms, which set the p99 of the added latency before.
+SWITCH_INTERVAL = 2e-4
+
+
+def prompt_threads() -> None:
+    """Set :data:`SWITCH_INTERVAL` (only ever shorter than it is)."""
+    sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
 
 PROFILES = ("servo", "tuned", "paper", "minjerk")
 

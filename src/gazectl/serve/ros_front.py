@@ -186,10 +186,9 @@ class RosFront:
         self.node.add_on_set_parameters_callback(self._on_parameters)
 
     def _on_parameters(self, params: Any) -> Any:
-        opts, cfg = {}, {}
-        for p in params:
-            (opts if p.name in dataclasses_fields(self.server.options) else cfg if p.name in self._config_params
-             else {})[p.name] = p.value
+        option_names = dataclasses_fields(self.server.options)
+        opts = {p.name: p.value for p in params if p.name in option_names}
+        cfg = {p.name: p.value for p in params if p.name in self._config_params}
         try:
             if opts:
                 self.server.set_options(**opts)
