@@ -144,8 +144,8 @@ inline void PanTiltHead::finalize() {
   if (g.optical_skew > max_optical_skew)
     fail("T_tilt_camera / optical_axis",
          "the closed-form look-at needs the optical axis perpendicular to the tilt axis; it is " +
-             detail::amount(g.optical_skew) + " rad out of that plane; allowed " + detail::amount(max_optical_skew) +
-             " rad (max_optical_skew)");
+             detail::amount(rad2deg(g.optical_skew)) + " deg (" + detail::amount(g.optical_skew) +
+             " rad) out of that plane; allowed " + detail::amount(max_optical_skew) + " rad (max_optical_skew)");
   g.dcp = (g.dc - g.along * g.a2).normalized();
   g.ocp = g.oc - g.a2.dot(g.oc) * g.a2;
   g.b = g.ocp.dot(g.dcp);
