@@ -24,7 +24,8 @@ controller is activated at that measurement (no stale posture) and the last look
 is given again. A joint state older than the last one (a restarted robot's clock) is taken as new.
 
 Events (IGazeControl's names; each an :class:`Event` with the wall time): ``motion-onset`` (the tick
-took a look command), ``motion-ongoing`` (the motion's progress, 1 - error / initial error, crossed
+took a look command; a look within ``pursuit_angle`` of a motion still on its way continues it:
+a streamed target is one motion, not one per message), ``motion-ongoing`` (the motion's progress, 1 - error / initial error, crossed
 a registered checkpoint), ``motion-done`` (the gaze within ``gaze_tolerance`` of the target and the
 head settled, for ``settle_time``), ``saccade-onset`` / ``saccade-done`` (saccade mode on, a look
 whose initial gaze error exceeds ``saccade_activation`` and not within ``saccade_inhibition`` of the
@@ -78,6 +79,7 @@ class _Options:
     gaze_tolerance: float = math.radians(0.1)
     settle_time: float = 0.05
     neck_tolerance: float = 0.0
+    pursuit_angle: float = math.radians(1.0)
 
 
 def _flag(name: str, v: Any) -> bool:
@@ -368,7 +370,7 @@ class GazeServer:
     def set_options(self, **changes: Any) -> None:
         """Change the server's modes: ``tracking``, ``stabilization``, ``vor_gain``, ``saccades``,
         ``saccade_activation`` [rad], ``saccade_inhibition`` [s], ``saccade_done_tolerance`` [rad],
-        ``gaze_tolerance`` [rad], ``settle_time`` [s], ``neck_tolerance`` [rad]."""
+        ``gaze_tolerance`` [rad], ``settle_time`` [s], ``neck_tolerance`` [rad], ``pursuit_angle`` [rad]."""
         known = {f.name for f in dataclasses.fields(_Options)}
         new = dataclasses.replace(self.options)
         for k, v in changes.items():

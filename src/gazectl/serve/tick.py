@@ -173,15 +173,37 @@ def _freeze_look(s: Any, c: Any, looks: int) -> None:
             s._last_look = ("look_at_point", (c.target.copy(),))
 
 
+def _same_motion(s: Any, c: Any) -> bool:
+    """A motion still on its way and the new look's target within ``options.pursuit_angle`` of its
+    target, seen from the gaze origin (a target streamed at a camera's rate): the same motion, no new
+    motion-onset. After motion-done every look is a new motion."""
+    m = s._motion
+    if m is None or m["done"] or m.get("target") is None or not c.has_target or s.options.pursuit_angle <= 0:
+        return False
+    a, b = m["target"] - c.gaze_origin, c.target - c.gaze_origin
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if not (na > 0 and nb > 0 and np.all(np.isfinite(b))):
+        return False
+    ang = math.atan2(float(np.linalg.norm(np.cross(a, b))), float(np.dot(a, b)))
+    if ang > s.options.pursuit_angle:
+        return False
+    m["target"] = c.target.copy()
+    return True
+
+
 def _motion(s: Any, c: Any, looks: int) -> None:
     o = s.options
     t = s._clock()
     changed = False
+    if looks > s._looks_applied and _same_motion(s, c):
+        s._looks_applied = looks  # a streamed target's small step: the motion (pursuit) goes on
+        _freeze_look(s, c, looks)
     if looks > s._looks_applied:
         s._looks_applied = looks
         _freeze_look(s, c, looks)
         e0 = _gaze_error(c)
-        m: Dict[str, Any] = {"onset": t, "e0": e0, "done": False, "saccade_done": True, "next": 0, "since": None}
+        m: Dict[str, Any] = {"onset": t, "e0": e0, "done": False, "saccade_done": True, "next": 0, "since": None,
+                             "target": c.target.copy() if c.has_target else None}
         s._emit("motion-onset", f"a motion starts, gaze error {math.degrees(e0):.3g} deg", error=e0)
         if o.saccades and e0 > o.saccade_activation and t - s._last_saccade >= o.saccade_inhibition:
             m["saccade_done"] = False
