@@ -237,9 +237,11 @@ def test_every_method_is_callable():
         np.testing.assert_allclose(st["target"], p, atol=1e-12)
         # the poses at the measured posture (the head at rest on the target: the state's posture)
         hp, ep = rpc("get_head_pose"), rpc("get_eye_pose", eye="left")
-        f = head.fk(q_now())
-        np.testing.assert_allclose(np.asarray(hp["pose"]), f["head_center"], atol=1e-3)
-        np.testing.assert_allclose(np.asarray(ep["pose"]), f["eye_left"], atol=1e-3)
+        # each at the measured posture of its stamp (the state's; a state is published every 20 ticks)
+        fh = head.fk(c.to_control(srv.posture_at(hp["stamp"])[1]))
+        fe = head.fk(c.to_control(srv.posture_at(ep["stamp"])[1]))
+        np.testing.assert_allclose(np.asarray(hp["pose"]), fh["head_center"], atol=1e-9)
+        np.testing.assert_allclose(np.asarray(ep["pose"]), fe["eye_left"], atol=1e-9)
         rpc("look_at_point", point=_visible_point(head, q_now(), rng).tolist())
         d = np.array([0.3, 0.1, 1.0]) @ head.fk(q_now())["head_center"][:3, :3].T
         rpc("look_at_direction", direction=d.tolist())
@@ -284,7 +286,9 @@ def test_every_method_is_callable():
         rpc("set_neck_trajectory_time", time=0.6)
         rpc("set_eyes_trajectory_time", time=0.2)
         rpc("reconfigure", servo_neck_kp=12.0)
-        assert wait_for(lambda: srv.controller.config.neck_time == 0.6 and srv.controller.config.eye_time == 0.2
+        k = 4.744 / 0.812  # the servo profile's tracker: bandwidth 5.84 / T (test_trajectory_times_by_profile)
+        assert wait_for(lambda: math.isclose(srv.controller.config.servo_neck_bandwidth, k / 0.6)
+                        and math.isclose(srv.controller.config.servo_eye_bandwidth, k / 0.2)
                         and srv.controller.config.servo_neck_kp == 12.0)
         c = srv.controller
         assert c.neck_range(2) == (-0.2, 0.3)
@@ -329,3 +333,59 @@ def test_every_method_is_callable():
         rpc("activate")
         assert wait_for(lambda: srv.controller.state == "active")
     assert called == set(METHODS), sorted(set(METHODS) ^ called)
+
+
+def test_poses_at_a_capture_time_interpolate_the_joint_states(cases_scale):
+    """get_head_pose / get_eye_pose(time=t): the head's FK at the posture interpolated between the two
+    joint states around t (seeded random postures and times), the oldest / newest one outside them."""
+    head, srv = _served(start=False)
+    c = srv.controller
+    rng = np.random.default_rng(5)
+    t0 = 1000.0
+    qs = [_posture(head, rng) for _ in range(scaled(30, cases_scale))]
+    for k, qc in enumerate(qs):
+        srv.joint_state(srv.joint_names, c.to_motors(qc), np.zeros(6), t0 + 0.01 * k)
+    worst = 0.0
+    for _ in range(scaled(50, cases_scale)):
+        k = int(rng.integers(0, len(qs) - 1))
+        w = float(rng.uniform(0, 1))
+        t = t0 + 0.01 * (k + w)
+        qm = (1 - w) * c.to_motors(qs[k]) + w * c.to_motors(qs[k + 1])  # the motors move linearly between
+        f = head.fk(c.to_control(qm))
+        r = call(srv, "get_head_pose", {"time": t})
+        e = call(srv, "get_eye_pose", {"eye": "left", "time": t})
+        assert abs(r["stamp"] - t) < 1e-9
+        worst = max(worst, np.abs(np.asarray(r["pose"]) - f["head_center"]).max(),
+                    np.abs(np.asarray(e["pose"]) - f["eye_left"]).max())
+    assert worst < 1e-10, worst  # the version/vergence <-> pans conversions round at ~1e-12
+    before, after = call(srv, "get_head_pose", {"time": t0 - 5}), call(srv, "get_head_pose", {"time": t0 + 5})
+    assert before["stamp"] == t0 and abs(after["stamp"] - (t0 + 0.01 * (len(qs) - 1))) < 1e-9
+    with pytest.raises(ValueError):
+        call(srv, "get_head_pose", {"time": float("nan")})
+
+
+def test_trajectory_times_by_profile():
+    """setNeckTrajTime / setEyesTrajTime: the minimum-jerk profile's times; the servo profile's tracker
+    bandwidth 5.84 / T (its 95 % time that of a minimum-jerk move of T); refused, with the reason, for
+    a profile without either, and for a time <= 0."""
+    head = gazectl.icub()
+    srv = GazeServer(head, gazectl.ControllerConfig.minimum_jerk())
+    call(srv, "set_neck_trajectory_time", {"time": 0.6})
+    call(srv, "set_eyes_trajectory_time", {"time": 0.2})
+    assert (srv.config.neck_time, srv.config.eye_time) == (0.6, 0.2)
+    srv = GazeServer(head)  # the servo profile
+    call(srv, "set_neck_trajectory_time", {"time": 0.5})
+    call(srv, "set_eyes_trajectory_time", {"time": 0.1})
+    assert math.isclose(srv.config.servo_neck_bandwidth, 4.744 / 0.812 / 0.5)
+    assert math.isclose(srv.config.servo_eye_bandwidth, 4.744 / 0.812 / 0.1)
+    # the tracker's double pole at w reaches 95 % at 4.744 / w: check the constant itself
+    w = 3.0
+    tt = 4.744 / w
+    assert abs((1 - (1 + w * tt) * math.exp(-w * tt)) - 0.95) < 1e-4
+    x = 0.812
+    assert abs(10 * x**3 - 15 * x**4 + 6 * x**5 - 0.95) < 1e-3
+    srv = GazeServer(head, gazectl.ControllerConfig.tuned())
+    with pytest.raises(ValueError, match="no trajectory time"):
+        call(srv, "set_neck_trajectory_time", {"time": 0.5})
+    with pytest.raises(ValueError, match="> 0"):
+        call(GazeServer(head), "set_neck_trajectory_time", {"time": -1.0})

@@ -149,6 +149,8 @@ class GazeServer:
         self._looks_posted = 0
         self._base_R = np.eye(3)
         self._blocked_vergence: Optional[float] = None
+        #: (stamp, measured motor angles) of the last joint states, for the poses at a past time
+        self._history: Deque[Tuple[float, np.ndarray]] = deque(maxlen=4096)
         self._neck_held = False
         self._gyro: Optional[Tuple[np.ndarray, float]] = None
         # the tick thread's own
@@ -258,6 +260,7 @@ class GazeServer:
                 dt = t - prev[2] if prev is not None else 0.0
                 qd = (q - prev[0]) / dt if prev is not None and 0.0 < dt < self.comm_timeout else np.zeros_like(q)
             self._latest = (q, qd, t, time.perf_counter(), everything)
+            self._history.append((t, q))
             self._seq += 1
         with self._cv:
             self._cv.notify_all()
@@ -440,6 +443,30 @@ class GazeServer:
                 raise KeyError(f"no context {cid!r}; stored: {sorted(self._contexts)}")
 
     # ---- outputs ----------------------------------------------------------------------------------
+
+    def posture_at(self, t: float) -> Tuple[float, np.ndarray]:
+        """The measured motor angles at time ``t`` [s, the joint states' clock] (a camera's capture
+        time): linear between the two joint states around it; the oldest / newest kept one outside
+        them. Returns (the stamp used, q). InputRejected before any joint state."""
+        t = _number("time", t, "[s]")
+        with self._lock:
+            h = list(self._history)
+        if not h:
+            raise InputRejected("no_state", "no joint state has arrived yet")
+        if t <= h[0][0]:
+            return h[0]
+        if t >= h[-1][0]:
+            return h[-1]
+        lo, hi = 0, len(h) - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if h[mid][0] <= t:
+                lo = mid
+            else:
+                hi = mid
+        (t0, q0), (t1, q1) = h[lo], h[hi]
+        w = (t - t0) / (t1 - t0) if t1 > t0 else 0.0
+        return t, q0 + w * (q1 - q0)
 
     def stats(self) -> Dict[str, Any]:
         """Ticks, overruns, rejected inputs, commands dropped by the controller, and the added latency

@@ -160,13 +160,40 @@ def _clear_eyes(s: GazeServer) -> Any:
     return None
 
 
-def _pose(s: GazeServer, frame: str) -> Any:
+def _pose(s: GazeServer, frame: str, time: Optional[float] = None) -> Any:
+    """A frame's pose at the last published state, or at ``time`` (a camera's capture time: the
+    posture interpolated between the joint states around it)."""
+    if time is not None:
+        stamp, q = s.posture_at(time)
+        poses = s.head.fk(s.controller.to_control(q))
+        if frame not in poses:
+            raise KeyError(f"no pose {frame!r}; frames: {sorted(poses)}")
+        return {"stamp": stamp, "pose": _arr(poses[frame])}
     st = s.state
     if st is None:
         raise InputRejected("no_state", "no tick has run yet")
     if frame not in st.poses:
         raise KeyError(f"no pose {frame!r}; poses: {sorted(st.poses)}")
     return {"stamp": st.stamp, "pose": _arr(st.poses[frame])}
+
+
+#: A minimum-jerk move of duration T is at 95 % of its way at 0.812 T; a critically damped double
+#: pole w at 4.744 / w: the servo tracker's bandwidth for a trajectory time T is 5.84 / T.
+_TRACKER_PER_TIME = 4.744 / 0.812
+
+
+def _trajectory_time(s: GazeServer, which: str, time: float) -> Any:
+    """setNeckTrajTime / setEyesTrajTime: the minimum-jerk profile's time, or the servo profile's
+    tracker bandwidth that reaches 95 % when a minimum-jerk move of that time does."""
+    if not (isinstance(time, (int, float)) and math.isfinite(time) and time > 0):
+        raise ValueError(f"the trajectory time must be a finite number > 0 [s], got {time!r}")
+    c = s.config
+    if c.reference == "minjerk":
+        return s.reconfigure(**{f"{which}_time": float(time)})
+    if c.servo_track:
+        return s.reconfigure(**{f"servo_{which}_bandwidth": _TRACKER_PER_TIME / float(time)})
+    raise ValueError(f"this profile (reference {c.reference!r}, no servo tracker) has no trajectory time: its "
+                     f"motion is set by its gains (reconfigure {which}_lambda, {which}_k)")
 
 
 def _state(s: GazeServer) -> Any:
@@ -196,9 +223,10 @@ METHODS: Dict[str, Tuple[Callable[..., Any], str]] = {
     "triangulate": (lambda s, ur, vr, ul, vl: _arr(_stereo_pixels(s, ur, vr, ul, vl)), "triangulate3DPoint"),
     "get_fixation_point": (lambda s: _arr(s.controller.fixation_point()), "getFixationPoint"),
     "get_angles": (lambda s: list(s.controller.angles()), "getAngles"),
-    "get_head_pose": (lambda s: _pose(s, "head_center"), "getHeadPose"),
-    "get_eye_pose": (lambda s, eye="right": _pose(s, {"right": "eye_right", "left": "eye_left"}.get(eye, eye)
-                                                  if s.controller.stereo else ("camera" if s.controller.pan_tilt else "eye")),
+    "get_head_pose": (lambda s, time=None: _pose(s, "head_center", time), "getHeadPose"),
+    "get_eye_pose": (lambda s, eye="right", time=None: _pose(s, {"right": "eye_right", "left": "eye_left"}.get(eye, eye)
+                                                             if s.controller.stereo else ("camera" if s.controller.pan_tilt else "eye"),
+                                                             time),
                      "getLeftEyePose / getRightEyePose"),
     "get_state": (_state, "(getJointsDesired, getJointsVelocities, ...)"),
     "stop": (lambda s: s.stop(), "stopControl"),
@@ -208,8 +236,8 @@ METHODS: Dict[str, Tuple[Callable[..., Any], str]] = {
     "get_neck_range": (lambda s, joint: list(s.controller.neck_range(joint)), "getNeckPitchRange / Roll / Yaw"),
     "block_eyes": (_block_eyes, "blockEyes"),
     "clear_eyes": (_clear_eyes, "clearEyes"),
-    "set_neck_trajectory_time": (lambda s, time: s.reconfigure(neck_time=time), "setNeckTrajTime"),
-    "set_eyes_trajectory_time": (lambda s, time: s.reconfigure(eye_time=time), "setEyesTrajTime"),
+    "set_neck_trajectory_time": (lambda s, time: _trajectory_time(s, "neck", time), "setNeckTrajTime"),
+    "set_eyes_trajectory_time": (lambda s, time: _trajectory_time(s, "eye", time), "setEyesTrajTime"),
     "reconfigure": (lambda s, **changes: s.reconfigure(**changes), "(the gains, the profile)"),
     "set_tracking_mode": (lambda s, on: s.set_options(tracking=on), "setTrackingMode"),
     "get_tracking_mode": (lambda s: s.options.tracking, "getTrackingMode"),
