@@ -254,6 +254,7 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
             back = client.wait_event("comm-restored", t1, 3.0)
             time.sleep(1.0)
             out["stall"] = {"comm_timeout_after_s": None if ev is None else ev["time"] - t0,
+                            "server_age_s": None if ev is None else ev["data"].get("age"),
                             "state_during": st.get("state"), "comm_ok_during": st.get("comm_ok"),
                             "restored_after_s": None if back is None else back["time"] - t1,
                             "gaze_after_deg": _after(client, head, last, 0.1)["mean_deg"]}
@@ -275,9 +276,18 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
                     first = st
                 time.sleep(0.002)
             time.sleep(1.5)
+            # the references' travel from q0 in the time since the robot came back, over what the velocity
+            # limits allow in that time (plus one 4 ms period): <= 1 is no spring to the old posture
+            travel = None
+            if first is not None and back is not None:
+                dt = max(first["time"] - back["time"], 0.0) + 0.004
+                travel = float(np.max(np.abs(np.array(first["q_ref"]) - q0) / (np.asarray(head.velocity_limit) * dt)))
             out["restart"] = {"comm_timeout_seen": ev is not None, "restored_seen": back is not None,
                               "first_q_ref_minus_q0": None if first is None else
                               float(np.max(np.abs(np.array(first["q_ref"]) - q0))),
+                              "first_state_after_restore_s": None if first is None or back is None else
+                              first["time"] - back["time"],
+                              "travel_over_velocity_limits": travel,
                               "old_posture_minus_q0": float(np.max(np.abs(q_old - q0))),
                               "gaze_after_deg": _after(client, head, last, 0.1)["mean_deg"]}
         # ---- malformed input ----

@@ -581,3 +581,52 @@ def test_gyro_stabilization_counter_rotates(vor_gain):
         turned = abs(rate) * (t[-1] - t[0])
         assert world_err[-1] > 0.3 * turned
 
+
+
+def test_wait_motion_done_never_sees_a_new_look_with_the_old_motion(cases_scale):
+    """A waiter (PointHead's result, look_at_point_sync) polling wait_motion_done(0) right after a look
+    never gets True before the head moved: the tick sets the new motion and its count together. A
+    slow front (each motion-onset taking 20 ms to publish, as a loaded ROS node can) made the window
+    wide before: the count was taken first, then the events published, then the motion replaced, and
+    the waiter saw the previous motion's done (the ROS drill's PointHead succeeded 8 ms into a 34 deg
+    shift)."""
+    head = gazectl.icub()
+    srv = GazeServer(head, rate=1000.0)
+    srv.on_event(lambda e: time.sleep(0.02) if e.kind == "motion-onset" else None)
+    rng = np.random.default_rng(9)
+    early = 0
+    with srv, ServoRobot(srv, np.zeros(5)):
+        wait_ticks(srv, 20)
+        for p in targets_around(head, rng, scaled(6, cases_scale), 15.0, 25.0):
+            srv.look_at_point(p)
+            t0 = time.perf_counter()
+            while time.perf_counter() - t0 < 0.04:  # the motion takes far longer than this
+                if srv.wait_motion_done(0.0):
+                    early += 1
+                    break
+                time.sleep(0.0005)
+            assert srv.wait_motion_done(3.0)
+            assert gaze_error(head, srv.controller.measured_q, p) < 5e-3
+    assert early == 0
+
+
+def test_nothing_is_sent_while_the_robot_is_silent_by_default():
+    """The default hold_rate 0: after comm-timeout no command goes out until a joint state comes
+    again (a restarted robot would take a hold of its old posture as its first command), and the
+    first one then is computed from that state."""
+    head = gazectl.icub()
+    srv = GazeServer(head, rate=1000.0, comm_timeout=0.05)
+    rng = np.random.default_rng(13)
+    with srv, ServoRobot(srv, np.zeros(5)) as robot:
+        srv.look_at_point(targets_around(head, rng, 1, 10, 20)[0])
+        assert srv.wait_motion_done(1.5)
+        robot.feeding = False
+        n_ev = len(srv.events)
+        assert wait_for(lambda: "comm-timeout" in _kinds(srv, n_ev), 1.0)
+        time.sleep(0.02)  # the commands of the states still in flight
+        n_cmd = len(robot.commands)
+        time.sleep(0.3)
+        assert len(robot.commands) == n_cmd, "a command went out while the robot was silent"
+        robot.feeding = True
+        assert wait_for(lambda: len(robot.commands) > n_cmd, 1.0)
+        assert wait_for(lambda: "comm-restored" in _kinds(srv, n_ev), 1.0)

@@ -70,8 +70,10 @@ def _check(d: dict, comm_timeout: float) -> None:
     assert st["restored_after_s"] is not None and st["restored_after_s"] < 0.5 and st["gaze_after_deg"] < 0.3, st
     rs = d["restart"]
     assert rs["comm_timeout_seen"] and rs["restored_seen"], rs
-    # no stale posture: the first references after the restart start where the robot now stands
+    # no stale posture: the first references after the restart start where the robot now stands (the
+    # state goes out at the restoring tick) and move from there within the velocity limits
     assert rs["old_posture_minus_q0"] > 0.2 and rs["first_q_ref_minus_q0"] < 0.3 * rs["old_posture_minus_q0"], rs
+    assert rs["travel_over_velocity_limits"] <= 1.0, rs
     assert rs["gaze_after_deg"] < 0.3, rs  # and the last target is carried on
     m = d["malformed"]
     assert (m["nan_target"], m["unknown_frame"], m["joint_names"]) == ("non_finite", "unknown_frame", "joint_names"), m

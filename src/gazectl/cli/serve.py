@@ -26,7 +26,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     sh = served_head(args.head)
     server = GazeServer(sh.head, _config(args.profile), actuator=args.actuator, rate=args.rate,
                         joint_names=_names(args.joint_names) or sh.joint_names, comm_timeout=args.comm_timeout,
-                        frames=sh.frames, state_every=args.state_every)
+                        frames=sh.frames, state_every=args.state_every, hold_rate=args.hold_rate)
     from ..serve.zenoh_front import ZenohFront
 
     try:
@@ -84,6 +84,8 @@ def add_serve_parsers(sub: Any) -> None:
                     help="the controller's profile (default servo: ControllerConfig.servo())")
     sv.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     sv.add_argument("--comm-timeout", type=float, default=0.1, help="no joint state this long is comm-timeout [s]")
+    sv.add_argument("--hold-rate", type=float, default=0.0,
+                    help="while the robot is silent, send the hold at this rate [Hz] (default 0: send nothing)")
     sv.add_argument("--joint-names", help="the robot's names of the motors, comma-separated, in the head's order")
     sv.add_argument("--state-every", type=int, default=20, help="publish the state every N ticks (default 20)")
     sv.add_argument("--prefix", default="gazectl/head", help="zenoh: the key prefix (default gazectl/head)")

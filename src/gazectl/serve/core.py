@@ -14,7 +14,7 @@ The tick (one thread, ``rate`` Hz, the measured period passed to the controller 
 3. calls the C++ controller (``update`` for position / velocity servos, ``update_torques`` with the
    head's motor dynamics for torque motors);
 4. publishes a command when the tick consumed a new joint state (or, while the robot is silent,
-   the hold at ``hold_rate``), and the state every ``state_every`` ticks;
+   with ``hold_rate`` the hold at that rate), and the state every ``state_every`` ticks;
 5. turns what changed into events (below).
 
 Faults on the network: no joint state for ``comm_timeout`` seconds is ``comm-timeout``: the
@@ -100,7 +100,10 @@ class GazeServer:
         joint_names: the robot's name of each motor, in the head's motor order (default the head's
             names).
         comm_timeout: no joint state for this long is ``comm-timeout`` [s].
-        hold_rate: how often the hold is published while the robot is silent [Hz].
+        hold_rate: how often the hold is published while the robot is silent [Hz]; 0 (the default):
+            never. A robot restarted elsewhere would take a hold of its old posture as its first
+            command, before its first joint state reached the server (measured in the restart drill:
+            it drove back toward the old posture); silent, the robot's driver holds its last command.
         state_every: publish the state every this many ticks.
         safety: the controller's :class:`SafetyConfig`.
         frames: how targets in other frames are resolved (default the head's own frames).
@@ -109,14 +112,17 @@ class GazeServer:
 
     def __init__(self, head: Any, config: Optional[ControllerConfig] = None, *, actuator: str = "position",
                  rate: float = 1000.0, joint_names: Optional[Sequence[str]] = None, comm_timeout: float = 0.1,
-                 hold_rate: float = 50.0, state_every: int = 20, safety: Optional[SafetyConfig] = None,
+                 hold_rate: float = 0.0, state_every: int = 20, safety: Optional[SafetyConfig] = None,
                  frames: Optional[HeadFrames] = None, clock: Callable[[], float] = time.time) -> None:
         if actuator not in ACTUATORS:
             raise ValueError(f"actuator must be one of {', '.join(ACTUATORS)}, got {actuator!r}")
         self.actuator = actuator
         self.rate = _finite_positive("rate", rate, "[Hz]")
         self.comm_timeout = _finite_positive("comm_timeout", comm_timeout, "[s]")
-        self.hold_rate = _finite_positive("hold_rate", hold_rate, "[Hz]")
+        self.hold_rate = _number("hold_rate", hold_rate, "[Hz]")
+        if not (math.isfinite(self.hold_rate) and self.hold_rate >= 0):
+            raise ValueError(f"hold_rate must be a finite number >= 0 [Hz] (0: no hold while the robot is silent), "
+                             f"got {hold_rate!r}")
         if isinstance(state_every, bool) or not isinstance(state_every, int) or state_every < 1:
             raise ValueError(f"state_every must be an integer >= 1, got {state_every!r}")
         self.state_every = state_every
@@ -504,9 +510,9 @@ class GazeServer:
         end = time.perf_counter() + _number("timeout", timeout)
         with self._motion_cv:
             while True:
-                with self._lock:
+                with self._lock:  # the tick sets the motion and its count under this lock
                     pending = self._looks_posted > self._looks_applied
-                m = self._motion
+                    m = self._motion
                 if not pending and (m is None or m.get(key, True)):
                     return True
                 left = end - time.perf_counter()

@@ -33,8 +33,9 @@ empty: the gaze) and ``pointing_axis`` that frame's optical axis (+z; zero: the 
 frame or axis is refused, as is a goal while the controller is not active or with a non-finite
 target. The target moves to the goal along a minimum-jerk path of at least ``min_duration`` whose
 peak angular speed is ``max_velocity`` (0: no limit). The result (PointHead's is empty) comes when
-``motion-done`` says the gaze is within ``gaze_tolerance``; a fault, ``comm-timeout`` or a newer
-goal aborts it, a cancel stops the head.
+``motion-done`` says the gaze is within ``gaze_tolerance``; a target out of reach (the IK's best
+posture within the limits misses it by more than that), a fault, ``comm-timeout`` or a newer goal
+aborts it, a cancel stops the head.
 
 Discovery stays on the host unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise (the server
 sets ``LOCALHOST`` when it is unset).
@@ -287,12 +288,15 @@ class RosFront:
             return math.nan
         fk = s.head.fk(s.controller.to_control(latest[0]))
         key = s.frames.aliases.get(frame, frame)
-        if key in ("", "gaze"):
-            e = s.controller.gaze_errors()
-            return max(e) if e else math.nan
-        T = fk[key]
-        d = target - T[:3, 3]
-        return math.atan2(float(np.linalg.norm(np.cross(T[:3, 2], d))), float(np.dot(T[:3, 2], d)))
+        # the gaze (no frame): each eye's optical axis to THIS goal's target, the worse one (not the
+        # controller's own error, which is about its current target until the goal's look is applied)
+        keys = [k for k in ("eye", "eye_right", "eye_left", "camera") if k in fk] if key in ("", "gaze") else [key]
+
+        def off(T: np.ndarray) -> float:
+            d = target - T[:3, 3]
+            return math.atan2(float(np.linalg.norm(np.cross(T[:3, 2], d))), float(np.dot(T[:3, 2], d)))
+
+        return max(off(fk[k]) for k in keys)
 
     async def _execute(self, gh: Any) -> Any:
         PointHead = self._m["PointHead"]
@@ -350,8 +354,18 @@ class RosFront:
                     gh.publish_feedback(fb)
                     last_fb = now
                 if final_posted and s.wait_motion_done(0.0):
-                    fb.pointing_angle_error = float(self._angle_error(goal.pointing_frame, target))
+                    err = float(self._angle_error(goal.pointing_frame, target))
+                    fb.pointing_angle_error = err
                     gh.publish_feedback(fb)
+                    c = s.controller  # out of reach: the IK's own best posture within the limits misses it
+                    reach = max(c.gaze_errors(c.goal.q)) if c.has_target else math.inf
+                    if not reach <= s.options.gaze_tolerance:
+                        self.node.get_logger().warn(
+                            f"PointHead aborted: out of reach: the best posture within the limits looks "
+                            f"{math.degrees(reach):.3g} deg off the target (gaze_tolerance "
+                            f"{math.degrees(s.options.gaze_tolerance):.3g} deg); the head is at rest there")
+                        gh.abort()
+                        return PointHead.Result()
                     gh.succeed()
                     return PointHead.Result()
                 await _Yield()  # resumed at the action node's next wake-up (its 200 Hz timer)
@@ -465,7 +479,7 @@ def serve_ros(args: Any) -> int:
                 return
             server = GazeServer(sh.head, _config(args.profile), actuator=args.actuator, rate=args.rate,
                                 joint_names=_names(args.joint_names) or sh.joint_names, comm_timeout=args.comm_timeout,
-                                frames=sh.frames, state_every=args.state_every)
+                                frames=sh.frames, state_every=args.state_every, hold_rate=args.hold_rate)
             holder["front"] = RosFront(server, node, args.command_topic, args.command_type, action_node=action_node)
             holder["server"] = server.start()
             print(f"ready ros {node.get_fully_qualified_name()} head={sh.source} joints={','.join(server.joint_names)}",

@@ -54,6 +54,7 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
     if latest is None:
         return auto_inactive
     q, qd, stamp, arrival, _ = latest
+    publish_now = False  # the state goes out at once when the robot comes back or the state changes
     fresh = seq != s._consumed
     s._consumed = seq
     if pending is not None and s._ctl.state == "fault":  # a fault is left by reset() only: the swap waits
@@ -72,6 +73,7 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
             auto_inactive = True
     elif fresh and not s._comm_ok:
         s._comm_ok = True
+        publish_now = True
         s._emit("comm-restored", "joint states arrive again")
         if auto_inactive and c.state == "inactive":
             # a new controller latched at this measurement: activate() keeps the servo shaping's
@@ -106,7 +108,7 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
             s._emit(tick.state, "")
     _motion(s, c, looks)
     hold = tick.state != "active" or not s._comm_ok
-    if fresh or (hold and now - s._last_hold >= 1.0 / s.hold_rate):
+    if fresh or (hold and s.hold_rate > 0 and now - s._last_hold >= 1.0 / s.hold_rate):
         if hold:
             s._last_hold = now
         values = tick.q_ref if s.actuator == "position" else (
@@ -115,22 +117,23 @@ def _tick(s: Any, dt: Optional[float], now: float, auto_inactive: bool) -> bool:
             values = tick.qd_ref
         cmd = Command(stamp, s._clock(), s.actuator, s.joint_names, np.array(values), tick.q_ref, tick.qd_ref, hold)
         s._last_cmd = cmd
-        for cb in list(s._on_command):
-            try:
-                cb(cmd)
-            except Exception:  # noqa: BLE001
-                pass
+        _deliver(s._on_command, cmd)
         if fresh:
             s.added_latency.append(time.perf_counter() - arrival)
-    if s.ticks % s.state_every == 0 or s._state is None:
+    if s.ticks % s.state_every == 0 or s._state is None or publish_now or tick.state != s._state.state:
         st = _state(s, c, tick, q, stamp)
         s._state = st
-        for cb in list(s._on_state):
-            try:
-                cb(st)
-            except Exception:  # noqa: BLE001
-                pass
+        _deliver(s._on_state, st)
     return auto_inactive
+
+
+def _deliver(callbacks: Any, value: Any) -> None:
+    """Every front's callback; a front that raises does not stop the tick (nor the other fronts)."""
+    for cb in list(callbacks):
+        try:
+            cb(value)
+        except Exception:  # noqa: BLE001
+            pass
 
 
 def _swap(s: Any, new: Any, q: np.ndarray, qd: np.ndarray, last_look: Any, restore: bool = False) -> None:
@@ -196,20 +199,24 @@ def _motion(s: Any, c: Any, looks: int) -> None:
     t = s._clock()
     changed = False
     if looks > s._looks_applied and _same_motion(s, c):
-        s._looks_applied = looks  # a streamed target's small step: the motion (pursuit) goes on
+        with s._lock:
+            s._looks_applied = looks  # a streamed target's small step: the motion (pursuit) goes on
         _freeze_look(s, c, looks)
     if looks > s._looks_applied:
-        s._looks_applied = looks
         _freeze_look(s, c, looks)
         e0 = _gaze_error(c)
         m: Dict[str, Any] = {"onset": t, "e0": e0, "done": False, "saccade_done": True, "next": 0, "since": None,
                              "target": c.target.copy() if c.has_target else None}
-        s._emit("motion-onset", f"a motion starts, gaze error {math.degrees(e0):.3g} deg", error=e0)
-        if o.saccades and e0 > o.saccade_activation and t - s._last_saccade >= o.saccade_inhibition:
+        saccade = o.saccades and e0 > o.saccade_activation and t - s._last_saccade >= o.saccade_inhibition
+        if saccade:
             m["saccade_done"] = False
             s._last_saccade = t
+        with s._lock:  # the motion and its count together: a waiter never sees the count with the old motion
+            s._motion = m
+            s._looks_applied = looks
+        s._emit("motion-onset", f"a motion starts, gaze error {math.degrees(e0):.3g} deg", error=e0)
+        if saccade:
             s._emit("saccade-onset", "", error=e0)
-        s._motion = m
         changed = True
     m = s._motion
     if m is not None and not m["done"] and c.state == "active" and c.has_target:
