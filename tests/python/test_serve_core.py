@@ -630,3 +630,49 @@ def test_nothing_is_sent_while_the_robot_is_silent_by_default():
         robot.feeding = True
         assert wait_for(lambda: len(robot.commands) > n_cmd, 1.0)
         assert wait_for(lambda: "comm-restored" in _kinds(srv, n_ev), 1.0)
+
+
+@pytest.mark.parametrize("actuator", ["velocity", "torque"])
+def test_velocity_and_torque_actuators_close_the_loop(actuator):
+    """The other two actuators, on the MuJoCo plant (ideal) of that kind: velocity commands (qd_cmd)
+    and torques (the head's motor dynamics in the core, ControllerConfig.tuned): the gaze on the
+    target by the plant's ground truth, the controller active throughout, within the limits. The
+    plant steps in lock-step with the server (each state answered before the next, the plant advanced
+    by the wall time between them, the period the controller measures too), so a loaded machine slows
+    the run down instead of adding a delay the torque law was not tuned for."""
+    import threading
+
+    from gazectl.serve.sim_robot import SimRobot
+
+    head = gazectl.icub()
+    srv = GazeServer(head, actuator=actuator, rate=1000.0, comm_timeout=2.0)  # a loaded machine's stalls
+    robot = SimRobot(head, actuator, "ideal", rate=1000.0)
+    got = threading.Event()
+    peak = np.zeros(5)
+    box = {}
+
+    def command(c):
+        box["c"] = c
+        got.set()
+
+    srv.on_command(command)
+    rng = np.random.default_rng(21)
+    with srv:
+        last = time.perf_counter()
+        for p in targets_around(head, rng, 2, 10, 20):
+            srv.look_at_point(p)
+            for _ in range(1500):  # 1.5 s of plant time
+                got.clear()
+                q, qd = robot.plant.read()
+                srv.joint_state(srv.joint_names, q, qd, time.time())
+                assert got.wait(1.0), "no command for a joint state"
+                c = box["c"]
+                assert not c.hold and srv.controller.state == "active", (srv.controller.fault_reason, srv.events[-3:])
+                peak[:] = np.maximum(peak, np.abs(c.values))
+                robot.plant.write(c.values)
+                now = time.perf_counter()
+                robot.plant.advance(min(max(now - last, 2e-4), 5e-3))
+                last = now
+            assert gaze_error(head, robot.plant.truth()[0], p) < 1e-3
+    limit = head.effort_limit if actuator == "torque" else head.velocity_limit
+    assert np.all(peak <= np.asarray(limit) * (1 + 1e-9)), (peak, limit)
