@@ -10,7 +10,7 @@ The request (JSON on stdin; every key optional): ``transport`` ("ros" | "zenoh")
 many seeded random targets in a row), ``seed``, ``robot_rate`` [Hz], ``server_rate`` [Hz],
 ``flaws`` (sim-robot's --flaws), ``command_type`` ("forward" | "trajectory"; ros), ``pursuit``
 (seconds of a streamed circling target), ``stall`` (freeze the robot for 0.5 s), ``restart`` (kill
-the robot, start it again from another posture), ``malformed`` (NaN target, unknown frame, wrong
+the robot, start it again from another posture), ``cancel`` (ros: a goal canceled on its way), ``malformed`` (NaN target, unknown frame, wrong
 joint names, a goal while inactive), ``comm_timeout`` [s], ``port`` (zenoh), ``echo`` (seconds: the
 robot against ``serve_echo.py`` instead of the server, the transport's own round trip).
 
@@ -225,6 +225,19 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
         out["goals"] = goals
         last = random_targets(head, 1, seed + 1000)[0]
         goal(last)
+        # ---- a goal canceled on its way (ros): CANCELED, and the head comes to rest short of it ----
+        if transport == "ros" and req.get("cancel"):
+            far = random_targets(head, 1, seed + 3)[0]
+            r = client.point_head(far.tolist(), cancel_after=0.08)
+            q1 = np.array(client.truth())
+            time.sleep(0.4)
+            q2 = np.array(client.truth())
+            time.sleep(0.2)
+            q3 = np.array(client.truth())
+            out["cancel"] = {"status": r["status"], "time": r["time"], "target_error_deg": math.degrees(true_error(head, q3, far)),
+                             "moved_after_result_rad": float(np.max(np.abs(q2 - q1))),
+                             "moved_later_rad": float(np.max(np.abs(q3 - q2)))}
+            goal(last)
         # ---- a streamed target ----
         if req.get("pursuit", 0) > 0:
             dur = float(req["pursuit"])

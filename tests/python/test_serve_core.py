@@ -336,7 +336,8 @@ def test_comm_timeout_hold_and_recovery_from_another_posture(cases_scale):
             # the server's own measure (the last arrival to the tick that saw the silence): within a few
             # ticks of comm_timeout; by the wall clock from the last stamp, with slack for a loaded machine
             assert comm_timeout <= ev.data["age"] <= comm_timeout + 0.005, ev.data
-            assert comm_timeout <= ev.time - last_stamp <= comm_timeout + 0.2, ev.time - last_stamp
+            # (a loaded 2-core machine stalled a thread for 0.65 s once: the wall clock gets a second)
+            assert comm_timeout <= ev.time - last_stamp <= comm_timeout + 1.0, ev.time - last_stamp
             assert wait_for(lambda: srv.controller.state == "inactive")
             time.sleep(0.3)
             holds = [(t, c) for t, c in robot.commands[n_cmd:] if c.hold]

@@ -98,7 +98,7 @@ def test_zenoh_end_to_end():
 def test_ros_end_to_end_point_head():
     pytest.importorskip("rclpy", reason='rclpy is not installed (pip install "gazectl[ros]" ./ros/control_msgs)')
     pytest.importorskip("control_msgs.action", reason="control_msgs is not installed (pip install ./ros/control_msgs)")
-    d = _drill(dict(REQUEST, transport="ros", description=True, parameters=True))
+    d = _drill(dict(REQUEST, transport="ros", description=True, parameters=True, cancel=True))
     # the server started before the robot and waited for its /robot_description (a late description)
     assert d["server_waiting"] and "head=robot_description" in d["server_ready"], d["server_ready"]
     _check(d, 0.1)
@@ -106,6 +106,8 @@ def test_ros_end_to_end_point_head():
     assert p["good"] == [[True, ""]] and abs(p["gaze_tolerance_now"] - 0.0015) < 1e-15, p
     assert not p["vor_gain_5"][0][0] and "vor_gain" in p["vor_gain_5"][0][1], p
     assert not p["neck_time_negative"][0][0] and "neck_time" in p["neck_time_negative"][0][1], p
+    cancel = d["cancel"]  # a goal canceled 80 ms in: CANCELED, the head at rest short of its target
+    assert cancel["status"] == 5 and cancel["target_error_deg"] > 2.0 and cancel["moved_later_rad"] < 0.01, cancel
     for g in d["goals"]:
         assert g["feedback"], "PointHead feedback (pointing_angle_error) arrives during each goal"
         if g.get("min_duration"):

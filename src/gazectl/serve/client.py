@@ -181,9 +181,11 @@ class RosClient(_Listener):
         return bool(self.action.wait_for_server(timeout_sec=timeout))
 
     def point_head(self, point: Sequence[float], frame: str = "", pointing_frame: str = "", axis: Sequence[float] = (0, 0, 1),
-                   min_duration: float = 0.0, max_velocity: float = 0.0, timeout: float = 20.0) -> Dict[str, Any]:
+                   min_duration: float = 0.0, max_velocity: float = 0.0, timeout: float = 20.0,
+                   cancel_after: Optional[float] = None) -> Dict[str, Any]:
         """Send a PointHead goal and wait for its result: ``{"accepted", "status", "time", "feedback"}``
-        (status: action_msgs/GoalStatus: 4 succeeded, 5 canceled, 6 aborted)."""
+        (status: action_msgs/GoalStatus: 4 succeeded, 5 canceled, 6 aborted); ``cancel_after`` [s]:
+        ask to cancel it that long after it was accepted."""
         g = self.PointHead.Goal()
         g.target.header.frame_id = frame
         g.target.point.x, g.target.point.y, g.target.point.z = (float(v) for v in point)
@@ -198,6 +200,9 @@ class RosClient(_Listener):
             f.feedback.pointing_angle_error)), timeout)
         if not gh.accepted:
             return {"accepted": False, "status": None, "time": time.time() - t0, "feedback": feedback}
+        if cancel_after is not None:
+            time.sleep(cancel_after)
+            self._wait(gh.cancel_goal_async(), timeout)
         res = self._wait(gh.get_result_async(), timeout)
         return {"accepted": True, "status": int(res.status), "time": time.time() - t0, "feedback": feedback}
 
