@@ -10,6 +10,7 @@
     gazectl export mjcf [--model icub|paper|icub-stereo] [--actuator torque|position|velocity] --out FILE
     gazectl simulate SCENARIO --plant mujoco [--actuator torque|position|velocity] [--imperfect k=v,...]
     gazectl robustness [--out DIR] [--quick] [--workers N] [--controllers a,b] [--scenarios a,b]
+    gazectl adopt ROBOT.urdf|ROBOT.xml --out DIR [--force]   (then --model DIR/head.toml anywhere)
     gazectl view [RUN_DIR] [--model ...] [--stereo] [--plant pinocchio|mujoco] [--port N] [--host H] [--duration S]
 
 Units at this edge: targets in metres (base frame), angles out in radians unless ``--degrees``.
@@ -32,9 +33,10 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import robot as robot_cli, robustness as robustness_cli
+from . import adopt as adopt_cli, robot as robot_cli, robustness as robustness_cli
 from ..descriptions.model_file import load_model
 from ..descriptions.read import is_robot_file, load_robot_file
+from ..descriptions.robot_config import config_gains, config_profile
 from ..heads.model import DEFAULT_NECK_PASSES, JOINT_NAMES, BatchResult, NeckRule, icub, paper_head
 
 
@@ -93,10 +95,10 @@ def _model(spec: str, eye: str) -> Any:  # a HeadModel, or a PanTiltHead from a 
     if spec == "paper":
         return paper_head(eye)
     p = Path(spec)
+    if is_robot_file(spec):  # a URDF / MJCF file, or a head config (.toml with [robot] file = ...)
+        return load_robot_file(spec, eye).head
     if p.suffix.lower() in (".json", ".toml"):
         return load_model(p)
-    if is_robot_file(spec):
-        return load_robot_file(spec, eye).head
     raise CliError(f"--model must be 'icub', 'paper' or a .json/.toml DH file (or a .urdf/.xml robot file), got {spec!r}")
 
 
@@ -270,8 +272,9 @@ def _parse_gains(text: Optional[str]) -> Dict[str, str]:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    if args.profile is None:  # servo heads get references a servo can follow by default
-        args.profile = "servo" if getattr(args, "actuator", None) in ("position", "velocity") else "paper"
+    if args.profile is None:  # a head config's profile; servo heads get references a servo can follow
+        servo = getattr(args, "actuator", None) in ("position", "velocity")
+        args.profile = config_profile(args.model) or ("servo" if servo else "paper")
     from ..experiments import paper
     from ..experiments.scenarios import get_scenario
 
@@ -318,7 +321,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if is_robot_file(args.model):  # a URDF / MJCF head: with eyes, or pan-tilt
         from ..experiments.robot import cmd_simulate_robot
 
-        return cmd_simulate_robot(args, _parse_gains(args.gains))
+        return cmd_simulate_robot(args, {**config_gains(args.model), **_parse_gains(args.gains)})
     model = _model(args.model, args.eye)
     torso = None
     if args.scenario in torso_scenario_names():
@@ -522,6 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .serve import add_serve_parsers  # gazectl serve, gazectl sim-robot (middleware imported when they run)
 
     add_serve_parsers(sub)
+    adopt_cli.add_adopt_parser(sub)  # gazectl adopt ROBOT.urdf --out DIR
 
     from ..view.app import add_view_parser  # gazectl view (viser imported only when it runs)
 

@@ -264,12 +264,39 @@ def from_mjcf(path: PathLike, base_link: Optional[str] = None, neck_joints: Opti
 ROBOT_SUFFIXES = (".urdf", ".xml", ".mjcf")
 
 
+def load_robot_config(path: PathLike) -> Tuple[LoadedHead, Any]:
+    """(the head a head config describes, the config: a
+    :class:`gazectl.descriptions.robot_config.RobotConfig`): its robot file read with its choices
+    and its limit overrides."""
+    from .robot_config import read_robot_config
+
+    cfg = read_robot_config(path)
+    try:
+        if not cfg.path.is_file():
+            raise ValueError(f"the robot file {cfg.file!r} does not exist (looked for {cfg.path}); [robot] file is "
+                             f"relative to the config's folder")
+        tree = _read_urdf(cfg.path) if cfg.path.suffix.lower() == ".urdf" else _read_mjcf(cfg.path)
+        cfg.apply_limits(tree)
+        kw = cfg.loader_args()
+        return _load(tree, kw.pop("base_link", None), kw.pop("neck_joints", None), kw.pop("eye_joints", None),
+                     kw.pop("camera_frames", None), kw.pop("optical_axis", None), kw.pop("fixed_joints", None),
+                     **kw), cfg
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+
+
 def is_robot_file(spec: Any) -> bool:
-    """True for a path ending in .urdf, .xml or .mjcf."""
-    return isinstance(spec, str) and Path(spec).suffix.lower() in ROBOT_SUFFIXES
+    """True for a path ending in .urdf, .xml or .mjcf, or a head config (a .toml whose ``[robot]``
+    table names the robot file, as ``gazectl adopt`` writes it)."""
+    from .robot_config import is_robot_config
+
+    return isinstance(spec, str) and (Path(spec).suffix.lower() in ROBOT_SUFFIXES or is_robot_config(spec))
 
 
 def load_robot_file(spec: str, eye: str) -> Any:
-    """The LoadedHead of a URDF (or MJCF, by its .xml/.mjcf suffix) file, one eye."""
+    """The LoadedHead of a URDF (or MJCF, by its .xml/.mjcf suffix) file, one eye; of a head config
+    (.toml), the head it describes (its own eye)."""
+    if Path(spec).suffix.lower() == ".toml":
+        return load_robot_config(spec)[0]
     loader = load_urdf if Path(spec).suffix.lower() == ".urdf" else load_mjcf
     return loader(spec, eye=eye)
