@@ -144,3 +144,23 @@ def test_the_cli_runs_and_refuses(tmp_path, capsys):
     assert not (tmp_path / "b").exists()
     assert main(["adopt", str(tmp_path / "missing.urdf"), "--out", str(tmp_path / "c")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_the_pan_tilt_mujoco_plant_is_the_pinocchio_plant():
+    """PanTiltMujocoPlant in torque mode under the same controller follows the Pinocchio plant
+    (the same links, inertias, gravity) to 1e-9 rad; its FK is the head's."""
+    from gazectl.control import ControllerConfig
+    from gazectl.sim import SimConfig, simulate
+    from gazectl.sim.mujoco_pan_tilt import PanTiltMujocoPlant
+
+    head = load_urdf(FILES["pr2"]).head
+    p = PanTiltMujocoPlant(head, "torque")
+    q = np.array([0.3, 0.2])
+    p.reset(q)
+    T = head.fk(q)["tilt"]
+    np.testing.assert_allclose(p.data.xpos[2], T[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(p.data.xmat[2].reshape(3, 3), T[:3, :3], atol=1e-12)
+    tgt = [2.0, 0.6, 1.4]
+    a = simulate(head, tgt, ControllerConfig.tuned(), SimConfig(duration=0.5))
+    b = simulate(head, tgt, ControllerConfig.tuned(), SimConfig(duration=0.5), plant=PanTiltMujocoPlant(head, "torque"))
+    assert np.max(np.abs(a.q - b.q)) < 1e-9
