@@ -19,6 +19,15 @@ from .robot import ON_TARGET_DEG
 __all__ = ["write_report"]
 
 
+
+def _save(plt, fig, title: str, path: Path) -> Path:
+    """A figure's title, layout and PNG, then closed."""
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
 def _json_default(x: Any) -> Any:
     if isinstance(x, np.ndarray):
         return x.tolist()
@@ -73,11 +82,7 @@ def _time_figure(loops: Dict[str, Any], name: str, path: Path) -> Path:
         ax.set_title(f"{plant}", fontsize=9)
         ax.set_xlabel("azimuth [deg]")
         ax.set_ylabel("elevation [deg]")
-    fig.suptitle(f"{name}: time to gaze (< {ON_TARGET_DEG} deg for good), from the zero posture", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, f"{name}: time to gaze (< {ON_TARGET_DEG} deg for good), from the zero posture", path)
 
 
 def _margin_figure(loops: Dict[str, Any], name: str, path: Path) -> Path:
@@ -98,11 +103,7 @@ def _margin_figure(loops: Dict[str, Any], name: str, path: Path) -> Path:
         ax.set_xticklabels(joints, rotation=30, ha="right", fontsize=7)
         ax.set_ylabel(what)
         ax.legend(fontsize=7)
-    fig.suptitle(f"{name}: torque and speed margins over the closed-loop shifts", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, f"{name}: torque and speed margins over the closed-loop shifts", path)
 
 
 def _shifts_figure(runs: Dict[str, list], name: str, path: Path) -> Path:
@@ -117,11 +118,7 @@ def _shifts_figure(runs: Dict[str, list], name: str, path: Path) -> Path:
         ax.set_title(plant, fontsize=9)
         ax.set_xlabel("t [s]")
     axes[0][0].set_ylabel("gaze error [deg]")
-    fig.suptitle(f"{name}: every gaze shift", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, f"{name}: every gaze shift", path)
 
 
 def _markdown(doc: Dict[str, Any], figures: bool) -> str:
