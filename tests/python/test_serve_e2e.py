@@ -123,3 +123,19 @@ def test_zenoh_port_in_use_is_a_clear_error():
         r = subprocess.run([sys.executable, "-m", "gazectl.cli", "serve", "--transport", "zenoh", "--listen",
                             f"tcp/127.0.0.1:{port}", "--duration", "1"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "in use" in r.stderr and str(port) in r.stderr, r.stderr[-2000:]
+
+
+def test_a_missing_middleware_is_a_clear_error():
+    """Without rclpy (the ros extra not installed), `gazectl serve --transport ros` says what to
+    install, exit status 2, no traceback."""
+    code = ("import sys, builtins\n"
+            "real = builtins.__import__\n"
+            "def fake(name, *a, **k):\n"
+            "    if name == 'rclpy' or name.startswith('rclpy.'):\n"
+            "        raise ImportError('No module named rclpy')\n"
+            "    return real(name, *a, **k)\n"
+            "builtins.__import__ = fake\n"
+            "from gazectl.cli.main import main\n"
+            "sys.exit(main(['serve', '--transport', 'ros', '--duration', '1']))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and 'pip install "gazectl[ros]"' in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -73,11 +73,23 @@ def cmd_sim_robot(args: argparse.Namespace) -> int:
     return _run_until_stopped(args.duration, stats, args.stats, [robot.stop, front.close])
 
 
+def _clear_errors(cmd: Any) -> Any:
+    """A missing middleware (the extra not installed) or an endpoint that cannot be opened: one line
+    naming it and what to install or change, exit status 2 (not a traceback)."""
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return cmd(args)
+        except (ImportError, OSError) as e:
+            print(f"gazectl {args.command}: error: {e}", file=sys.stderr)
+            return 2
+    return run
+
+
 def add_serve_parsers(sub: Any) -> None:
     sv = sub.add_parser("serve", help="the gaze controller as a process a robot talks to (ROS 2 or Zenoh)")
     sv.add_argument("--transport", choices=["zenoh", "ros"], default="ros", help="ros (rclpy, default) or zenoh")
-    sv.add_argument("--head", default="icub-stereo",
-                    help="icub, icub-left, icub-stereo (default), paper, a .urdf / .xml file, or (ros) 'description': "
+    sv.add_argument("--head", default="icub",
+                    help="icub (default: one eye), icub-left, icub-stereo, paper, a .urdf / .xml file, or (ros) 'description': "
                          "the robot_description parameter or /robot_description topic, whenever it comes")
     sv.add_argument("--actuator", choices=["position", "velocity", "torque"], default="position")
     sv.add_argument("--profile", choices=PROFILES, default="servo",
@@ -97,11 +109,13 @@ def add_serve_parsers(sub: Any) -> None:
     sv.add_argument("--node-name", default="gaze_controller", help="ros: the node's name (default gaze_controller)")
     sv.add_argument("--duration", type=float, help="stop after this many seconds (default: until SIGINT/SIGTERM)")
     sv.add_argument("--stats", help="write the statistics (JSON) here on exit")
-    sv.set_defaults(func=cmd_serve)
+    sv.set_defaults(func=_clear_errors(cmd_serve))
 
     sr = sub.add_parser("sim-robot", help="the MuJoCo plant as a robot for 'gazectl serve' (real time, own process)")
     sr.add_argument("--transport", choices=["zenoh", "ros"], default="ros")
-    sr.add_argument("--head", default="icub-stereo", help="as for serve")
+    sr.add_argument("--head", default="icub",
+                    help="as for serve (icub, icub-left: with the motors' rotor inertia; icub-stereo has none, so "
+                         "the realistic preset's torque noise moves its bare eyes by ~0.5 deg)")
     sr.add_argument("--actuator", choices=["position", "velocity", "torque"], default="position")
     sr.add_argument("--flaws", default="realistic",
                     help="realistic (default: the robustness report's preset), ideal, or an imperfection text")
@@ -118,4 +132,4 @@ def add_serve_parsers(sub: Any) -> None:
                     help="ros: publish the head's URDF on /robot_description (latched), as robot_state_publisher does")
     sr.add_argument("--duration", type=float, help="stop after this many seconds")
     sr.add_argument("--stats", help="write the statistics (JSON) here on exit")
-    sr.set_defaults(func=cmd_sim_robot)
+    sr.set_defaults(func=_clear_errors(cmd_sim_robot))
