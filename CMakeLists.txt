@@ -46,16 +46,15 @@ target_compile_features(gazectl INTERFACE cxx_std_17)
 if(SKBUILD)
   find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
   find_package(nanobind CONFIG REQUIRED)
-  nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp src/gazectl/_control.cpp src/gazectl/_dynamics.cpp)
-  target_link_libraries(_core PRIVATE gazectl)
-  target_compile_definitions(_core PRIVATE NDEBUG)
-  if(NOT MSVC)
-    target_compile_options(_core PRIVATE -O3)
-  endif()
-  find_package(Threads REQUIRED)
-  target_link_libraries(_core PRIVATE Threads::Threads)
-  install(TARGETS _core LIBRARY DESTINATION gazectl)
-
+  # The build's order (a wheel's build is its compile): the simulator's single translation unit
+  # is the longest (~55 s of the ~110 s of CPU on a 2-core machine), so its target comes first and
+  # starts at once, and nanobind's own library compiles one file at a time beside the others
+  # (otherwise its 11 files, first in Ninja's queue, take every slot, and _sim.cpp, queued last,
+  # ran alone at the end). Fresh Ninja builds of this block on a shared 2-core machine, three rounds
+  # back to back: 90.6 / 97.4 / 105.8 s before, 68.3 / 110.7 / 88.4 s so (medians 97.4 and 88.4 s;
+  # the same objects, byte for byte).
+  # The tests, examples and benchmarks are not built here (GAZECTL_BUILD_TESTS/BENCHMARKS, OFF).
+  #
   # The closed-loop simulator (_sim): Pinocchio used header-only (its templates instantiated here,
   # no libpinocchio linked), from the cmeel prefix of PyPI's `pin` on the build Python's sys.path
   # (pip's isolated build environment included), found like cmeel-eigen above.
@@ -78,6 +77,20 @@ if(SKBUILD)
     target_compile_options(_sim PRIVATE -O3)
   endif()
   install(TARGETS _sim LIBRARY DESTINATION gazectl)
+  if(TARGET nanobind-static)
+    set_property(GLOBAL APPEND PROPERTY JOB_POOLS gazectl_nanobind=1)
+    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_nanobind)
+  endif()
+
+  nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp src/gazectl/_control.cpp src/gazectl/_dynamics.cpp)
+  target_link_libraries(_core PRIVATE gazectl)
+  target_compile_definitions(_core PRIVATE NDEBUG)
+  if(NOT MSVC)
+    target_compile_options(_core PRIVATE -O3)
+  endif()
+  find_package(Threads REQUIRED)
+  target_link_libraries(_core PRIVATE Threads::Threads)
+  install(TARGETS _core LIBRARY DESTINATION gazectl)
 else()
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
