@@ -677,3 +677,26 @@ def test_velocity_and_torque_actuators_close_the_loop(actuator):
             assert gaze_error(head, robot.plant.truth()[0], p) < 1e-3
     limit = head.effort_limit if actuator == "torque" else head.velocity_limit
     assert np.all(peak <= np.asarray(limit) * (1 + 1e-9)), (peak, limit)
+
+
+def test_a_full_mailbox_is_a_refusal_not_an_exception_in_the_front():
+    """More commands than the mailbox holds before a tick (a stalled tick thread under a target
+    stream): the 65th is refused with reason "busy" (an InputRejected the fronts handle), not a
+    BufferError that would end a middleware callback (and rclpy's executor with it); a tick then
+    applies the 64 in order."""
+    from gazectl.control.posting import MAILBOX_CAPACITY
+
+    head = gazectl.icub()
+    srv = GazeServer(head)  # not started: no tick drains the mailbox
+    rng = np.random.default_rng(3)
+    pts = targets_around(head, rng, MAILBOX_CAPACITY + 1, 5, 15)
+    for p in pts[:MAILBOX_CAPACITY]:
+        srv.look_at_point(p)
+    with pytest.raises(InputRejected) as ei:
+        srv.look_at_point(pts[-1])
+    assert ei.value.reason == "busy" and srv.rejected == 1
+    srv.joint_state(srv.joint_names, np.zeros(5), np.zeros(5), time.time())
+    with srv:
+        wait_ticks(srv, 3)
+        assert srv.controller.commands_applied == MAILBOX_CAPACITY
+        np.testing.assert_allclose(srv.controller.target, pts[MAILBOX_CAPACITY - 1], atol=1e-12)

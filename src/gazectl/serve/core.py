@@ -326,6 +326,8 @@ class GazeServer:
                 getattr(self._ctl.post, kind)(*args)
             except (TypeError, ValueError) as e:
                 raise self._reject("value", f"{kind}: {e}") from None
+            except BufferError as e:  # 64 commands wait for a tick that has not come (a stalled machine)
+                raise self._reject("busy", f"{kind}: {e}") from None
             if look:
                 with self._lock:
                     self._last_look = (kind, args)

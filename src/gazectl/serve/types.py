@@ -18,7 +18,8 @@ class ServeError(RuntimeError):
 
 class InputRejected(ValueError):
     """An input refused before it reached the tick; ``reason`` is a short code (``non_finite``,
-    ``joint_names``, ``unknown_frame``, ``inactive``, ``shape``, ``pointing``, ``value``)."""
+    ``joint_names``, ``unknown_frame``, ``inactive``, ``shape``, ``pointing``, ``value``, ``busy``: the
+    controller's mailbox is full)."""
 
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
