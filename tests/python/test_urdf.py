@@ -137,7 +137,8 @@ def test_icub_urdf_against_builtin(cases_scale):
     axis coincide (<= 1e-4 mm, 1e-8 deg), so Eye_IK from the same neck gives the same angles
     (<= 1e-9 rad); the neck pitch and roll axes sit 0.50 mm and 0.36 mm from iKin's DH, r_f differs
     by 0.50 mm, and the full solve differs accordingly (bounded here, printed)."""
-    from gazectl.descriptions.chains import _angle, _line_distance
+    from gazectl.descriptions.chains import _line_distance
+    from gazectl.heads.base import angle_between as _angle
 
     u = gazectl.from_urdf(ICUB, eye="right", base_link="root_link")
     k = gazectl.icub("right")
@@ -199,7 +200,8 @@ def test_icub_models_package_neck():
     """The installed icub-models package (iCubGenova04, no eye joints): the neck axes are 0.5-5.3 mm
     from iKin's DH lines and parallel; loading it as an eye head says the eye joints are missing."""
     import icub_models
-    from gazectl.descriptions.chains import _angle, _line_distance
+    from gazectl.descriptions.chains import _line_distance
+    from gazectl.heads.base import angle_between as _angle
     from gazectl.descriptions.tree import _inv, _read_urdf
 
     path = icub_models.get_model_file("iCubGenova04")

@@ -14,7 +14,8 @@ from .. import _core
 from ..heads.model import JOINT_NAMES, HeadModel
 from ..heads.pan_tilt import make_pan_tilt
 from ..heads.stereo import StereoHead
-from .chains import _angle, _base_pose, _camera_default, _camera_frame, _check_chain, _closest_points, _cond_deg, _cond_mm, _forward, _frame_with_z, _held_angles, _limits, _line_distance, _optical_axis, _perp_dev_deg, _raise_violated
+from ..heads.base import angle_between
+from .chains import _base_pose, _camera_default, _camera_frame, _check_chain, _closest_points, _cond_deg, _cond_mm, _forward, _frame_with_z, _held_angles, _limits, _line_distance, _optical_axis, _perp_dev_deg, _raise_violated
 from .recognition import Condition, LoadedHead, Recognition, _EXACT_RAD, _FACE_FRAME
 from .tree import _Tree, _inv
 
@@ -61,8 +62,8 @@ def _build_pan_tilt(tree: _Tree, pan: str, tilt: str, base: Optional[str], camer
         _cond_deg("optical axis perpendicular to the tilt axis", skew,
                   "within the tolerance the look-at solves the projected axis and reports its residual"
                   if max_optical_skew > _EXACT_RAD else "", tol, (tilt, cam)),
-        Condition("angle between the pan and tilt axes", math.degrees(min(_angle(jp.axis, u), _angle(jp.axis, -u))), "deg",
-                  0.0, _angle(jp.axis, u) > 1e-6 and _angle(jp.axis, -u) > 1e-6, "", (pan, tilt)),
+        Condition("angle between the pan and tilt axes", math.degrees(min(angle_between(jp.axis, u), angle_between(jp.axis, -u))), "deg",
+                  0.0, angle_between(jp.axis, u) > 1e-6 and angle_between(jp.axis, -u) > 1e-6, "", (pan, tilt)),
         Condition("distance between the pan and tilt axes", _line_distance(np.zeros(3), jp.axis, placements[1][:3, 3], u) * 1e3,
                   "mm", math.inf, True, "", (pan, tilt)),
     )
@@ -137,11 +138,11 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
         axis_notes.append(note)
     conditions: List[Condition] = []
     conditions.append(Condition("angle between the neck pitch and roll axes",
-                                math.degrees(min(_angle(w[0], w[1]), _angle(w[0], -w[1]))), "deg", 0.0,
-                                _angle(w[0], w[1]) > 1e-6 and _angle(w[0], -w[1]) > 1e-6, "", (neck[0], neck[1])))
+                                math.degrees(min(angle_between(w[0], w[1]), angle_between(w[0], -w[1]))), "deg", 0.0,
+                                angle_between(w[0], w[1]) > 1e-6 and angle_between(w[0], -w[1]) > 1e-6, "", (neck[0], neck[1])))
     conditions.append(_cond_mm("neck roll and yaw axes intersect", _line_distance(Tn[1][:3, 3], w[1], Tn[2][:3, 3], w[2]),
                                elements=(neck[1], neck[2])))
-    conditions.append(_cond_deg("neck-yaw axis not horizontal at zero (deviation from vertical)", math.degrees(_angle(w[2], up if w[2] @ up > 0 else -up)),
+    conditions.append(_cond_deg("neck-yaw axis not horizontal at zero (deviation from vertical)", math.degrees(angle_between(w[2], up if w[2] @ up > 0 else -up)),
                                 "", math.radians(89.9), (neck[2],)))
     eu = T_tilt[:3, :3] @ tree.joints[tilt].axis
     centres, opt = [], []
@@ -169,7 +170,7 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
         ew0 = T_pans[0][:3, :3] @ tree.joints[pans[0]].axis
         ew1 = T_pans[1][:3, :3] @ tree.joints[pans[1]].axis
         conditions.append(_cond_deg("both eyes: the same pan axis and optical axis at zero",
-                                    max(math.degrees(_angle(ew0, ew1)), math.degrees(_angle(opt[0], opt[1]))),
+                                    max(math.degrees(angle_between(ew0, ew1)), math.degrees(angle_between(opt[0], opt[1]))),
                                     elements=(pans[0], pans[1], cam_names[0], cam_names[1])))
     # The face (head-centre) frame on the neck-yaw link: a named frame if there is one, else built
     # from the eyes: z the optical axis at zero made perpendicular to the yaw axis, x the baseline,
@@ -203,7 +204,7 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
         T_face = np.eye(4)
         T_face[:3, :3] = np.column_stack([x, np.cross(z, x), z])
         T_face[:3, 3] = origin
-        turned = math.degrees(_angle(np.mean(opt, axis=0) / np.linalg.norm(np.mean(opt, axis=0)), z))
+        turned = math.degrees(angle_between(np.mean(opt, axis=0) / np.linalg.norm(np.mean(opt, axis=0)), z))
         what = "their mid-point" if len(pans) == 2 else "the eye centre"
         face_note = (f"face frame built from the eyes: {what} moved {abs(moved) * 1e3:.3g} mm onto the "
                      f"yaw-axis plane, the face direction turned {turned:.3g} deg to be perpendicular to the yaw axis")

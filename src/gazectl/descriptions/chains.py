@@ -9,6 +9,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..heads.base import angle_between
 from .recognition import Condition, _EXACT_M, _EXACT_RAD
 from .tree import _Frame, _Tree
 
@@ -165,13 +166,9 @@ def _closest_points(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray) 
     return p + s * u, q + t * v
 
 
-def _angle(u: np.ndarray, v: np.ndarray) -> float:
-    return float(math.atan2(np.linalg.norm(np.cross(u, v)), u @ v))
-
-
 def _perp_dev_deg(u: np.ndarray, v: np.ndarray) -> float:
     """How far from perpendicular two unit vectors are [deg]."""
-    return abs(90.0 - math.degrees(_angle(u, v)))
+    return abs(90.0 - math.degrees(angle_between(u, v)))
 
 
 def _cond_mm(name: str, metres: float, note: str = "", tol_m: float = _EXACT_M, elements: Sequence[str] = ()) -> Condition:

@@ -18,7 +18,8 @@ from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple, Unio
 
 import numpy as np
 
-__all__ = ["GRAVITY", "Status", "NeckRule", "Shape", "GazeResult", "BatchResult", "Head", "register_writer", "status_counts"]
+__all__ = ["GRAVITY", "Status", "NeckRule", "Shape", "GazeResult", "BatchResult", "Head", "register_writer", "status_counts",
+           "angle_between"]
 
 ArrayLike = Union[Sequence[float], np.ndarray]
 
@@ -105,6 +106,11 @@ def check_threads(threads: Any) -> int:
     if threads < 0:
         raise ValueError(f"threads must be an integer >= 0 (0: every core), got {threads!r}")
     return int(threads)
+
+
+def angle_between(a: Any, b: Any) -> float:
+    """The angle between two 3-vectors [rad], atan2(|a x b|, a . b): accurate near 0 and pi, any lengths."""
+    return float(math.atan2(float(np.linalg.norm(np.cross(a, b))), float(np.dot(a, b))))
 
 
 def status_counts(status: np.ndarray) -> Dict[str, int]:

@@ -52,6 +52,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
+from ..heads.base import angle_between
 from .core import GazeServer
 from .types import Command, Event, InputRejected, ServeState
 from .rpc import call
@@ -292,11 +293,7 @@ class RosFront:
         # controller's own error, which is about its current target until the goal's look is applied)
         keys = [k for k in ("eye", "eye_right", "eye_left", "camera") if k in fk] if key in ("", "gaze") else [key]
 
-        def off(T: np.ndarray) -> float:
-            d = target - T[:3, 3]
-            return math.atan2(float(np.linalg.norm(np.cross(T[:3, 2], d))), float(np.dot(T[:3, 2], d)))
-
-        return max(off(fk[k]) for k in keys)
+        return max(angle_between(fk[k][:3, 2], target - fk[k][:3, 3]) for k in keys)
 
     async def _execute(self, gh: Any) -> Any:
         PointHead = self._m["PointHead"]

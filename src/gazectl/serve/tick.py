@@ -14,6 +14,7 @@ from typing import Any, Dict, Optional
 import numpy as np
 
 from ..control import GazeController
+from ..heads.base import angle_between
 from .types import Command, ServeState
 
 __all__ = ["run_ticks"]
@@ -187,7 +188,7 @@ def _same_motion(s: Any, c: Any) -> bool:
     na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
     if not (na > 0 and nb > 0 and np.all(np.isfinite(b))):
         return False
-    ang = math.atan2(float(np.linalg.norm(np.cross(a, b))), float(np.dot(a, b)))
+    ang = angle_between(a, b)
     if ang > s.options.pursuit_angle:
         return False
     m["target"] = c.target.copy()

@@ -18,6 +18,7 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from ...heads.base import angle_between
 from .spec import STEP, RunSpec
 
 __all__ = ["RunRow", "run_one", "run_guarded", "describe", "measure", "STATUSES", "TIMING_COLUMNS"]
@@ -152,10 +153,6 @@ def _plan(run: RunSpec, head: Any) -> Tuple[Any, Any, List[Any], Optional[Any]]:
     return sc.target, cfg, list(sc.phases), torso
 
 
-def _angle(a: np.ndarray, b: np.ndarray) -> float:
-    return float(math.atan2(np.linalg.norm(np.cross(a, b)), float(np.dot(a, b))))
-
-
 def _opt(x: Any) -> Optional[float]:
     if x is None:
         return None
@@ -218,7 +215,7 @@ def describe(row: RunRow, head: Any, controller: Any, config: Any, target0: Any)
     p0 = np.asarray(target0, dtype=np.float64)
     row.target_x_m, row.target_y_m, row.target_z_m = (float(v) for v in p0)
     origin, direction = head.gaze_ray(np.asarray(config.q0, dtype=np.float64))
-    row.amplitude_rad = _angle(np.asarray(direction), p0 - np.asarray(origin))
+    row.amplitude_rad = angle_between(np.asarray(direction), p0 - np.asarray(origin))
 
 
 def measure(row: RunRow, result: Any, phases: List[Any]) -> None:
