@@ -20,12 +20,6 @@ Absolute times hold for this run's machine only; the ratios against the echo tra
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import random
-import shutil
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -37,30 +31,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from _results import finish  # noqa: E402
 from bench_ik import machine_info  # noqa: E402
+from serve_drill import private_network, run_isolated  # noqa: E402
 
 COMMAND = "python benchmarks/bench_serve.py --out benchmarks/results/bench_serve.json"
-
-
-def _private_network() -> list:
-    if os.name != "posix" or os.geteuid() != 0 or not (shutil.which("unshare") and shutil.which("ip")):
-        return []
-    probe = subprocess.run(["unshare", "-n", "sh", "-c", "ip link set lo up"], capture_output=True, timeout=10)
-    return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" "$@"'] if probe.returncode == 0 else []
-
-
-def drill(request: Dict[str, Any], timeout: float = 900.0) -> Dict[str, Any]:
-    env = dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(random.randint(1, 100)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    p = subprocess.Popen(_private_network() + [sys.executable, str(HERE / "serve_drill.py")], stdin=subprocess.PIPE,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
-    try:
-        out, err = p.communicate(json.dumps(request), timeout=timeout)
-    finally:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGKILL)
-    if p.returncode != 0:
-        raise RuntimeError(f"drill {request} failed:\n{err[-3000:]}")
-    return json.loads(out)
 
 
 def goal_summary(d: Dict[str, Any]) -> Dict[str, Any]:
@@ -94,8 +67,8 @@ def main() -> int:
         ("zenoh_echo", {"transport": "zenoh", "robot_rate": 1000.0, "echo": 6.0}),
     ):
         print(f"bench_serve: {name} ...", file=sys.stderr, flush=True)
-        runs[name] = drill(dict(req, seed=a.seed))
-    out: Dict[str, Any] = {"command": COMMAND, "cpu": machine_info(), "private_network": bool(_private_network()),
+        runs[name] = run_isolated(dict(req, seed=a.seed), 900.0)
+    out: Dict[str, Any] = {"command": COMMAND, "cpu": machine_info(), "private_network": bool(private_network()),
                            "results": {}}
     res = out["results"]
     for tr in ("ros", "zenoh"):

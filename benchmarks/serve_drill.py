@@ -24,10 +24,12 @@ import json
 import math
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 import numpy as np
@@ -116,8 +118,6 @@ def _after(client: Any, head: Any, target: np.ndarray, window: float) -> Dict[st
 def _echo(req: Dict[str, Any], transport: str, env: Dict[str, str], ep: str, robot_rate: float, seed: int,
           rargs: List[str], ros_cmd: List[str]) -> Dict[str, Any]:
     """The baseline: the robot against serve_echo.py (each state straight back as a command)."""
-    from pathlib import Path
-
     echo = subprocess.Popen([sys.executable, str(Path(__file__).with_name("serve_echo.py")), transport, ep],
                             stdout=subprocess.PIPE, text=True, env=env)
     try:
@@ -134,6 +134,38 @@ def _echo(req: Dict[str, Any], transport: str, env: Dict[str, str], ep: str, rob
             echo.wait(timeout=10)
         except subprocess.TimeoutExpired:
             echo.kill()
+
+
+def private_network() -> List[str]:
+    """The command prefix that runs a process in a private network namespace with loopback only
+    (``unshare -n``, as root), or [] where that is not to be had (not root, no unshare or ip, refused)."""
+    if os.name != "posix" or os.geteuid() != 0 or not (shutil.which("unshare") and shutil.which("ip")):
+        return []
+    try:
+        probe = subprocess.run(["unshare", "-n", "sh", "-c", "ip link set lo up"], capture_output=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return []
+    return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" "$@"'] if probe.returncode == 0 else []
+
+
+def run_isolated(request: Dict[str, Any], timeout: float) -> Dict[str, Any]:
+    """This drill for ``request`` in its own process (in a private network namespace where one can be
+    had), on a ROS domain of its own, killed with everything it started if it outlives ``timeout`` [s].
+    RuntimeError with the end of its stderr if it fails."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(random.randint(1, 100)),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.pop("ROS_STATIC_PEERS", None)
+    p = subprocess.Popen(private_network() + [sys.executable, str(Path(__file__).resolve())], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    try:
+        out, err = p.communicate(json.dumps(request), timeout=timeout)
+    finally:
+        if p.poll() is None:  # the drill and the processes it started share the session it got
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=10)
+    if p.returncode != 0:
+        raise RuntimeError(f"the drill {request} failed:\n{err[-4000:]}")
+    return json.loads(out)
 
 
 def run(req: Dict[str, Any]) -> Dict[str, Any]:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import random
-import shutil
 import signal
 import subprocess
 import sys
@@ -24,6 +23,8 @@ import pytest
 
 pytest.importorskip("rclpy", reason="rclpy is not installed (pip install ./ros/control_msgs)")
 pytest.importorskip("control_msgs.action", reason="control_msgs is not installed (pip install ./ros/control_msgs)")
+
+from serve_drill import private_network  # noqa: E402  (benchmarks/serve_drill.py: conftest.py puts benchmarks/ on sys.path)
 
 DRIVER = Path(__file__).resolve().parent / "ros_helpers" / "point_head_driver.py"
 TIMEOUT_S = 45.0
@@ -46,21 +47,6 @@ def _angle(axis, target) -> float:
     return float(np.arccos(np.clip(a @ d, -1.0, 1.0)))
 
 
-def _private_network() -> list:
-    """The command prefix that runs the driver in its own network namespace (loopback only), or []
-    where that is not to be had (not root, no unshare or ip, or no permission)."""
-    if os.name != "posix" or os.geteuid() != 0 or not (shutil.which("unshare") and shutil.which("ip")):
-        return []
-    try:
-        probe = subprocess.run(["unshare", "-n", "sh", "-c", "ip link set lo up"],
-                               capture_output=True, timeout=10)
-    except (OSError, subprocess.TimeoutExpired):
-        return []
-    if probe.returncode != 0:
-        return []
-    return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" "$@"']
-
-
 def test_point_head_goal_round_trips():
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(random.randint(1, 100))
@@ -68,7 +54,7 @@ def test_point_head_goal_round_trips():
     env.pop("ROS_STATIC_PEERS", None)
     env["PYTHONUNBUFFERED"] = "1"
     request = {"action": f"gazectl_test_point_head_{os.getpid()}", "timeout": TIMEOUT_S - 10, "goals": GOALS}
-    cmd = _private_network() + [sys.executable, str(DRIVER)]
+    cmd = private_network() + [sys.executable, str(DRIVER)]
     proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=env, start_new_session=True)
     try:

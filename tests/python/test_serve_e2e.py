@@ -12,47 +12,19 @@ the noise keep the eyes within about 0.1 deg, not on the dot (the controller alo
 
 from __future__ import annotations
 
-import json
-import os
-import random
-import shutil
-import signal
 import socket
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-DRILL = Path(__file__).resolve().parents[2] / "benchmarks" / "serve_drill.py"
+from serve_drill import run_isolated  # benchmarks/serve_drill.py (conftest.py puts benchmarks/ on sys.path)
+
 SUCCEEDED = 4  # action_msgs/msg/GoalStatus.STATUS_SUCCEEDED
 
 
-def _private_network() -> list:
-    """The command prefix for a private network namespace with loopback only, or [] without one."""
-    if os.name != "posix" or os.geteuid() != 0 or not (shutil.which("unshare") and shutil.which("ip")):
-        return []
-    try:
-        probe = subprocess.run(["unshare", "-n", "sh", "-c", "ip link set lo up"], capture_output=True, timeout=10)
-    except (OSError, subprocess.TimeoutExpired):
-        return []
-    return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" "$@"'] if probe.returncode == 0 else []
-
-
 def _drill(request: dict, timeout: float = 240.0) -> dict:
-    env = dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(random.randint(1, 100)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    env.pop("ROS_STATIC_PEERS", None)
-    proc = subprocess.Popen(_private_network() + [sys.executable, str(DRILL)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
-    try:
-        out, err = proc.communicate(json.dumps(request), timeout=timeout)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
-    assert proc.returncode == 0, f"the drill failed:\n{err[-4000:]}"
-    return json.loads(out)
+    return run_isolated(request, timeout)
 
 
 def _check(d: dict, comm_timeout: float) -> None:
