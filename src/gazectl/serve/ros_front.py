@@ -43,6 +43,7 @@ sets ``LOCALHOST`` when it is unset).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -173,8 +174,6 @@ class RosFront:
 
     # ---- parameters ----
     def _declare_parameters(self) -> None:
-        import dataclasses
-
         from rcl_interfaces.msg import SetParametersResult
 
         self._Result = SetParametersResult
@@ -188,7 +187,7 @@ class RosFront:
         self.node.add_on_set_parameters_callback(self._on_parameters)
 
     def _on_parameters(self, params: Any) -> Any:
-        option_names = dataclasses_fields(self.server.options)
+        option_names = {f.name for f in dataclasses.fields(self.server.options)}
         opts = {p.name: p.value for p in params if p.name in option_names}
         cfg = {p.name: p.value for p in params if p.name in self._config_params}
         try:
@@ -420,10 +419,6 @@ class RosFront:
         self._rpc_pool.shutdown(wait=False, cancel_futures=True)
 
 
-def dataclasses_fields(obj: Any) -> set:
-    import dataclasses
-
-    return {f.name for f in dataclasses.fields(obj)}
 
 
 def _spin(rclpy: Any, node: Any) -> Any:
