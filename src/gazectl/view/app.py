@@ -19,16 +19,20 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .loop import PLANTS, PROFILES, LiveLoop, LiveState, point3
+from .loop import PLANTS, PROFILES, LiveLoop, LiveState, default_target, face, point3
+from .panel import ControllerPanel, TargetSliders
 from .replay import Recording, load_run
+from .robot import bounds_of
 from .scene import HeadScene
 
 #: The port ``gazectl view`` listens on unless told otherwise.
 DEFAULT_PORT = 8090
+#: The first target's distance straight ahead of the face [m] (near enough to be in view beside the head).
+VIEW_DISTANCE = 0.6
 #: Eye camera image size [px] (iCub's cameras).
 CAMERA_SIZE = (320, 240)
 
@@ -95,17 +99,30 @@ def parse_point(text: str) -> np.ndarray:
     return point3(vals)
 
 
-def _camera_view(server: Any, head_scene: HeadScene, target: np.ndarray) -> None:
-    """The initial camera: in front of the face, a little to the side and above, looking at the
-    middle between the face and the target."""
-    T = head_scene.head.fk(np.zeros(head_scene.n))["head_center"]
-    o, x, z = T[:3, 3], T[:3, 0], T[:3, 2]
-    up = np.cross(z, x)
-    v = target - o
-    d = float(np.clip(np.linalg.norm(v), 0.3, 1.0))  # a far target: frame the head, not the target
-    u = v / np.linalg.norm(v) if np.linalg.norm(v) > 0 else z
-    look = o + 0.4 * d * u
-    server.initial_camera.position = tuple(look + 0.1 * d * z + 1.0 * d * x + 0.35 * d * up)
+def camera_pose(head: Any, target: np.ndarray, centre: Optional[np.ndarray] = None,
+                radius: Optional[float] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The opening camera (position, look-at point, up) [m, base frame]: at the head's right, a
+    little behind and above it, looking at the head (``centre``, ``radius``: of its drawn shapes;
+    default the face and the head's radius) with the face toward the page's left, away from the
+    panel, and far enough for the target to be in view too (a target up to ~1.2 m from the head)."""
+    o, fwd, up = face(head)
+    c = o if centre is None else np.asarray(centre, dtype=np.float64)
+    r = float(getattr(head, "head_radius", 0.07)) if radius is None else float(radius)
+    right = np.cross(up, fwd)
+    v = np.asarray(target, dtype=np.float64) - c
+    shift = 0.1 * v
+    if np.linalg.norm(shift) > 0.1:
+        shift *= 0.1 / np.linalg.norm(shift)
+    look = c + shift
+    d = max(3.5 * r, 1.05 * float(np.linalg.norm(v)), 0.45)
+    u = -0.1 * fwd + right + 0.3 * up
+    return look + d * u / np.linalg.norm(u), look, up
+
+
+def _camera_view(server: Any, head: Any, target: np.ndarray, centre: Optional[np.ndarray] = None,
+                 radius: Optional[float] = None) -> None:
+    pos, look, up = camera_pose(head, target, centre, radius)
+    server.initial_camera.position = tuple(pos)
     server.initial_camera.look_at = tuple(look)
     server.initial_camera.up = tuple(up)
 
@@ -131,6 +148,31 @@ def _set_plot(plot: Any, t: np.ndarray, y: np.ndarray) -> None:
     plot.data = (np.asarray(t, dtype=np.float64), np.asarray(y, dtype=np.float64), np.full(len(t), ON_TARGET_DEG))
 
 
+def _gaze_point(scene: HeadScene, frames: Dict[str, np.ndarray], s: LiveState) -> np.ndarray:
+    """Two eyes: the fixation point; one eye (or camera): the point on its optical axis at the
+    target's distance [m]."""
+    if s.fixation is not None:
+        return np.asarray(s.fixation, dtype=np.float64)
+    from .scene import gaze_segments
+
+    return gaze_segments(frames, scene.eyes[:1], s.target, axis=scene.axis)[0, 1]
+
+
+def _robot_drawing(server: Any, robot: Tuple[Path, Any]) -> Any:
+    """The robot's own shapes for (robot file, recognition): URDF by its suffix, else MJCF."""
+    path, rec = robot
+    if Path(path).suffix.lower() == ".urdf":
+        from .robot import UrdfRobot
+
+        try:
+            return UrdfRobot(server, Path(path), rec)
+        except ImportError:
+            raise ViewError("drawing a URDF's meshes needs yourdfpy: pip install 'gazectl[view]'") from None
+    from .robot_mjcf import MjcfRobot
+
+    return MjcfRobot(server, Path(path), rec)
+
+
 class LiveViewer:
     """The live page: the scene, the controls and the readouts, fed by the loop's chunks.
 
@@ -140,22 +182,32 @@ class LiveViewer:
         cameras: render the MuJoCo plant's eye cameras (every ``camera_every`` chunks).
     """
 
-    def __init__(self, server: Any, loop: LiveLoop, cameras: bool = False, camera_every: int = 3) -> None:
+    def __init__(self, server: Any, loop: LiveLoop, cameras: bool = False, camera_every: int = 3,
+                 robot: Optional[Tuple[Path, Any]] = None) -> None:
         self.server, self.loop = server, loop
         gui = server.gui
         target = loop.target
-        self.scene = HeadScene(server, loop.head)
+        self.robot = _robot_drawing(server, robot) if robot is not None else None
+        self.scene = HeadScene(server, loop.head, face=self.robot is None)
         server.scene.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, plane="xy")
-        _camera_view(server, self.scene, target)
-        self.gizmo = server.scene.add_transform_controls("/target", scale=0.12, disable_rotations=True,
+        centre, radius = (bounds_of(self.robot.head_points()) if self.robot is not None else (None, None))
+        _camera_view(server, loop.head, target, centre, radius)
+        self.gizmo = server.scene.add_transform_controls("/target", scale=0.15, disable_rotations=True,
                                                          position=tuple(target))
         server.scene.add_icosphere("/target/ball", radius=0.02, color=(230, 40, 40))
         gui.add_markdown(f"**{_head_label(loop.head)}** · plant: {loop.plant_kind} · {loop.rate:g} Hz")
+        if self.robot is not None:
+            gui.add_markdown(f"robot: {self.robot.drawing.describe()}")
+            print(f"gazectl view: drawing {self.robot.drawing.describe()}", flush=True)
         self.target_text = gui.add_text("target [m]", fmt_point(target), hint="x, y, z in the base frame [m]; Enter")
-        self.profile = gui.add_dropdown("profile", PROFILES, initial_value=loop.state.profile)
+        self.sliders = TargetSliders(gui, loop, self._slid)
+        self.controls = ControllerPanel(gui, loop, PROFILES, self._report)
+        self.profile = self.controls.profile
         self.joints = gui.add_text("joints [deg]", fmt_deg(loop.state.q), disabled=True,
                                    hint=", ".join(loop.controller.joint_names))
         self.error_text = gui.add_text("gaze error [deg]", "-", disabled=True)
+        self.fixation_text = gui.add_text("gaze point [m]", "-", disabled=True,
+                                          hint="where the gaze meets the target's distance (two eyes: the fixation)")
         self.status = gui.add_text("status", "starting", disabled=True)
         self.plot = _error_plot(server, "gaze error [deg]")
         self.images: Dict[str, Any] = {}
@@ -166,6 +218,8 @@ class LiveViewer:
             for eye in loop.controller.eyes:
                 self.images[eye] = gui.add_image(np.zeros((CAMERA_SIZE[1], CAMERA_SIZE[0], 3), np.uint8),
                                                  label=f"{eye} eye", format="jpeg")
+        else:
+            gui.add_markdown("eye images: with `--plant mujoco` (heads with eyes)")
         self._updates: List[float] = []
         self._last_plot = 0.0
         self._lock = threading.Lock()
@@ -179,12 +233,16 @@ class LiveViewer:
             p = np.asarray(self.gizmo.position, dtype=np.float64)
             self.loop.set_target(p)
             self.target_text.value = fmt_point(p)
-
-        @self.profile.on_update
-        def _(_: Any) -> None:
-            self.loop.set_profile(str(self.profile.value))
+            self.sliders.show(p)
 
         loop.on_chunk = self.on_chunk
+
+    def _report(self, message: str) -> None:
+        self.status.value = message
+
+    def _slid(self, p: np.ndarray) -> None:
+        self.gizmo.position = tuple(p)
+        self.target_text.value = fmt_point(p)
 
     def _typed_target(self, text: str) -> None:
         try:
@@ -196,6 +254,7 @@ class LiveViewer:
             return
         self.loop.set_target(p)
         self.gizmo.position = tuple(p)
+        self.sliders.show(p)
 
     def update_rate(self) -> float:
         """Scene updates per second over the last 2 s of wall-clock time."""
@@ -208,7 +267,9 @@ class LiveViewer:
 
     def on_chunk(self, s: LiveState, _res: Any) -> None:
         """Called on the loop's thread after every chunk: the scene, the readouts, the plot, the images."""
-        self.scene.update(s.q, s.target, s.fixation)
+        frames = self.scene.update(s.q, s.target, s.fixation)
+        if self.robot is not None:
+            self.robot.update(s.q)
         now = time.perf_counter()
         with self._lock:
             self._updates.append(now)
@@ -216,7 +277,8 @@ class LiveViewer:
                 del self._updates[:250]
         self.joints.value = fmt_deg(s.q)
         self.error_text.value = ", ".join(f"{e}: {math.degrees(x):.3f}" for e, x in zip(self.loop.controller.eyes, s.gaze_errors))
-        if not self.status.value.startswith("target not taken") or s.chunks % 50 == 0:
+        self.fixation_text.value = fmt_point(_gaze_point(self.scene, frames, s))
+        if " not taken: " not in self.status.value or s.chunks % 50 == 0:
             self.status.value = (f"{s.profile} · t = {s.t:.2f} s · {self.update_rate():.0f} updates/s · "
                                  f"compute x{s.compute_rtf:.1f} real time" + (f" · {s.lag:.2f} s late" if s.lag > 0.1 else ""))
         if now - self._last_plot > 0.2 and len(s.error_history[0]) >= 2:
@@ -259,9 +321,7 @@ class ReplayViewer:
         self.scene = HeadScene(server, rec.head)
         server.scene.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, plane="xy")
         first = next((p for p in rec.target if np.all(np.isfinite(p))), np.full(3, np.nan))
-        from .loop import default_target
-
-        _camera_view(server, self.scene, first if np.all(np.isfinite(first)) else default_target(rec.head))
+        _camera_view(server, rec.head, first if np.all(np.isfinite(first)) else default_target(rec.head))
         self.ball = server.scene.add_icosphere("/target", radius=0.02, color=(230, 40, 40))
         gui.add_markdown(f"**replay** {rec.path.name} · {_head_label(rec.head)} · {len(rec.t)} ticks")
         dt = float(np.median(np.diff(rec.t))) if len(rec.t) > 1 else 1e-3
@@ -310,6 +370,8 @@ class ReplayViewer:
 
 
 def _head_label(head: Any) -> str:
+    if head.shape.name == "pan_tilt":
+        return f"{head.name} (pan-tilt: {', '.join(head.joint_names)})"
     return f"{head.name} (both eyes)" if head.shape.name == "stereo" else f"{head.name} ({head.eye_side} eye)"
 
 
@@ -325,7 +387,9 @@ class ViewOptions:
         plant: ``"pinocchio"`` or ``"mujoco"`` (live).
         rate: control rate [Hz]; chunk: simulated time per loop call [s].
         duration: wall-clock seconds to serve (None: until Ctrl-C).
-        target: the first target [m] (None: 1 m ahead of the face).
+        target: the first target [m] (None: :data:`VIEW_DISTANCE` ahead of the face).
+        robot: (the robot file, what its loader recognised) to draw the robot's own shapes, or
+            None (the head's simple shapes only).
     """
 
     host: str = "127.0.0.1"
@@ -338,6 +402,7 @@ class ViewOptions:
     chunk: float = 0.04
     duration: Optional[float] = None
     target: Optional[np.ndarray] = None
+    robot: Optional[Tuple[Path, Any]] = None
 
 
 def run_view(opts: ViewOptions, ready: Optional[Callable[[str], None]] = None) -> int:
@@ -350,7 +415,8 @@ def run_view(opts: ViewOptions, ready: Optional[Callable[[str], None]] = None) -
             raise ViewError(f"--plant must be one of {', '.join(PLANTS)}, got {opts.plant!r}")
         if opts.plant == "mujoco":
             os.environ.setdefault("MUJOCO_GL", "egl")  # read once, when mujoco is first imported
-        loop = LiveLoop(opts.head, opts.profile, opts.plant, rate=opts.rate, chunk=opts.chunk, target=opts.target)
+        target = default_target(opts.head, VIEW_DISTANCE) if opts.target is None else opts.target
+        loop = LiveLoop(opts.head, opts.profile, opts.plant, rate=opts.rate, chunk=opts.chunk, target=target)
     server = start_server(opts.host, opts.port)
     stop = threading.Event()
     old = signal.signal(signal.SIGTERM, lambda *_: stop.set()) if threading.current_thread() is threading.main_thread() else None
@@ -360,7 +426,8 @@ def run_view(opts: ViewOptions, ready: Optional[Callable[[str], None]] = None) -
         if rec is not None:
             viewer = ReplayViewer(server, rec)
         else:
-            viewer = LiveViewer(server, loop, cameras=opts.plant == "mujoco")
+            viewer = LiveViewer(server, loop, cameras=opts.plant == "mujoco" and loop.head.shape.name != "pan_tilt",
+                                robot=opts.robot)
             loop.start()
         url = f"http://{opts.host}:{opts.port}"
         print(f"gazectl view: serving {url} ({'replay of ' + str(rec.path) if rec else 'live'}); Ctrl-C stops",
@@ -396,10 +463,10 @@ def add_view_parser(sub: Any, model_args: Callable[[argparse.ArgumentParser], No
     v = sub.add_parser("view", help="the head live in the browser (drag the target), or replay a run directory")
     v.add_argument("run_dir", nargs="?", help="a run directory written by 'gazectl simulate ... --out DIR' to replay")
     model_args(v)
-    v.add_argument("--stereo", action="store_true", help="both eyes (iCub's stereo head; --model icub only)")
+    v.add_argument("--stereo", action="store_true", help="both eyes (iCub's stereo head, or a robot file with two eyes)")
     v.add_argument("--plant", default="pinocchio", choices=list(PLANTS), help="the plant (default pinocchio)")
     v.add_argument("--profile", default="tuned", choices=list(PROFILES), help="the controller's first profile")
-    v.add_argument("--target", help="the first target 'x,y,z' [m] (default 1 m ahead of the face)")
+    v.add_argument("--target", help="the first target 'x,y,z' [m] (default 0.6 m ahead of the face)")
     v.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     v.add_argument("--chunk", type=float, default=0.04, help="simulated time per loop call [s] (default 0.04)")
     v.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1; 0.0.0.0: every one)")
@@ -412,22 +479,37 @@ def view_from_args(args: argparse.Namespace, resolve_model: Callable[[str, str],
                    parse_target: Callable[[str, str], Sequence[float]]) -> int:
     """``gazectl view`` from parsed arguments; ``resolve_model(spec, eye)`` and
     ``parse_target(text, what)`` are the CLI's. Raises :class:`ViewError` on bad input."""
-    from ..heads.model import HeadModel
+    from ..descriptions.read import is_robot_file, load_robot_config, load_robot_file
     from ..heads.stereo import icub_stereo
 
     head: Any = None
-    if args.stereo:
+    robot: Optional[Tuple[Path, Any]] = None
+    if is_robot_file(args.model):  # a URDF / MJCF file or a head config: the robot's own shapes too
+        try:
+            if Path(args.model).suffix.lower() == ".toml":
+                loaded, cfg = load_robot_config(args.model)
+                path = cfg.path
+            else:
+                loaded = load_robot_file(args.model, "both" if args.stereo else args.eye)
+                path = Path(args.model)
+        except (OSError, ValueError) as e:
+            raise ViewError(str(e)) from None
+        head, robot = loaded.head, (path, loaded.recognition)
+        if args.stereo and head.shape.name != "stereo":
+            raise ViewError(f"--stereo: {args.model} is not a head with two eyes ({head.shape.name})")
+    elif args.stereo:
         if args.model != "icub":
-            raise ViewError("--stereo runs on --model icub only (iCub's stereo head)")
+            raise ViewError("--stereo runs on --model icub or a robot file with two eyes")
         head = icub_stereo()
     elif args.run_dir is None or args.model != "icub":
         head = resolve_model(args.model, args.eye)
-        if not isinstance(head, HeadModel):
-            raise ViewError(f"gazectl view needs a gaze head (5 joints); {args.model!r} is a {type(head).__name__}")
+    if head is not None and head.shape.name not in ("mono", "stereo", "pan_tilt"):
+        raise ViewError(f"gazectl view takes a gaze head, a stereo head or a pan-tilt head; {args.model!r} is a "
+                        f"{type(head).__name__}")
     target = None if args.target is None else np.array(parse_target(args.target, "--target"))
     opts = ViewOptions(host=args.host, port=args.port, head=head, run_dir=Path(args.run_dir) if args.run_dir else None,
                        profile=args.profile, plant=args.plant, rate=args.rate, chunk=args.chunk,
-                       duration=args.duration, target=target)
+                       duration=args.duration, target=target, robot=robot if args.run_dir is None else None)
     try:
         return run_view(opts)
     except ValueError as e:  # a bad run directory, chunk, rate or target

@@ -15,22 +15,29 @@ its own.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
 from ..control import ControllerConfig, GazeController
 from ..heads.model import HeadModel
+from ..heads.pan_tilt import PanTiltHead
 from ..heads.stereo import StereoHead
 
-Head = Union[HeadModel, StereoHead]
+Head = Union[HeadModel, StereoHead, PanTiltHead]
 
 #: The controller profiles the viewer switches between.
 PROFILES = ("paper", "tuned")
+#: What the page's "mode" and "reference" choose (:class:`gazectl.ControllerConfig` ``law`` and
+#: ``reference``), and the gains it edits ([1/s] for the lambdas, [rad/s^2] for the k's).
+LAWS = ("smc", "ctpd")
+REFERENCES = ("direct", "closed_loop", "minjerk")
+GAINS = ("neck_lambda", "neck_k", "eye_lambda", "eye_k")
 #: Plants the viewer can run: Pinocchio's rigid-body plant or MuJoCo.
 PLANTS = ("pinocchio", "mujoco")
 
@@ -59,10 +66,43 @@ def point3(value: Any, what: str = "target") -> np.ndarray:
     return p
 
 
+def face(head: Head, q: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The face at joint angles ``q`` (default 0) [m, base frame]: (its point, the unit forward
+    direction, the unit up direction). A head with a neck: the ``head_center`` frame (z forward,
+    y down); a pan-tilt head: the camera and its optical axis, up the head's vertical."""
+    q = np.zeros(len(head.shape.joints)) if q is None else np.asarray(q, dtype=np.float64)
+    frames = head.fk(q)
+    if isinstance(head, PanTiltHead):
+        T = frames["camera"]
+        fwd = T[:3, :3] @ np.asarray(head.optical_axis, dtype=np.float64)
+        up = np.asarray(head.up, dtype=np.float64)
+        up = up - float(up @ fwd) * fwd
+        if np.linalg.norm(up) < 1e-9:
+            up = T[:3, 1]
+        return T[:3, 3].copy(), fwd / np.linalg.norm(fwd), up / np.linalg.norm(up)
+    T = frames["head_center"]
+    return T[:3, 3].copy(), T[:3, 2].copy(), -T[:3, 1]
+
+
 def default_target(head: Head, distance: float = 1.0) -> np.ndarray:
     """A point ``distance`` [m] straight ahead of the face at the zero posture [m, base frame]."""
-    T = head.fk(np.zeros(len(head.shape.joints)))["head_center"]
-    return T[:3, 3] + distance * T[:3, 2]
+    o, fwd, _ = face(head)
+    return o + distance * fwd
+
+
+def controller_config(profile: str, overrides: Optional[Dict[str, Any]] = None) -> ControllerConfig:
+    """A profile's :class:`ControllerConfig` with the page's changes (``law``, ``reference`` and
+    the :data:`GAINS`); ValueError naming a bad one (the config's own check)."""
+    cfg = profile_config(profile)
+    if overrides:
+        unknown = sorted(set(overrides) - set(GAINS) - {"law", "reference"})
+        if unknown:
+            raise ValueError(f"unknown controller settings {unknown}; the viewer changes law, reference and {list(GAINS)}")
+        cfg = dataclasses.replace(cfg, **overrides)
+        if cfg.law not in LAWS or cfg.reference not in REFERENCES:
+            raise ValueError(f"law must be one of {LAWS} and reference one of {REFERENCES}, got {cfg.law!r}, {cfg.reference!r}")
+        cfg.validate()
+    return cfg
 
 
 def make_plant(head: Head, kind: str) -> Any:
@@ -71,6 +111,10 @@ def make_plant(head: Head, kind: str) -> Any:
     if kind == "pinocchio":
         return None
     if kind == "mujoco":
+        if isinstance(head, PanTiltHead):
+            from ..sim.mujoco_pan_tilt import PanTiltMujocoPlant
+
+            return PanTiltMujocoPlant(head, actuator="torque")
         from ..sim.mujoco_plant import MujocoPlant
 
         return MujocoPlant(head, actuator="torque")
@@ -125,8 +169,8 @@ class LiveLoop:
     def __init__(self, head: Head, profile: str = "tuned", plant: Any = "pinocchio", *, rate: float = 1000.0,
                  chunk: float = 0.04, target: Any = None, history: float = 10.0,
                  on_chunk: Optional[Callable[[LiveState, Any], None]] = None) -> None:
-        if not isinstance(head, (HeadModel, StereoHead)):
-            raise TypeError(f"head must be a gazectl.HeadModel or gazectl.StereoHead, got {type(head).__name__}")
+        if not isinstance(head, (HeadModel, StereoHead, PanTiltHead)):
+            raise TypeError(f"head must be a gazectl.HeadModel, StereoHead or PanTiltHead, got {type(head).__name__}")
         if not (isinstance(chunk, (int, float)) and math.isfinite(chunk) and 0 < chunk <= 1.0):
             raise ValueError(f"chunk must be a duration in (0, 1] s, got {chunk!r}")
         if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
@@ -144,8 +188,9 @@ class LiveLoop:
         self._lock = threading.Lock()
         self._target = default_target(head) if target is None else point3(target)
         self._profile = profile
+        self._overrides: Dict[str, Any] = {}
         self.controller = GazeController(head, profile_config(profile), self.rate)
-        self._pending_profile: Optional[str] = None
+        self._pending: Optional[Tuple[str, Dict[str, Any]]] = None
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self.error: Optional[BaseException] = None
@@ -171,10 +216,23 @@ class LiveLoop:
             return self._target.copy()
 
     def set_profile(self, name: str) -> None:
-        """Switch the controller's profile at the next chunk (a new controller from the current state)."""
-        profile_config(name)  # validates
+        """Switch the controller's profile at the next chunk (a new controller from the current
+        state; the page's law, reference and gain changes are dropped)."""
+        self.set_controller(name)
+
+    def set_controller(self, profile: Optional[str] = None, **overrides: Any) -> None:
+        """A new controller at the next chunk, from the current state: ``profile`` (default: the
+        current one) with ``overrides`` (``law``, ``reference``, the :data:`GAINS`). Raises
+        ValueError (naming it) for a setting the controller refuses, before anything changes."""
         with self._lock:
-            self._pending_profile = name
+            name = self._profile if profile is None else profile
+            controller_config(name, overrides)  # validates
+            self._pending = (name, dict(overrides))
+
+    @property
+    def config(self) -> ControllerConfig:
+        """The controller's configuration now."""
+        return self.controller.config
 
     @property
     def state(self) -> LiveState:
@@ -189,11 +247,11 @@ class LiveLoop:
 
         with self._lock:
             target = self._target.copy()
-            pending, self._pending_profile = self._pending_profile, None
+            pending, self._pending = self._pending, None
             s = self._state
-        if pending is not None and pending != self._profile:
-            self.controller = GazeController(self.head, profile_config(pending), self.rate)
-            self._profile = pending
+        if pending is not None and pending != (self._profile, self._overrides):
+            self.controller = GazeController(self.head, controller_config(*pending), self.rate)
+            self._profile, self._overrides = pending
         lo, hi = np.asarray(self.controller.lower), np.asarray(self.controller.upper)
         q0 = np.clip(s.q, lo, hi)  # a soft-contact plant (MuJoCo) may sit a hair past a stop
         t0 = time.perf_counter()
