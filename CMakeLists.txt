@@ -82,7 +82,8 @@ if(SKBUILD)
     set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_nanobind)
   endif()
 
-  nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp src/gazectl/_control.cpp src/gazectl/_dynamics.cpp)
+  nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp src/gazectl/_control.cpp src/gazectl/_dynamics.cpp
+                      src/gazectl/_tick_loop.cpp)
   target_link_libraries(_core PRIVATE gazectl)
   target_compile_definitions(_core PRIVATE NDEBUG)
   if(NOT MSVC)

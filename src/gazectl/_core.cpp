@@ -287,6 +287,7 @@ gazectl::StereoResult solve_two(const gazectl::StereoHead& s, const Vec3& t, con
 
 void bind_controller(nb::module_& m);  // _control.cpp
 void bind_dynamics(nb::module_& m);    // _dynamics.cpp
+void bind_tick_loop(nb::module_& m);   // _tick_loop.cpp
 
 NB_MODULE(_core, m) {
   m.doc() = "gazectl C++ core (bindings only)";
@@ -809,4 +810,5 @@ NB_MODULE(_core, m) {
   // The gaze controller (include/gazectl/controller.hpp): bound in _control.cpp.
   bind_controller(m);
   bind_dynamics(m);
+  bind_tick_loop(m);
 }

@@ -1,4 +1,4 @@
-foreach(t test_model test_ik test_alloc test_stereo test_control test_control6 test_controller test_minjerk test_pan_tilt test_dynamics test_servo test_safety test_threads)
+foreach(t test_model test_ik test_alloc test_stereo test_control test_control6 test_controller test_minjerk test_pan_tilt test_dynamics test_servo test_safety test_threads test_tick_loop)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE gazectl::gazectl)
   target_compile_options(${t} PRIVATE -Wall -Wextra)
@@ -6,6 +6,7 @@ foreach(t test_model test_ik test_alloc test_stereo test_control test_control6 t
 endforeach()
 find_package(Threads REQUIRED)
 target_link_libraries(test_threads PRIVATE Threads::Threads)
+target_link_libraries(test_tick_loop PRIVATE Threads::Threads)
 
 # The stress test of test_threads again under ThreadSanitizer (any data race between post() and the
 # tick fails it). 1e5 ticks instead of 1e6: TSan slows the tick ~10x and ctest should stay within a
@@ -24,4 +25,11 @@ if(GAZECTL_TSAN_TEST)
   target_link_options(test_threads_tsan PRIVATE -fsanitize=thread)
   add_test(NAME test_threads_tsan COMMAND test_threads_tsan 100000)
   set_tests_properties(test_threads_tsan PROPERTIES ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1")
+  # The tick loop's threads (test_tick_loop.cpp) under TSan: its timing checks off ("tsan").
+  add_executable(test_tick_loop_tsan test_tick_loop.cpp)
+  target_link_libraries(test_tick_loop_tsan PRIVATE gazectl::gazectl Threads::Threads)
+  target_compile_options(test_tick_loop_tsan PRIVATE -Wall -Wextra -fsanitize=thread -O1 -g)
+  target_link_options(test_tick_loop_tsan PRIVATE -fsanitize=thread)
+  add_test(NAME test_tick_loop_tsan COMMAND test_tick_loop_tsan 2 tsan)
+  set_tests_properties(test_tick_loop_tsan PROPERTIES ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1")
 endif()
