@@ -24,7 +24,10 @@
 //     random by +-1 count gives at most 3 w^2 h (tests/cpp/test_servo.cpp; measured 2.1 w^2 h). On a ramp of slope v
 //     the filtered velocity converges to v exactly (type 2), so pursuit keeps its feedforward;
 //  3. qd_des is clamped to the velocity limit, qdd_des to `accel_limit` x the velocity limit
-//     [1/s]; at a position bound a qd_des pointing out of the range is zeroed (and qdd_des with it);
+//     [1/s]; a qd_des held at its limit gets no qdd_des beyond it (nor do the differentiator's and
+//     tracker's states: their acceleration is what their speed clamp let through), so a torque law
+//     fed qdd_des never accelerates a joint past the speed it is told; at a position bound a qd_des
+//     pointing out of the range is zeroed (and qdd_des with it);
 //     With `track` such a jump is not handed to the servo as a step either: an offset d takes it
 //     (q_des = goal - d) and returns to 0 critically damped (double pole `neck_bandwidth` /
 //     `eye_bandwidth`) within the velocity and acceleration limits, its rate and acceleration
@@ -132,8 +135,9 @@ class ServoShaperN {
           }
           // 2. the low-pass differentiator of the goal
           const double w = o.bandwidth;
-          const double a = std::clamp(w * w * (q - x_[i]) - 2.0 * w * v_[i], -amax, amax);
-          v_[i] = std::clamp(v_[i] + dt * a, -vmax, vmax);
+          const double v0 = v_[i];
+          v_[i] = std::clamp(v0 + dt * std::clamp(w * w * (q - x_[i]) - 2.0 * w * v0, -amax, amax), -vmax, vmax);
+          const double a = (v_[i] - v0) / dt;  // the acceleration the speed limit let through
           x_[i] += dt * v_[i];
           if (o.filter) {
             // the goal low-passed at w, plus its ramp lag 2 v / w (less the tick x has just moved)
@@ -144,8 +148,9 @@ class ServoShaperN {
           // the tracker: q_des = goal - d, d -> 0 critically damped within the speed and acceleration limits
           if (o.track) {
             const double wt = neck ? o.neck_bandwidth : o.eye_bandwidth;
-            const double ad = std::clamp(-wt * wt * d_[i] - 2.0 * wt * dv_[i], -amax, amax);
-            dv_[i] = std::clamp(dv_[i] + dt * ad, -vmax, vmax);
+            const double dv0 = dv_[i];
+            dv_[i] = std::clamp(dv0 + dt * std::clamp(-wt * wt * d_[i] - 2.0 * wt * dv0, -amax, amax), -vmax, vmax);
+            const double ad = (dv_[i] - dv0) / dt;
             d_[i] += dt * dv_[i];
             q -= d_[i];
             qd -= dv_[i];
@@ -154,8 +159,13 @@ class ServoShaperN {
           if (!neck) q += o.lead * qd;
           q = std::clamp(q, lo + m, hi - m);
         }
+        // a qd_des held at the velocity limit has no acceleration beyond it: a torque law fed qdd_des
+        // would otherwise push the joint past the limit it is told (a runaway on a plant without a
+        // motor speed line)
+        const double at = vmax * (1.0 - 1e-9);  // at the limit, to rounding
+        const bool over = (qd >= at && qdd > 0.0) || (qd <= -at && qdd < 0.0);
         qd = std::clamp(qd, -vmax, vmax);
-        qdd = std::clamp(qdd, -amax, amax);
+        qdd = over ? 0.0 : std::clamp(qdd, -amax, amax);
         if ((q <= lo + m && qd < 0.0) || (q >= hi - m && qd > 0.0)) {
           qd = 0.0;
           qdd = 0.0;

@@ -1,6 +1,6 @@
 // ServoShaperN (servo.hpp) on seeded random goal sequences: new targets (jumps), a goal dithering
 // by one encoder count, 30 Hz camera-rate steps, ramps. Every output within the limits less the
-// margin, the velocity limit and accel_limit x it; +-1 count of dither gives at most 3 w^2 h of
+// margin, the velocity limit and accel_limit x it, no qdd_des beyond a speed limit qd_des is held at; +-1 count of dither gives at most 3 w^2 h of
 // feedforward acceleration; a ramp's filtered velocity converges to its slope; the tracker arrives
 // on a jump's goal; with `smooth` q_des follows a ramp without lag and drops most of the dither;
 // qd_cmd = qd + kp (q - q_meas) clamped; bad options throw; no heap on the tick.
@@ -45,6 +45,7 @@ Out step(ServoShaperN<5>& s, const ServoOptions& o, const V& goal, const V& q_me
 void random_sequences_stay_within_limits(std::mt19937_64& rng, long cases) {
   const ServoOptions o = shaping();
   std::uniform_real_distribution<double> u(0.0, 1.0), n(-1.0, 1.0);
+  long at_speed_limit = 0;
   for (long c = 0; c < cases; ++c) {
     ServoShaperN<5> s;
     V goal = kLo + (kHi - kLo).cwiseProduct(V::NullaryExpr([&](Eigen::Index) { return u(rng); }));
@@ -61,12 +62,18 @@ void random_sequences_stay_within_limits(std::mt19937_64& rng, long cases) {
         CHECK(r.q[i] >= kLo[i] + m - 1e-12 && r.q[i] <= kHi[i] - m + 1e-12);
         CHECK(std::abs(r.qd[i]) <= kVmax[i] * (1 + 1e-12));
         CHECK(std::abs(r.qdd[i]) <= o.accel_limit * kVmax[i] * (1 + 1e-12));
+        if (std::abs(r.qd[i]) >= kVmax[i] * (1 - 1e-12)) {  // held at the speed limit: no acceleration beyond it
+          ++at_speed_limit;
+          CHECK_MSG(r.qdd[i] * std::copysign(1.0, r.qd[i]) <= 1e-9, "joint %d at its speed limit (qd_des %g) with qdd_des %g pushing past it",
+                    i, r.qd[i], r.qdd[i]);
+        }
         const double kp = i < 3 ? o.neck_kp : o.eye_kp;
         CHECK_NEAR(r.cmd[i], std::clamp(r.qd[i] + kp * (r.q[i] - qm[i]), -kVmax[i], kVmax[i]), 1e-12);
       }
       q += 0.05 * (r.q - q);
     }
   }
+  CHECK_MSG(at_speed_limit > 0, "the sequences never reached a speed limit (the check above never ran)");
 }
 
 void one_count_of_dither_is_bounded(std::mt19937_64& rng) {
