@@ -76,7 +76,8 @@
 //      feedforward, qd_des and qdd_des by differencing it: one ReferenceDifferentiatorN for the one
 //      controlled chain), or a smooth reference for a servo-driven head: the paper's closed loop
 //      on the nominal model (ClosedLoop) or iCub's minimum-jerk profiles (MinimumJerk).
-//   4. update_torques: with ControllerConfig::delay, the measurement is first predicted forward to
+//   4. update_torques: with ControllerConfig::observer_bandwidth the measured state is replaced by
+//      an observer's estimate, and with ControllerConfig::delay it is predicted forward to
 //      now (before 2.); then the law (the paper's sliding mode, or a computed-torque PD of the same
 //      linear poles: control.hpp) with the caller's M and bias.
 //
@@ -377,6 +378,17 @@ struct ControllerConfig {
   // controller sent since (acceleration held per tick, as the plant saw them). The law, the IK and
   // measured_q() then use the prediction.
   double delay = 0.0;
+  // [1/s] update_torques' state observer (0: off). The law, the IK and the prediction over `delay`
+  // then start from an estimate, not from the measured state: an extended-state observer per
+  // control coordinate (angle, rate and a lumped acceleration disturbance w: whatever the model
+  // misses, friction, a mass error, the motor's speed line; a triple pole at this bandwidth, Euler
+  // at the measured period) on the measured ANGLES at the measurement's time, driven by the torques
+  // that plant felt then (those sent `delay` + 1 ticks ago) through the caller's M and bias; w also
+  // enters the prediction. The measured velocity is not used: a differenced encoder's is one count
+  // per period of noise (1.5 rad/s for 4096 counts at 1 kHz), which the law's damping would turn into
+  // torque. Stable for bandwidth / rate up to ~0.6 (the discrete error dynamics); at most rate / 4.
+  // The measurement checks (jump, speed, runaway) still judge the measurement itself.
+  double observer_bandwidth = 0.0;
   ServoOptions servo;  // references a servo can follow, and the velocity command qd_cmd (servo.hpp)
   // ---- safety and real time (see "States, faults, periods" in the header comment) ----
   double hold_time = 0.005;    // [s] rejected measurements are held over at most this long, then: fault
@@ -682,6 +694,11 @@ class BasicGazeController {
     if (!(std::isfinite(config_.delay) && config_.delay >= 0.0 && config_.delay * rate <= kMaxDelayTicks + 0.5))
       fail("delay", config_.delay, "a finite number in [0, " + std::to_string(kMaxDelayTicks) + " / rate] [s]");
     delay_ticks_ = static_cast<int>(std::lround(config_.delay * rate));
+    if (!(std::isfinite(config_.observer_bandwidth) && config_.observer_bandwidth >= 0.0 &&
+          config_.observer_bandwidth <= 0.25 * rate))
+      fail("observer_bandwidth", config_.observer_bandwidth, "a finite number in [0, rate / 4] [1/s] (0: off)");
+    if (config_.observer_bandwidth > 0.0 && delay_ticks_ + 1 > kMaxDelayTicks)
+      fail("delay", config_.delay, "at most " + std::to_string(kMaxDelayTicks - 1) + " / rate [s] with the observer");
     gazectl::validate(config_.servo, dt_);
     if (config_.servo.lead * rate > kLeadHistory - 1 + 0.5)
       fail("servo.lead", config_.servo.lead, "at most " + std::to_string(kLeadHistory - 1) + " ticks (" +
@@ -909,7 +926,13 @@ class BasicGazeController {
   void law(const MotorMatrix& M, const MotorVector& bias) noexcept {
     const Vector b = Shape::torque_to_control(bias);
     const auto Mc = Shape::mass_to_control(M);
-    if (delay_ticks_ > 0) predict(Mc, b);
+    if (config_.observer_bandwidth > 0.0 || delay_ticks_ > 0) {
+      const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(Mc);
+      if (ldlt.info() == Eigen::Success) {
+        if (config_.observer_bandwidth > 0.0) observe(ldlt, b);
+        if (delay_ticks_ > 0) predict(ldlt, b);
+      }
+    }
     references();
     const Vector inf = Vector::Constant(std::numeric_limits<double>::infinity());
     // The generators' own velocity and acceleration are always fed forward; Direct's only with `feedforward`.
@@ -1290,6 +1313,8 @@ class BasicGazeController {
     servo_.reset();  // the servo shaper restarts where the head stands too: a goal unchanged since before
                      // the deactivation is then a jump from HERE, played out by the tracker, not a step
     sent_count_ = 0;
+    obs_started_ = false;  // the observer restarts at this measurement
+    obs_w_.setZero();
     qd_filt_.setZero();
     q_filt_ = q_meas_;
     settled_for_ = 0.0;
@@ -1390,7 +1415,7 @@ class BasicGazeController {
 
   // The torque just sent (control coordinates), for the delay compensation.
   void remember_torque() noexcept {
-    if (delay_ticks_ == 0) return;
+    if (delay_ticks_ == 0 && !(config_.observer_bandwidth > 0.0)) return;
     sent_[sent_next_] = tick_.tau_control;
     sent_dt_[sent_next_] = dt_;
     sent_next_ = (sent_next_ + 1) % kMaxDelayTicks;
@@ -1401,15 +1426,14 @@ class BasicGazeController {
   // with the torques sent since (oldest first), each held over one period, Mc and b held at the
   // measured state; within the joint limits. Fewer torques than the delay: only those sent (the
   // plant's first samples are its initial state).
-  void predict(const Eigen::Matrix<double, N, N>& Mc, const Vector& b) noexcept {
+  // With the observer, its disturbance estimate w is added to each acceleration.
+  void predict(const Eigen::LDLT<Eigen::Matrix<double, N, N>>& ldlt, const Vector& b) noexcept {
     const int n = std::min(delay_ticks_, sent_count_);
     if (n == 0) return;
-    const Eigen::LDLT<Eigen::Matrix<double, N, N>> ldlt(Mc);
-    if (ldlt.info() != Eigen::Success) return;
     Vector q = q_meas_, qd = qd_meas_;
     for (int j = n; j >= 1; --j) {
       const int s = (sent_next_ - j + kMaxDelayTicks) % kMaxDelayTicks;
-      const Vector qdd = ldlt.solve(sent_[s] - b);
+      const Vector qdd = ldlt.solve(sent_[s] - b) + obs_w_;
       const double h = sent_dt_[s];  // the period that torque was held over
       q += h * qd + (0.5 * h * h) * qdd;
       qd += h * qdd;
@@ -1422,6 +1446,39 @@ class BasicGazeController {
       }
     q_meas_ = q;
     qd_meas_ = qd;
+  }
+
+  // The observer's step (ControllerConfig::observer_bandwidth): its estimate at the previous
+  // measurement carried over one period by the torque the plant felt over it (sent delay + 1 ticks
+  // ago; none yet: the plant's first samples are its initial state, at rest), then corrected by the
+  // measured angle; q_meas_, qd_meas_ become the estimate. Restarted at the measurement when it
+  // starts (latch) or goes non-finite.
+  void observe(const Eigen::LDLT<Eigen::Matrix<double, N, N>>& ldlt, const Vector& b) noexcept {
+    if (obs_started_) {
+      const int back = delay_ticks_ + 1;
+      Vector a = obs_w_;
+      double h = dt_;
+      if (sent_count_ >= back) {
+        const int s = (sent_next_ - back + kMaxDelayTicks) % kMaxDelayTicks;
+        a += ldlt.solve(sent_[s] - b);
+        h = sent_dt_[s];
+      }
+      const Vector q = obs_q_ + h * obs_v_ + (0.5 * h * h) * a;
+      const Vector v = obs_v_ + h * a;
+      const Vector e = q_meas_ - q;
+      const double w = config_.observer_bandwidth;
+      obs_q_ = q + (3.0 * w * h) * e;
+      obs_v_ = v + (3.0 * w * w * h) * e;
+      obs_w_ += (w * w * w * h) * e;
+    }
+    if (!obs_started_ || !(obs_q_.allFinite() && obs_v_.allFinite() && obs_w_.allFinite())) {
+      obs_q_ = q_meas_;
+      obs_v_.setZero();
+      obs_w_.setZero();
+      obs_started_ = true;
+    }
+    q_meas_ = obs_q_;
+    qd_meas_ = obs_v_;
   }
 
   // The point a direction command stands for, seen from the cyclopean point at the measured posture.
@@ -1695,6 +1752,8 @@ class BasicGazeController {
   int delay_ticks_ = 0, sent_count_ = 0, sent_next_ = 0;
   Vector sent_[kMaxDelayTicks];                                   // the last torques sent (a ring)
   double sent_dt_[kMaxDelayTicks] = {};                            // the period each was held over
+  Vector obs_q_ = Vector::Zero(), obs_v_ = Vector::Zero(), obs_w_ = Vector::Zero();  // the observer (observe())
+  bool obs_started_ = false;
   Tick tick_;
   long rejected_ = 0;
   CommandMailbox mailbox_;  // post() -> the next tick

@@ -641,6 +641,85 @@ static void test_delay_prediction(const typename R::Head& h, double scale) {
               "ticks inside the limits)\n", R::kName, worst, cases, compared - outside, compared);
 }
 
+// The state observer (ControllerConfig::observer_bandwidth), on the test plant of the delay
+// prediction plus an acceleration disturbance the controller's model does not have (constant per
+// joint): with exact angles and a measured velocity that is pure noise (the observer must not use
+// it), measured_q() / measured_qd() converge to the plant's CURRENT state through 0-5 ticks of
+// delay; with angles quantised to a 4096-count encoder and the velocity differenced from them, the
+// estimate's velocity is several times closer to the truth than the differenced one. A bandwidth
+// above rate / 4 is refused, naming the field.
+template <class R>
+static void test_observer(const typename R::Head& h, double scale) {
+  std::mt19937_64 rng(33);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const long cases = check::scaled(24, scale);
+  const double rate = 1000.0, dt = 1.0 / rate, count = 2.0 * M_PI / 4096.0;
+  double worst_exact = 0.0, sq_obs = 0.0, sq_diff = 0.0;
+  long compared = 0, outside = 0;
+  for (long c = 0; c < cases; ++c) {
+    const int d = static_cast<int>(c % 6);
+    const bool quantised = (c % 2) == 1;
+    ControllerConfig cfg;
+    cfg.feedforward = true;
+    cfg.delay = d * dt;
+    cfg.observer_bandwidth = 100.0;
+    typename R::Controller ctl(h, cfg, rate);
+    if (c % 3 == 0) ctl.look_at_point(R::model(h, 0).ik.c1 + Vec3(-1.0, 0.1 * U(rng), 0.1 * U(rng)));  // else: holding
+    const MotorMat<R> M = random_spd<R::NM>(rng, 1.0);
+    const MotorVec<R> b = MotorVec<R>::Constant(0.01 * U(rng));
+    const MotorVec<R> w = 0.05 * MotorVec<R>::NullaryExpr([&](Eigen::Index) { return U(rng); });  // [rad/s^2] unmodelled
+    const Eigen::LDLT<MotorMat<R>> ldlt(M);
+    std::vector<MotorVec<R>> q{motors<R>(random_posture<R>(rng, h, 0.3))}, qd{MotorVec<R>::Zero()}, meas;
+    for (int k = 0; k < 400; ++k) {
+      const int j = std::max(0, k - d);
+      MeasurementN<R::NM> m;
+      if (quantised) {
+        m.q = (q[j] / count).array().round().matrix() * count;
+        const MotorVec<R> prev = meas.empty() ? m.q : meas.back();
+        m.qd = (m.q - prev) / dt;  // what a driver reports: the difference of the counts
+        meas.push_back(m.q);
+      } else {
+        m.q = q[j];
+        m.qd = qd[j] + MotorVec<R>::NullaryExpr([&](Eigen::Index) { return 2.0 * U(rng); });  // not to be used
+      }
+      const auto& u = ctl.update_torques(m, M, b);
+      const Vec<R> qc = control<R>(q[k]), vc = control<R>(qd[k]);
+      bool inside = true;
+      for (int i = 0; i < R::N; ++i) inside &= qc[i] >= R::lower(h, i) && qc[i] <= R::upper(h, i);
+      ++compared;
+      if (!inside) {
+        ++outside;
+      } else if (k >= 300 && !quantised) {
+        worst_exact = std::max({worst_exact, (ctl.measured_q() - qc).cwiseAbs().maxCoeff(),
+                                dt * (ctl.measured_qd() - vc).cwiseAbs().maxCoeff()});
+      } else if (k >= 100 && quantised && d == 1) {  // the differenced velocity is that of the sample's time
+        sq_obs += (ctl.measured_qd() - vc).squaredNorm();
+        sq_diff += (control<R>(m.qd) - control<R>(qd[j])).squaredNorm();
+      }
+      const MotorVec<R> a = ldlt.solve(u.tau - b) + w;
+      q.push_back(q[k] + dt * qd[k] + 0.5 * dt * dt * a);
+      qd.push_back(qd[k] + dt * a);
+    }
+  }
+  CHECK_MSG(worst_exact < 1e-8, "%s: the observer misses the current state by %.3g rad", R::kName, worst_exact);
+  CHECK_MSG(sq_diff > 0.0 && sq_obs < 0.1 * sq_diff, "%s: the observer's velocity error (%.3g rad/s, root of the sum of squares) "
+            "is not below 0.32 of the differenced encoder's (%.3g)", R::kName, std::sqrt(sq_obs), std::sqrt(sq_diff));
+  CHECK_MSG(outside * 2 < compared, "%s: %ld of %ld ticks beyond the limits (the test must stay inside)", R::kName, outside,
+            compared);
+  bool threw = false;
+  try {
+    ControllerConfig bad;
+    bad.observer_bandwidth = 300.0;
+    typename R::Controller ctl(h, bad, rate);
+  } catch (const std::invalid_argument& e) {
+    threw = std::string(e.what()).find("observer_bandwidth") != std::string::npos;
+  }
+  CHECK_MSG(threw, "%s: observer_bandwidth 300 1/s at 1 kHz (above rate / 4) was not refused by name", R::kName);
+  std::printf("%s observer: exact angles, noise for a velocity, 0-5 ticks late: within %.2e of the current state; "
+              "4096 counts: velocity error %.3f of the differenced encoder's (RMS ratio)\n", R::kName, worst_exact,
+              std::sqrt(sq_obs / sq_diff));
+}
+
 // The computed-torque PD: the torques are tau_c = Mc (qdd_ff + (lambda + k/eps) e' + lambda k/eps e) + b_c,
 // checked by hand on random states and gains, through the motor map.
 template <class R>
@@ -758,6 +837,7 @@ static void run_all(double scale) {
   test_rejected_measurement<R>(h, scale);
   test_look_at_direction<R>(h, scale);
   test_delay_prediction<R>(h, scale);
+  test_observer<R>(h, scale);
   test_ctpd<R>(h, scale);
   test_generators<R>(h, scale);
 }

@@ -129,6 +129,13 @@ class ControllerConfig:
         delay_compensation: the measurement delay to compensate [s] (0: none; whole control ticks,
             at most 128): ``update_torques`` predicts the delayed measurement forward to now with the
             caller's M, bias and the torques it sent since.
+        observer_bandwidth: a state observer for ``update_torques`` [1/s] (0: off; at most rate / 4):
+            the law, the IK and the delay's prediction start from an extended-state observer's
+            estimate (angle, rate and a lumped acceleration disturbance, triple pole at this
+            bandwidth) run on the measured angles alone, driven by the torques sent, instead of
+            from the measured state: a differenced encoder's velocity (one count per period, 1.5
+            rad/s for 4096 counts at 1 kHz) never reaches the law's damping. The measurement checks
+            still judge the measurement. See :meth:`observed`.
         servo_limits: keep the references a servo gets within reach (``include/gazectl/servo.hpp``):
             q_des within the position limits less ``servo_margin`` [rad], |qd_des| within the
             velocity limit, |qdd_des| within ``servo_accel_limit`` x the velocity limit [1/s].
@@ -182,6 +189,7 @@ class ControllerConfig:
     servo_eye_bandwidth: float = 150.0
     servo_lead: float = 0.0
     servo_smooth: bool = False
+    observer_bandwidth: float = 0.0
 
     @classmethod
     def paper(cls) -> "ControllerConfig":
@@ -229,6 +237,17 @@ class ControllerConfig:
         return dataclasses.replace(cls.tuned(), reference="direct", servo_limits=True, servo_filter=True,
                                    servo_track=True)
 
+    @classmethod
+    def observed(cls, delay: float = 0.0, observer_bandwidth: float = 100.0) -> "ControllerConfig":
+        """A torque mode for a real head's flaws: :meth:`servo`'s references (the IK's goal on a
+        rate- and acceleration-limited tracker, filtered feedforward, within the limits) driven by
+        the tuned sliding mode, on the state of an observer (``observer_bandwidth``, 100 1/s) run
+        on the measured angles and predicted over the known measurement ``delay`` [s]
+        (``delay_compensation``). On the MuJoCo plant's realistic preset it beats the servo modes
+        and iCub's min-jerk baseline (README, "Robustness on MuJoCo")."""
+        return dataclasses.replace(cls.servo(), observer_bandwidth=float(observer_bandwidth),
+                                   delay_compensation=float(delay))
+
     def validate(self, model: Optional[Union[HeadModel, StereoHead]] = None) -> None:
         """Raises TypeError (a wrong type) or ValueError (a wrong value) naming the field, the value
         and what is allowed. With a model, also checks a ``fixed_roll`` roll against its limits."""
@@ -263,6 +282,10 @@ class ControllerConfig:
         _bool("servo_smooth", self.servo_smooth)
         _finite_positive("servo_neck_bandwidth", self.servo_neck_bandwidth, "[rad/s]")
         _finite_positive("servo_eye_bandwidth", self.servo_eye_bandwidth, "[rad/s]")
+        w = _number("observer_bandwidth", self.observer_bandwidth, "[1/s]")
+        if not (math.isfinite(w) and w >= 0.0):
+            raise ValueError(f"observer_bandwidth must be a finite number >= 0 [1/s] (0: off), got "
+                             f"{_fmt(self.observer_bandwidth)}")
         ld = _number("servo_lead", self.servo_lead, "[s]")
         if not (math.isfinite(ld) and 0.0 <= ld <= 0.1):
             raise ValueError(f"servo_lead must be a number in [0, 0.1] s, got {_fmt(self.servo_lead)}")

@@ -193,7 +193,8 @@ class GazeController:
                                       _finite_positive("implausible_speed", implausible_speed, "(times the velocity limit)"),
                                       LAWS[self.config.law], REFERENCES[self.config.reference],
                                       float(self.config.neck_time), float(self.config.eye_time),
-                                      self._delay(rate), **self.config._servo_args())
+                                      self._delay(rate), **self.config._servo_args(),
+                                      observer_bandwidth=self._observer(rate))
         self.safety = SafetyConfig() if safety is None else safety
         if not isinstance(self.safety, SafetyConfig):
             raise TypeError(f"safety must be a gazectl.control.SafetyConfig, got {type(safety).__name__}")
@@ -216,6 +217,14 @@ class GazeController:
             raise ValueError(f"delay_compensation = {d:g} s is {d * rate:g} ticks at {rate:g} Hz; allowed: at most "
                              f"{MAX_DELAY_TICKS} ticks ({MAX_DELAY_TICKS / rate:g} s)")
         return d
+
+    def _observer(self, rate: float) -> float:
+        w = float(self.config.observer_bandwidth)
+        if w > 0.25 * rate:
+            raise ValueError(f"observer_bandwidth = {w:g} 1/s is more than rate / 4 = {0.25 * rate:g} 1/s at {rate:g} Hz "
+                             f"(the observer's discrete error dynamics); allowed: 0 (off) to {0.25 * rate:g} 1/s, "
+                             f"or a higher rate")
+        return w
 
     # ---- commands -------------------------------------------------------------------------------
 
