@@ -39,7 +39,7 @@ from gazectl.experiments.robustness_report import fault_text
 from _results import finish  # benchmarks/_results.py (the script's folder is on sys.path)
 
 COMMAND = "python benchmarks/bench_servo.py --out benchmarks/results/bench_servo.json"
-TORQUE = ("paper", "tuned", "tuned+delay-compensation", "ctpd")
+TORQUE = ("paper", "tuned", "tuned+delay-compensation", "ctpd", "observed")
 SERVO = ("servo-position", "servo-velocity")
 BASELINE = "minjerk-position"
 SACCADES_DEG = (5.0, 10.0, 20.0, 30.0, 40.0)
@@ -169,7 +169,7 @@ def main(argv: List[str] = None) -> int:
     }
     # the main sequence: eye-only saccades, neck blocked
     ms: Dict[str, Any] = {}
-    for c in ("tuned", "tuned+delay-compensation") + SERVO:
+    for c in ("tuned", "tuned+delay-compensation", "observed") + SERVO:
         ms[c] = {}
         for label, text, h in (("ideal", "", head), ("realistic", R.REALISTIC, gazectl.icub(rotors=True))):
             ms[c][label] = [_saccade(h, c, text, a, 0.3 if args.quick else 0.5) for a in SACCADES_DEG]
@@ -177,7 +177,8 @@ def main(argv: List[str] = None) -> int:
 
     # targets
     targets: Dict[str, Any] = {}
-    for preset, s in [(p, x) for p in ("realistic", NO_TORQUE_NOISE, "all together", BARE) for x in SERVO]:
+    for preset, s in [(p, x) for p in ("realistic", NO_TORQUE_NOISE, "all together", BARE)
+                      for x in SERVO + ("observed",)]:
         real = result["modes"][preset]
         mj = real[BASELINE]
         m = real[s]

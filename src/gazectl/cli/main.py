@@ -467,11 +467,13 @@ def build_parser() -> argparse.ArgumentParser:
                           "(stereo-depths, stereo-approach), a visual one (visual-saccade, visual-pursuit, "
                           "visual-approach), or a .toml/.json file")
     model_args(sim)
-    sim.add_argument("--profile", default=None, choices=["paper", "tuned", "minjerk", "servo"],
+    sim.add_argument("--profile", default=None, choices=["paper", "tuned", "minjerk", "servo", "observed"],
                      help="controller profile: the paper's law and gains, feedforward with tuned gains, "
                           "minimum-jerk references for servo heads (with --actuator position), or the tuned "
                           "profile's references shaped for servos (ControllerConfig.servo(); the default with "
-                          "--actuator position|velocity, else paper); reference "
+                          "--actuator position|velocity, else paper), or those references in torque mode on an "
+                          "observer's state (ControllerConfig.observed(); a known delay via --gains "
+                          "delay_compensation=0.005); reference "
                           "generators, the PD law and delay compensation via --gains reference=closed_loop,"
                           "law=ctpd,delay_compensation=0.005")
     sim.add_argument("--gains", help="override controller fields, e.g. neck_lambda=3.5,neck_k=15,switch=sat")

@@ -56,8 +56,9 @@ def simulator() -> Any:
 
 
 def controller_for(profile: str, gains: Optional[Mapping[str, Any]] = None) -> Any:
-    """``ControllerConfig.paper()``, ``.tuned()`` or ``.minimum_jerk()`` (servo references), with
-    some fields replaced, validated."""
+    """``ControllerConfig.paper()``, ``.tuned()``, ``.minimum_jerk()``, ``.servo()`` (servo references)
+    or ``.observed()`` (torques on an observer; its known delay is ``delay_compensation``), with some
+    fields replaced, validated."""
     sim = simulator()
     if profile == "paper":
         base = sim.ControllerConfig.paper()
@@ -67,8 +68,10 @@ def controller_for(profile: str, gains: Optional[Mapping[str, Any]] = None) -> A
         base = sim.ControllerConfig.minimum_jerk()
     elif profile == "servo":
         base = sim.ControllerConfig.servo()
+    elif profile == "observed":
+        base = sim.ControllerConfig.observed()
     else:
-        raise ValueError(f"profile must be 'paper', 'tuned', 'minjerk' or 'servo', got {profile!r}")
+        raise ValueError(f"profile must be 'paper', 'tuned', 'minjerk', 'servo' or 'observed', got {profile!r}")
     if gains:
         allowed = [f.name for f in dataclasses.fields(base)]
         unknown = sorted(set(gains) - set(allowed))

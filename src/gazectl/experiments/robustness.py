@@ -112,6 +112,12 @@ register("ctpd", lambda imp: dataclasses.replace(ControllerConfig.tuned(), law="
          "feedforward; torque motors")
 
 
+register("observed", lambda imp: ControllerConfig.observed(delay=imp.delay), "torque",
+         "the servo profile's shaped references driven by the tuned sliding mode on an observer's state (observer "
+         "bandwidth 100 1/s on the measured angles, predicted over the plant's known delay; ControllerConfig.observed); "
+         "torque motors")
+
+
 register("minjerk-position", lambda imp: ControllerConfig.minimum_jerk(), "position",
          "iCub's baseline: minimum-jerk references (neck 0.75 s, eye saccades 0.25 s, the eyes on the measured neck), "
          "within the limits; position servos (default gains)")
