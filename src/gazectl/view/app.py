@@ -199,6 +199,11 @@ class LiveViewer:
         if self.robot is not None:
             gui.add_markdown(f"robot: {self.robot.drawing.describe()}")
             print(f"gazectl view: drawing {self.robot.drawing.describe()}", flush=True)
+            self.show_robot = gui.add_checkbox("robot's shapes", True, hint="off: the kinematic frames, eyes and rays alone")
+
+            @self.show_robot.on_update
+            def _(_: Any) -> None:
+                self.robot.root.visible = bool(self.show_robot.value)
         self.target_text = gui.add_text("target [m]", fmt_point(target), hint="x, y, z in the base frame [m]; Enter")
         self.sliders = TargetSliders(gui, loop, self._slid)
         self.controls = ControllerPanel(gui, loop, PROFILES, self._report)

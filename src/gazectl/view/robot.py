@@ -18,6 +18,7 @@ the log say so.
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import sys
@@ -246,8 +247,13 @@ class UrdfRobot:
         self.drawing.missing = sorted(set(missing) - unread)
         self._absent = set(missing)
         self.base = rec.base if rec.base in urdf.link_map else urdf.base_link
-        self._root = server.scene.add_frame(root, show_axes=False)
-        self.viser_urdf = ViserUrdf(server, urdf, root_node_name=root)
+        self.root = server.scene.add_frame(root, show_axes=False)
+        add = server.scene.add_mesh_trimesh  # the meshes without shadows: a shadow pass doubles the drawing
+        server.scene.add_mesh_trimesh = functools.partial(add, cast_shadow=False, receive_shadow=False)
+        try:
+            self.viser_urdf = ViserUrdf(server, urdf, root_node_name=root)
+        finally:
+            del server.scene.add_mesh_trimesh  # the bound method again
         self._count(urdf)
         self._simple(server, urdf, root + "/visual")
         self.update(np.zeros(len(self.joints)))
@@ -276,7 +282,7 @@ class UrdfRobot:
             self.drawing.simple_links.append(name)
             mesh = rods(children.get(name, []))
             server.scene.add_mesh_simple(f"{_viser_path(urdf.scene, name, root)}/gazectl_simple", mesh.vertices,
-                                         mesh.faces, color=SIMPLE_COLOUR)
+                                         mesh.faces, color=SIMPLE_COLOUR, cast_shadow=False, receive_shadow=False)
 
     def configuration(self, q: np.ndarray) -> np.ndarray:
         """The URDF's configuration (yourdfpy's actuated joints) with the head at ``q`` [rad]."""
@@ -290,8 +296,8 @@ class UrdfRobot:
         T = self.urdf.get_transform(self.urdf.base_link, self.base)  # the root in the head's base
         from .scene import wxyz
 
-        self._root.wxyz = wxyz(T[:3, :3])
-        self._root.position = T[:3, 3]
+        self.root.wxyz = wxyz(T[:3, :3])
+        self.root.position = T[:3, 3]
 
     def frame(self, name: str) -> np.ndarray:
         """A link's pose in the head's base (4, 4) at the last :meth:`update`."""

@@ -94,6 +94,7 @@ class MjcfRobot:
         visual = [g for g in drawable if int(m.geom_group[g]) <= 2]
         geoms = visual or drawable
         sc = server.scene
+        self.root = sc.add_frame(root, show_axes=False)
         self._frames: Dict[int, Any] = {}
         for b in range(1, m.nbody):
             self._frames[b] = sc.add_frame(f"{root}/body_{b}", show_axes=False)
@@ -104,7 +105,7 @@ class MjcfRobot:
                 continue
             sc.add_mesh_simple(f"{root}/body_{int(m.geom_bodyid[g])}/geom_{g}", mesh.vertices, mesh.faces, color=colour,
                                opacity=None if alpha >= 1.0 else alpha, position=tuple(m.geom_pos[g]),
-                               wxyz=tuple(m.geom_quat[g]))
+                               wxyz=tuple(m.geom_quat[g]), cast_shadow=False, receive_shadow=False)
             if int(m.geom_type[g]) == _MESH:
                 self.drawing.meshes += 1
             else:
@@ -116,7 +117,7 @@ class MjcfRobot:
                 children.setdefault(int(m.body_parentid[b]), []).append(np.array(m.body_pos[b]))
             for b in range(1, m.nbody):
                 mesh = rods(children.get(b, []), leaf_radius=0.03)
-                sc.add_mesh_simple(f"{root}/body_{b}/gazectl_simple", mesh.vertices, mesh.faces, color=SIMPLE_COLOUR)
+                sc.add_mesh_simple(f"{root}/body_{b}/gazectl_simple", mesh.vertices, mesh.faces, color=SIMPLE_COLOUR, cast_shadow=False, receive_shadow=False)
                 self.drawing.simple_links.append(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body {b}")
             self.drawing.notes.append("the file has no geoms")
         self.update(np.zeros(len(self.joints)))
