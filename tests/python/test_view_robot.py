@@ -210,3 +210,17 @@ def test_controller_settings_from_the_page():
         live.set_controller("paper", law="nonsense")
     live.step()
     assert live.config.neck_lambda == 3.5  # a refused setting changes nothing
+
+
+@pytest.mark.parametrize("content, says", [("<robot><link", "does not parse"), (None, "does not exist")])
+def test_bad_robot_files_are_clear_errors(tmp_path, capsys, content, says):
+    path = tmp_path / "robot.urdf"
+    if content is not None:
+        path.write_text(content)
+    assert gazectl.cli.main(["view", "--model", str(path), "--port", str(_free_port()), "--duration", "1"]) == 2
+    assert says in capsys.readouterr().err
+
+
+def test_stereo_needs_a_file_with_two_eyes(capsys):
+    assert gazectl.cli.main(["view", "--model", str(PR2), "--stereo", "--port", str(_free_port()), "--duration", "1"]) == 2
+    assert "not a head with two eyes" in capsys.readouterr().err
