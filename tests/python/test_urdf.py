@@ -198,7 +198,7 @@ def _front_targets(hc: np.ndarray, n: int, seed: int) -> np.ndarray:
 
 def test_icub_models_package_neck():
     """The installed icub-models package (iCubGenova04, no eye joints): the neck axes are 0.5-5.3 mm
-    from iKin's DH lines and parallel; loading it as an eye head says the eye joints are missing."""
+    from iKin's DH lines and parallel; loaded as it is, a 3-joint neck without eyes (the roll held)."""
     import icub_models
     from gazectl.descriptions.chains import _line_distance
     from gazectl.heads.base import angle_between as _angle
@@ -219,8 +219,12 @@ def test_icub_models_package_neck():
         angles.append(min(_angle(a_file, a_dh), _angle(a_file, -a_dh)))
     print("iCubGenova04 neck vs iKin DH [mm]:", np.round(dists, 3))
     assert max(angles) < 1e-6 and 0.4 < min(dists) and max(dists) < 5.5
-    with pytest.raises(ValueError, match="needs eye joints"):
-        gazectl.from_urdf(path)
+    # Loaded as it is (no eye joints): a 3-joint neck without eyes, the roll held (no side tilt),
+    # looking forward (iCub's face is along -x of root_link), and the recognition says so.
+    auto = gazectl.load_urdf(path)
+    assert isinstance(auto.head, gazectl.PanTiltHead) and auto.recognition.held["neck_roll"] == 0.0
+    assert any("3-joint neck without eyes" in n for n in auto.recognition.notes), auto.recognition.notes
+    assert np.allclose(auto.head.gaze_ray(np.zeros(2))[1], [-1.0, 0.0, 0.0], atol=1e-9)
     # As a two-joint head (neck pitch then yaw, roll held): the look-at works on the file's geometry,
     # checked with Pinocchio's FK of the installed file.
     loaded = gazectl.load_urdf(path, neck_joints=["neck_pitch", "neck_yaw"], camera_frames=["head"],

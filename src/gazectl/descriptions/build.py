@@ -48,7 +48,13 @@ def _build_pan_tilt(tree: _Tree, pan: str, tilt: str, base: Optional[str], camer
     T_cam = tree.frame_pose(cam, q)
     placements = np.stack([Wb @ T_pan, _inv(T_pan) @ T_tilt])
     T_tilt_cam = _inv(T_tilt) @ T_cam
-    fwd = _forward(tree, q, Wb, pan, tilt, (Wb @ T_cam)[:3, 3], up)
+    # the lateral axis is the more horizontal of the two (the tilt's on a pan-tilt head; the first
+    # joint's when it is the one that pitches, as on a 3-joint neck without eyes held at its roll)
+    def _vertical(j: str) -> float:
+        a = (Wb @ tree.joint_pose(j, q))[:3, :3] @ tree.joints[j].axis
+        return abs(float(a @ up)) / float(np.linalg.norm(a))
+    lateral = pan if _vertical(pan) < _vertical(tilt) - 1e-9 else tilt
+    fwd = _forward(tree, q, Wb, pan, lateral, (Wb @ T_cam)[:3, 3], up)
     axis, axis_note = _optical_axis(optical_axis, cam, Wb @ T_cam, fwd, tree.frames[cam].kind)
     notes: List[str] = []
     lim = [_limits(tree, j, notes) for j in (pan, tilt)]

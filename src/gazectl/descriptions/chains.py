@@ -61,11 +61,13 @@ def _check_chain(tree: _Tree, chain: Sequence[str]) -> None:
 _NOT_THE_CAMERA = re.compile(r"imu|gyro|accel|depth|infra|(^|_)ir(\d|_|$)|laser|lidar|sonar", re.IGNORECASE)
 _COLOUR = re.compile(r"rgb|colou?r", re.IGNORECASE)
 _CAMERA_WORD = re.compile(r"camera|cam|optical", re.IGNORECASE)
+_EYE_WORD = re.compile(r"(^|_)eyes?(_|$)", re.IGNORECASE)
 
 
 def _camera_rank(f: _Frame) -> Tuple[int, str]:
     """(tier, why): 0 a camera the file declares (an MJCF <camera>), 1 a colour optical frame, 2
-    another camera optical frame, 3 a camera frame that is not optical, 4 a sensor frame that is not
+    another camera optical frame, 3 a camera frame that is not optical or an eye's frame (``r_eye``:
+    a head whose eyes are fixed), 4 a sensor frame that is not
     the camera (IMU, depth, infrared), 5 any other frame."""
     n = f.name
     if f.kind == "camera":
@@ -78,6 +80,8 @@ def _camera_rank(f: _Frame) -> Tuple[int, str]:
         return 2, "a camera optical frame"
     if _CAMERA_WORD.search(n):
         return 3, "a camera frame, not an optical one (the optical axis is then the axis pointing forward)"
+    if _EYE_WORD.search(n):
+        return 3, "an eye's frame (its camera; the optical axis is the axis pointing forward)"
     return 5, "a frame on the head, not named as a camera"
 
 

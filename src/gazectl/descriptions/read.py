@@ -61,19 +61,38 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
     if neck_joints is not None:
         neck = tuple(_check_joint(tree, n, f"neck_joints[{i}]") for i, n in enumerate(_names(neck_joints, "neck_joints")))
         if len(neck) not in (2, 3):
-            raise ValueError(f"neck_joints must name 2 (pan, tilt) or 3 (pitch, roll, yaw) joints, got {len(neck)}")
+            raise ValueError(f"neck_joints must name 2 (pan, tilt) or 3 (pitch, roll, yaw) joints, got {len(neck)}"
+                             + (f": {_ONE_JOINT}" if len(neck) == 1 else ""))
     else:
         found3 = {role: _match(tree, pats, role) for role, pats in _NECK3.items()}
         if all(found3.values()):  # a 3-joint neck: it needs eyes (checked below)
             neck = tuple(found3[r] for r in _NECK3)  # type: ignore[misc]
         else:
             found2 = {role: _match(tree, pats, role) for role, pats in _PAN_TILT.items()}
+            one = [j for j in found2.values() if j]  # a pan or a tilt, the other missing
+            if not all(found2.values()) and len(one) == 1:
+                raise ValueError(f"{tree.source}: one joint ({one[0]!r}) for the head: {_ONE_JOINT}; if the file has "
+                                 f"another, name both with neck_joints=[pan, tilt]; available revolute joints: "
+                                 f"{_rotational(tree)}")
             if not all(found2.values()):
                 raise ValueError(
                     f"{tree.source}: no neck recognised (looked for {list(_NECK3)} with eye joints, or a pan and a "
                     f"tilt joint: head_pan/head_tilt, head_1/head_2, HeadYaw/HeadPitch, ...); name them with "
                     f"neck_joints=[...]; available revolute joints: {_rotational(tree)}")
             neck = (found2["pan"], found2["tilt"])  # type: ignore[assignment]
+    held_note = None
+    if len(neck) == 3 and not eye_joints and not _has_eyes(tree, eye):
+        # a 3-joint neck without eyes (the cameras fixed to the head): the middle joint held (the
+        # virtual face with no side tilt, as the paper does for iCub's neck roll), the gaze turned by
+        # the other two in closed form, as a pan-tilt head (the first joint the "pan", the last the "tilt")
+        mid = neck[1]
+        fixed_joints = dict(fixed_joints or {})
+        at = float(fixed_joints.setdefault(mid, 0.0))
+        held_note = (f"a 3-joint neck without eyes ({', '.join(neck)}): {mid!r} is held at {at:.6g} rad (no side "
+                     f"tilt: the virtual face the paper uses for iCub) and the gaze is turned by {neck[0]!r} and "
+                     f"{neck[2]!r} in closed form, as a pan-tilt head; hold another joint with "
+                     f"neck_joints=[first, second] and fixed_joints={{joint: angle}}")
+        neck = (neck[0], neck[2])
     if len(neck) == 2:
         if eye_joints:
             raise ValueError("a 2-joint (pan-tilt) neck takes no eye_joints")
@@ -82,7 +101,10 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
         def build(base: Optional[str], up_: np.ndarray) -> LoadedHead:
             return _build_pan_tilt(tree, neck[0], neck[1], base, camera_frames[0] if camera_frames else None,
                                    optical_axis, fixed_joints, up_, max_optical_skew, name)
-        return _with_base(tree, neck[0], base_link, fixed_joints, u, build)
+        loaded = _with_base(tree, neck[0], base_link, fixed_joints, u, build)
+        if held_note is None:
+            return loaded
+        return LoadedHead(loaded.head, replace(loaded.recognition, notes=(held_note,) + loaded.recognition.notes))
     if eye_joints is not None:
         eyes = tuple(_check_joint(tree, n, f"eye_joints[{i}]") for i, n in enumerate(_names(eye_joints, "eye_joints")))
         if len(eyes) not in (2, 3):
@@ -114,6 +136,19 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
         return _build_eye_head(tree, neck, eyes[0], eyes[1:], cams, optical_axis, base, fixed_joints, up_,
                                head_radius, face_frame, name, vergence_max)
     return _with_base(tree, neck[0], base_link, fixed_joints, u, build_eyes)
+
+
+#: Why a head with one joint is refused.
+_ONE_JOINT = ("a single joint turns the camera about one axis only, so its gaze sweeps one cone and cannot reach a "
+              "target off it; a gaze needs two joints (a pan and a tilt) or a 3-joint neck")
+
+
+def _has_eyes(tree: _Tree, eye: str) -> bool:
+    """Whether the file has an eye tilt and an eye pan joint the recognition knows."""
+    pans = [_match(tree, pats, f"{side} eye pan") for side, pats in _EYE_PAN.items()]
+    if not any(pans):
+        pans = [_match(tree, _EYE_PAN_ONE, "eye pan")]
+    return _match(tree, _EYE_TILT, "eye tilt") is not None and any(pans)
 
 
 def _held_link(tree: _Tree, first: str, fixed_joints: Optional[Mapping[str, float]]) -> Optional[Tuple[str, str]]:
