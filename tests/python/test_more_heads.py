@@ -8,6 +8,11 @@ with one joint.
   into Pinocchio's FK of the file itself (the roll at its held angle), send the camera's optical axis
   through the target within 1e-9 rad: with the roll at 0 and held at 0.1 rad. The camera is the eye's
   frame, not the head's IMU.
+* Valkyrie's neck structure (pitch, yaw, pitch) without eyes, on seeded random heads: the middle
+  joint cannot be the one held (two parallel pitches would be left), so the last is, said in the notes;
+  exact by the file's FK.
+* A 4-joint neck: the user chooses the two joints that turn the gaze and holds the others; exact by
+  the file's FK; four named joints and a held angle that breaks the closed form are refused clearly.
 * A head with one joint is refused with what a gaze needs and what to do.
 """
 
@@ -103,3 +108,91 @@ def test_a_head_with_one_joint_is_refused_with_what_a_gaze_needs(tmp_path):
         gazectl.load_urdf(p)
     with pytest.raises(ValueError, match=r"neck_joints must name 2 .* got 1.*one axis"):
         gazectl.load_urdf(p, neck_joints=["head_pan"])
+
+
+def _neck_urdf(rng, axes, names) -> str:
+    """A neck of len(axes) revolute joints (axes "x"/"y"/"z", seeded random offsets of a few cm between
+    them) carrying a camera frame looking along +x, without eyes."""
+    vec = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
+    inertial = ('<inertial><mass value="0.2"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" '
+                'iyz="0"/></inertial>')
+    links = ['<link name="base_link">' + inertial + '</link>']
+    joints = []
+    parent = "base_link"
+    for i, (a, n) in enumerate(zip(axes, names)):
+        child = f"link_{i}"
+        off = rng.uniform(-0.02, 0.02, 3) + np.array([0.0, 0.0, 0.05 if i else 0.3])
+        links.append(f'<link name="{child}">{inertial}</link>')
+        joints.append(f'<joint name="{n}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+                      f'<origin xyz="{off[0]:.6f} {off[1]:.6f} {off[2]:.6f}"/><axis xyz="{vec[a]}"/>'
+                      f'<limit lower="-0.8" upper="0.8" effort="5" velocity="3"/></joint>')
+        parent = child
+    cam = rng.uniform(-0.01, 0.01, 3) + np.array([0.08, 0.0, 0.06])
+    links.append('<link name="camera_link"/>')
+    joints.append(f'<joint name="camera_joint" type="fixed"><parent link="{parent}"/><child link="camera_link"/>'
+                  f'<origin xyz="{cam[0]:.6f} {cam[1]:.6f} {cam[2]:.6f}"/></joint>')
+    return '<robot name="neck">' + "".join(links) + "".join(joints) + "</robot>"
+
+
+def _check_by_fk(path: Path, head, rec, angles_of, n: int, seed: int) -> float:
+    """The worst angle [rad] between the camera's optical axis (+x of camera_link) and the target, by
+    Pinocchio's FK of the file, over the solved ones of n seeded targets; asserts most are solved."""
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    T = _targets(head, n, seed)
+    r = head.solve_batch(T)
+    ok = np.flatnonzero(r.status == Status.OK)
+    assert len(ok) > 0.3 * n, np.unique(r.status, return_counts=True)
+    worst = 0.0
+    for i in ok[:300]:
+        q = pin.neutral(model)
+        for name, v in angles_of(r.q[i]).items():
+            q[model.joints[model.getJointId(name)].idx_q] = v
+        pin.framesForwardKinematics(model, data, q)
+        H = data.oMf[model.getFrameId("camera_link")].homogeneous
+        v = T[i] - H[:3, 3]
+        worst = max(worst, math.atan2(float(np.linalg.norm(np.cross(H[:3, 0], v))), float(H[:3, 0] @ v)))
+    return worst
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_pitch_yaw_pitch_neck_without_eyes_holds_a_pitch(tmp_path, seed):
+    """Valkyrie's neck structure (lower pitch, yaw, upper pitch) on seeded random heads: holding the
+    middle joint would leave two parallel pitches, so the last is held; exact by the file's FK."""
+    rng = np.random.default_rng(seed)
+    names = ("lower_neck_pitch", "neck_yaw_joint", "upper_neck_pitch")
+    path = tmp_path / "pyp.urdf"
+    path.write_text(_neck_urdf(rng, "yzy", names))
+    loaded = gazectl.load_urdf(path, neck_joints=list(names), camera_frames=["camera_link"], optical_axis="+x")
+    head, rec = loaded.head, loaded.recognition
+    assert isinstance(head, gazectl.PanTiltHead) and rec.neck_joints == names[:2]
+    note = next(n for n in rec.notes if "3-joint neck without eyes" in n)
+    assert "'upper_neck_pitch' is held at 0 rad (the other two would not turn the gaze in closed form)" in note
+    assert "with 'neck_yaw_joint' held" in note  # what was tried first, and why it failed
+    worst = _check_by_fk(path, head, rec, lambda q: {names[0]: q[0], names[1]: q[1]}, 600, seed)
+    assert worst <= TOL, worst
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_4_joint_neck_turns_the_gaze_with_the_joints_chosen(tmp_path, seed):
+    """A 4-joint neck (pitch, roll, yaw, upper pitch) without eyes: the user chooses the two joints that
+    turn the gaze (neck_joints) and holds the others (fixed_joints, the roll away from zero); exact by
+    the file's FK at the held angles. Naming four joints is refused with what to do; an upper pitch
+    held where it tips the camera out of the closed form's plane is refused with the amount."""
+    rng = np.random.default_rng(10 + seed)
+    names = ("neck_pitch_a", "neck_roll_a", "neck_yaw_a", "head_pitch_a")
+    path = tmp_path / "four.urdf"
+    path.write_text(_neck_urdf(rng, "yxzy", names))
+    held = {"neck_roll_a": 0.05, "head_pitch_a": 0.0}
+    loaded = gazectl.load_urdf(path, neck_joints=["neck_pitch_a", "neck_yaw_a"], fixed_joints=held,
+                               camera_frames=["camera_link"], optical_axis="+x")
+    worst = _check_by_fk(path, loaded.head, loaded.recognition,
+                         lambda q: {"neck_pitch_a": q[0], "neck_yaw_a": q[1], **held}, 600, seed)
+    assert worst <= TOL, worst
+    with pytest.raises(ValueError, match=r"neck_joints must name 2 .* or 3 .* got 4"):
+        gazectl.load_urdf(path, neck_joints=list(names))
+    # the upper pitch held at -0.1 rad tips the camera out of the plane the closed form needs: refused by how much
+    with pytest.raises(ValueError, match=r"optical axis perpendicular to the tilt axis \('neck_yaw_a', 'camera_link'\): "
+                                         r"off by 5.73 deg = 0.1 rad; allowed 1e-9 rad"):
+        gazectl.load_urdf(path, neck_joints=["neck_pitch_a", "neck_yaw_a"], fixed_joints={**held, "head_pitch_a": -0.1},
+                          camera_frames=["camera_link"], optical_axis="+x")

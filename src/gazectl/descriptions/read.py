@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -62,7 +62,9 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
         neck = tuple(_check_joint(tree, n, f"neck_joints[{i}]") for i, n in enumerate(_names(neck_joints, "neck_joints")))
         if len(neck) not in (2, 3):
             raise ValueError(f"neck_joints must name 2 (pan, tilt) or 3 (pitch, roll, yaw) joints, got {len(neck)}"
-                             + (f": {_ONE_JOINT}" if len(neck) == 1 else ""))
+                             + (f": {_ONE_JOINT}" if len(neck) == 1 else
+                                "; a neck of more joints: name the 2 or 3 that turn the gaze and hold the others "
+                                "with fixed_joints={joint: angle}" if len(neck) > 3 else ""))
     else:
         found3 = {role: _match(tree, pats, role) for role, pats in _NECK3.items()}
         if all(found3.values()):  # a 3-joint neck: it needs eyes (checked below)
@@ -80,19 +82,8 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
                     f"tilt joint: head_pan/head_tilt, head_1/head_2, HeadYaw/HeadPitch, ...); name them with "
                     f"neck_joints=[...]; available revolute joints: {_rotational(tree)}")
             neck = (found2["pan"], found2["tilt"])  # type: ignore[assignment]
-    held_note = None
     if len(neck) == 3 and not eye_joints and not _has_eyes(tree, eye):
-        # a 3-joint neck without eyes (the cameras fixed to the head): the middle joint held (the
-        # virtual face with no side tilt, as the paper does for iCub's neck roll), the gaze turned by
-        # the other two in closed form, as a pan-tilt head (the first joint the "pan", the last the "tilt")
-        mid = neck[1]
-        fixed_joints = dict(fixed_joints or {})
-        at = float(fixed_joints.setdefault(mid, 0.0))
-        held_note = (f"a 3-joint neck without eyes ({', '.join(neck)}): {mid!r} is held at {at:.6g} rad (no side "
-                     f"tilt: the virtual face the paper uses for iCub) and the gaze is turned by {neck[0]!r} and "
-                     f"{neck[2]!r} in closed form, as a pan-tilt head; hold another joint with "
-                     f"neck_joints=[first, second] and fixed_joints={{joint: angle}}")
-        neck = (neck[0], neck[2])
+        return _no_eyes(tree, neck, base_link, camera_frames, optical_axis, fixed_joints, u, max_optical_skew, name)
     if len(neck) == 2:
         if eye_joints:
             raise ValueError("a 2-joint (pan-tilt) neck takes no eye_joints")
@@ -101,10 +92,7 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
         def build(base: Optional[str], up_: np.ndarray) -> LoadedHead:
             return _build_pan_tilt(tree, neck[0], neck[1], base, camera_frames[0] if camera_frames else None,
                                    optical_axis, fixed_joints, up_, max_optical_skew, name)
-        loaded = _with_base(tree, neck[0], base_link, fixed_joints, u, build)
-        if held_note is None:
-            return loaded
-        return LoadedHead(loaded.head, replace(loaded.recognition, notes=(held_note,) + loaded.recognition.notes))
+        return _with_base(tree, neck[0], base_link, fixed_joints, u, build)
     if eye_joints is not None:
         eyes = tuple(_check_joint(tree, n, f"eye_joints[{i}]") for i, n in enumerate(_names(eye_joints, "eye_joints")))
         if len(eyes) not in (2, 3):
@@ -136,6 +124,45 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
         return _build_eye_head(tree, neck, eyes[0], eyes[1:], cams, optical_axis, base, fixed_joints, up_,
                                head_radius, face_frame, name, vergence_max)
     return _with_base(tree, neck[0], base_link, fixed_joints, u, build_eyes)
+
+
+def _no_eyes(tree: _Tree, neck: Tuple[str, ...], base_link: Optional[str], camera_frames: Optional[Sequence[str]],
+             optical_axis: Any, fixed_joints: Optional[Mapping[str, float]], up: np.ndarray, max_optical_skew: float,
+             name: Optional[str]) -> LoadedHead:
+    """A 3-joint neck without eyes (the cameras fixed to the head): one joint held and the gaze turned by
+    the other two in closed form, as a pan-tilt head (the first of them the "pan"). Held: the joint
+    ``fixed_joints`` names, else the middle one (iCub's roll: no side tilt, the paper's virtual face),
+    else, where the other two cannot turn the gaze in closed form (parallel axes: a pitch-yaw-pitch neck),
+    the last, then the first."""
+    if camera_frames is not None and len(camera_frames) != 1:
+        raise ValueError(f"a neck without eyes has one camera; camera_frames names {len(camera_frames)}")
+    chosen = [k for k in range(3) if neck[k] in (fixed_joints or {})]
+    if len(chosen) > 1:
+        raise ValueError(f"a 3-joint neck without eyes turns the gaze with two of its joints; fixed_joints holds "
+                         f"{[neck[k] for k in chosen]}: hold one")
+    errors: List[str] = []
+    for k in chosen or [1, 2, 0]:
+        held = dict(fixed_joints or {})
+        at = float(held.setdefault(neck[k], 0.0))
+        pair = tuple(n for i, n in enumerate(neck) if i != k)
+
+        def build(base: Optional[str], up_: np.ndarray, pair: Tuple[str, ...] = pair,
+                  held: Dict[str, float] = held) -> LoadedHead:
+            return _build_pan_tilt(tree, pair[0], pair[1], base, camera_frames[0] if camera_frames else None,
+                                   optical_axis, held, up_, max_optical_skew, name)
+        try:
+            loaded = _with_base(tree, pair[0], base_link, held, up, build)
+        except ValueError as e:
+            errors.append(f"with {neck[k]!r} held: {e}")
+            continue
+        why = ("as fixed_joints says" if chosen else "no side tilt: the virtual face the paper uses for iCub" if k == 1
+               else "the other two would not turn the gaze in closed form")
+        note = (f"a 3-joint neck without eyes ({', '.join(neck)}): {neck[k]!r} is held at {at:.6g} rad ({why}) and "
+                f"the gaze is turned by {pair[0]!r} and {pair[1]!r} in closed form, as a pan-tilt head; hold "
+                f"another with fixed_joints={{joint: angle}}" + (f" [tried first: {'; '.join(errors)}]" if errors else ""))
+        return LoadedHead(loaded.head, replace(loaded.recognition, notes=(note,) + loaded.recognition.notes))
+    raise ValueError(f"{tree.source}: a 3-joint neck without eyes ({', '.join(neck)}): no two of its joints turn the "
+                     f"gaze in closed form with the third held: {'; '.join(errors)}")
 
 
 #: Why a head with one joint is refused.
