@@ -263,3 +263,28 @@ def test_paper_step_in_closed_loop_matches_the_pinocchio_plant():
     assert np.abs(mj.q - ref.q).max() <= 1e-4, np.abs(mj.q - ref.q).max(axis=0)
     # Exact sensing on the ideal plant: the controller's measurement is the truth.
     np.testing.assert_array_equal(mj.q_meas, mj.q_motor)
+
+
+@pytest.mark.parametrize("name", list(HEADS))
+def test_velocity_limits_survive_the_round_trip_and_the_tuned_profile_runs_on_the_file(tmp_path, name):
+    """MJCF has no joint velocity limit: the export writes each as a custom numeric
+    (velocity_limit:JOINT) and the loader reads it back, so the file's head has the model's limits (not
+    the 1 rad/s placeholder, under which the tuned profile's first saccade was a runaway fault at 7 ms);
+    the tuned profile then ends on target on the loaded head as on the built-in one."""
+    from gazectl.sim import SimConfig, simulate
+
+    head = HEADS[name]()
+    p = write_mjcf(head, tmp_path / "h.xml")
+    stereo = isinstance(head, gazectl.StereoHead)
+    loaded = gazectl.load_mjcf(p) if stereo else gazectl.load_mjcf(p, eye="right" if name != "icub-left" else "left")
+    back = loaded.head
+    lim = (lambda h: np.r_[h.right.velocity_limit[:5], h.left.velocity_limit[4]]) if stereo else (lambda h: h.velocity_limit)
+    np.testing.assert_allclose(lim(back), lim(head), rtol=1e-12)
+    assert not any("velocity limit" in n for n in loaded.recognition.notes), loaded.recognition.notes
+    if stereo:
+        return
+    E = head.fk(np.zeros(5))["eye"]  # a target 1 m along the eye's optical axis at zero, 15 cm aside, 10 cm off
+    target = E[:3, 3] + E[:3, :3] @ np.array([0.15, 0.1, 1.0])
+    r = simulate(back, target, gazectl.ControllerConfig.tuned(), SimConfig(duration=1.0))
+    assert not [e for e in r.events if e.get("kind") == "fault"], r.events
+    assert float(r.gaze_error[-1]) < 1e-6

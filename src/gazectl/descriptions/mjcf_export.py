@@ -38,6 +38,7 @@ import numpy as np
 from ..heads.base import GRAVITY
 from ..heads.model import JOINT_NAMES, HeadModel
 from ..heads.stereo import StereoHead
+from .tree import VELOCITY_LIMIT_NUMERIC
 
 __all__ = [
     "ACTUATORS",
@@ -110,6 +111,7 @@ class _Link:
     lower: float
     upper: float
     effort_limit: float
+    velocity_limit: float
     mass: float
     com: np.ndarray
     inertia: np.ndarray
@@ -122,7 +124,7 @@ def _links_of(model: HeadModel, names: Sequence[str], pan_of: Optional[HeadModel
         j = (pan_of if (pan_of is not None and i == 4) else model).joint(min(i, 4))
         out.append(
             _Link(name, i - 1, np.asarray(j["placement"], float), np.asarray(j["axis"], float), j["lower"], j["upper"],
-                  j["effort_limit"], float(j["mass"]), np.asarray(j["com"], float), np.asarray(j["inertia"], float),
+                  j["effort_limit"], float(j["velocity_limit"]), float(j["mass"]), np.asarray(j["com"], float), np.asarray(j["inertia"], float),
                   float(j.get("armature", 0.0)))
         )
     return out
@@ -272,6 +274,11 @@ def to_mjcf(
         ET.SubElement(bodies[li], "camera", name=name, mode="fixed", pos=_v(p), xyaxes=_v(list(R[:, 0]) + list(-R[:, 1])),
                       fovy=_f(fovy), resolution=f"{CAMERA_WIDTH} {CAMERA_HEIGHT}")
 
+    # MJCF has no joint velocity limit: each is a custom numeric the loaders read back
+    # (descriptions/tree.py, VELOCITY_LIMIT_NUMERIC), so a head survives the round trip with its limits
+    custom = ET.SubElement(root, "custom")
+    for L in links:
+        ET.SubElement(custom, "numeric", name=VELOCITY_LIMIT_NUMERIC + L.name, data=_f(L.velocity_limit))
     act = ET.SubElement(root, "actuator")
     for i, L in enumerate(links):
         if actuator == "torque":

@@ -73,6 +73,13 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
             found2 = {role: _match(tree, pats, role) for role, pats in _PAN_TILT.items()}
             one = [j for j in found2.values() if j]  # a pan or a tilt, the other missing
             if not all(found2.values()) and len(one) == 1:
+                other = _next_rotational(tree, one[0])
+                if other is not None:  # e.g. Booster T1's 'AAHead_yaw' above its 'Head_pitch'
+                    pair = [other, one[0]] if other in tree.ancestors(one[0]) else [one[0], other]
+                    raise ValueError(f"{tree.source}: one head joint recognised by its name ({one[0]!r}); the joint "
+                                     f"next to it on the chain, {other!r}, turns about another axis and may be the "
+                                     f"head's other one (a gaze needs a pan and a tilt): if so, load it with "
+                                     f"neck_joints={pair!r}; available revolute joints: {_rotational(tree)}")
                 raise ValueError(f"{tree.source}: one joint ({one[0]!r}) for the head: {_ONE_JOINT}; if the file has "
                                  f"another, name both with neck_joints=[pan, tilt]; available revolute joints: "
                                  f"{_rotational(tree)}")
@@ -82,7 +89,7 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
                     f"tilt joint: head_pan/head_tilt, head_1/head_2, HeadYaw/HeadPitch, ...); name them with "
                     f"neck_joints=[...]; available revolute joints: {_rotational(tree)}")
             neck = (found2["pan"], found2["tilt"])  # type: ignore[assignment]
-    if len(neck) == 3 and not eye_joints and not _has_eyes(tree, eye):
+    if len(neck) == 3 and not eye_joints and not _moves_below(tree, neck[2]):
         return _no_eyes(tree, neck, base_link, camera_frames, optical_axis, fixed_joints, u, max_optical_skew, name)
     if len(neck) == 2:
         if eye_joints:
@@ -170,12 +177,25 @@ _ONE_JOINT = ("a single joint turns the camera about one axis only, so its gaze 
               "target off it; a gaze needs two joints (a pan and a tilt) or a 3-joint neck")
 
 
-def _has_eyes(tree: _Tree, eye: str) -> bool:
-    """Whether the file has an eye tilt and an eye pan joint the recognition knows."""
-    pans = [_match(tree, pats, f"{side} eye pan") for side, pats in _EYE_PAN.items()]
-    if not any(pans):
-        pans = [_match(tree, _EYE_PAN_ONE, "eye pan")]
-    return _match(tree, _EYE_TILT, "eye tilt") is not None and any(pans)
+def _next_rotational(tree: _Tree, joint: str) -> Optional[str]:
+    """The revolute joint just before `joint` on its chain (else the only one just after it) whose
+    axis is not parallel to its axis at zero, or None."""
+    def axis(j: str) -> np.ndarray:
+        return tree.joint_pose(j, {})[:3, :3] @ tree.joints[j].axis
+    rot = ("revolute", "continuous")
+    before = [tree.joints[joint].parent] if tree.joints[joint].parent else []
+    after = [n for n, j in tree.joints.items() if j.parent == joint and j.kind in rot]
+    for cands in (before, after if len(after) == 1 else []):
+        for c in cands:
+            if tree.joints[c].kind in rot and np.linalg.norm(np.cross(axis(c), axis(joint))) > 1e-6:
+                return c
+    return None
+
+
+def _moves_below(tree: _Tree, last: str) -> bool:
+    """Whether a joint that moves (revolute or prismatic) is carried by the neck's last joint: eyes, or a
+    camera joint. Only a neck with none is a neck without eyes; otherwise its eyes are looked for."""
+    return any(n != last and last in tree.ancestors(n) for n in tree.joints)
 
 
 def _held_link(tree: _Tree, first: str, fixed_joints: Optional[Mapping[str, float]]) -> Optional[Tuple[str, str]]:

@@ -39,8 +39,10 @@ _PAN_TILT = {
 }
 _EYE_TILT = (r"eyes?_?tilt(_joint)?", r"eyes?_?pitch(_joint)?")
 _EYE_PAN = {
-    "right": (r"r(ight)?_?eye(_?pan|_?yaw|_?version)?(_joint)?", r"eye_?r(ight)?(_?pan)?(_joint)?"),
-    "left": (r"l(eft)?_?eye(_?pan|_?yaw|_?version)?(_joint)?", r"eye_?l(eft)?(_?pan)?(_joint)?"),
+    "right": (r"r(ight)?_?eye(_?pan|_?yaw|_?version)?(_joint)?", r"eye_?r(ight)?(_?pan)?(_joint)?",
+              r"eyes?_?(pan|yaw)_?r(ight)?(_joint)?"),  # the last: gazectl's own stereo export (eye_pan_right)
+    "left": (r"l(eft)?_?eye(_?pan|_?yaw|_?version)?(_joint)?", r"eye_?l(eft)?(_?pan)?(_joint)?",
+             r"eyes?_?(pan|yaw)_?l(eft)?(_joint)?"),
 }
 #: One eye's pan without a side (gazectl's own export of a one-eye head names it ``eye_pan``).
 _EYE_PAN_ONE = (r"eyes?_?(pan|yaw|version)(_joint)?",)

@@ -174,6 +174,11 @@ def _read_urdf(path: PathLike) -> _Tree:
     return _tree_from_pinocchio(model, str(p))
 
 
+#: MJCF has no joint velocity limit: a ``<custom><numeric name="velocity_limit:JOINT" data="v"/>`` [rad/s]
+#: gives one (gazectl's own export writes them); without it the loaders use a placeholder and say so.
+VELOCITY_LIMIT_NUMERIC = "velocity_limit:"
+
+
 def _read_mjcf(path: PathLike) -> _Tree:
     p = Path(path)
     if not p.is_file():
@@ -229,6 +234,13 @@ def _tree_from_mujoco(m: Any, source: str) -> _Tree:
     base_of: Dict[str, str] = {}
     notes: List[str] = []
     floating: Dict[int, str] = {}  # root body -> its name, for a body whose free joint is the moving base
+    velocity: Dict[str, float] = {}  # the file's custom velocity limits (VELOCITY_LIMIT_NUMERIC)
+    for k in range(m.nnumeric):
+        nm = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_NUMERIC, k) or ""
+        if nm.startswith(VELOCITY_LIMIT_NUMERIC) and int(m.numeric_size[k]) >= 1:
+            v = float(m.numeric_data[int(m.numeric_adr[k])])
+            if math.isfinite(v) and v > 0.0:
+                velocity[nm[len(VELOCITY_LIMIT_NUMERIC):]] = v
     # body -> (moving joint it is carried by, pose of the body in that joint's frame)
     carried: Dict[int, Tuple[Optional[str], np.ndarray]] = {0: (None, np.eye(4))}
     for b in range(1, m.nbody):
@@ -269,7 +281,7 @@ def _tree_from_mujoco(m: Any, source: str) -> _Tree:
                 name=jname, parent=parent_joint, placement=T_pj_body @ anchor,
                 axis=np.asarray(m.jnt_axis[j], dtype=float) / np.linalg.norm(m.jnt_axis[j]),
                 kind="revolute" if jtype == int(mujoco.mjtJoint.mjJNT_HINGE) else "prismatic",
-                lower=lo, upper=hi, velocity=0.0, effort=effort,
+                lower=lo, upper=hi, velocity=velocity.get(jname, 0.0), effort=effort,
                 mass=float(m.body_mass[b]), com=np.asarray(m.body_ipos[b], dtype=float) - anchor[:3, 3],
                 inertia=I_body, armature=float(m.dof_armature[int(m.jnt_dofadr[j])]), child=bname,
             )
