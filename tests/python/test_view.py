@@ -308,3 +308,16 @@ def test_eye_images_show_the_target_where_the_gaze_is(cases_scale):
             plain = next(iter(render_eye_images(cams, plant, None).values())).astype(int)
             assert not np.any((plain[..., 0] > 120) & (plain[..., 1] < 60) & (plain[..., 2] < 60))
     assert worst < 1.0, f"ball {worst:.2f} px from the principal point"
+
+
+@pytest.mark.parametrize("profile", ["servo", "observed"])
+def test_the_servo_and_observed_profiles_reach_the_target_in_the_live_loop(profile):
+    """The profiles an adopted head config may name (servo) and the observed torque mode: on the
+    viewer's torque plant the live loop ends on target (the servo profile's references in torque mode
+    ran into a runaway fault before the servo shaper's fix, servo.hpp)."""
+    head = gazectl.icub()
+    target = _random_targets(np.random.default_rng(4), 1)[0]
+    live = LiveLoop(head, profile, target=target, chunk=0.05)
+    for _ in range(16):
+        s = live.step()
+    assert float(np.max(s.gaze_errors)) < 1e-4, s.gaze_errors  # [rad]

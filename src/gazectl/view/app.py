@@ -388,7 +388,7 @@ class ViewOptions:
         host, port: where the page is served.
         head: the head (a HeadModel or StereoHead); None for a replay of a built-in head.
         run_dir: a recorded run to replay, or None for the live view.
-        profile: ``"paper"`` or ``"tuned"`` (live).
+        profile: one of :data:`gazectl.view.loop.PROFILES` (live).
         plant: ``"pinocchio"`` or ``"mujoco"`` (live).
         rate: control rate [Hz]; chunk: simulated time per loop call [s].
         duration: wall-clock seconds to serve (None: until Ctrl-C).

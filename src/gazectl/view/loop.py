@@ -31,8 +31,9 @@ from ..heads.stereo import StereoHead
 
 Head = Union[HeadModel, StereoHead, PanTiltHead]
 
-#: The controller profiles the viewer switches between.
-PROFILES = ("paper", "tuned")
+#: The controller profiles the viewer switches between (its plants take torques: "servo" is that
+#: profile's shaped references driven by the tuned law, "observed" the same on an observer's state).
+PROFILES = ("paper", "tuned", "servo", "observed")
 #: What the page's "mode" and "reference" choose (:class:`gazectl.ControllerConfig` ``law`` and
 #: ``reference``), and the gains it edits ([1/s] for the lambdas, [rad/s^2] for the k's).
 LAWS = ("smc", "ctpd")
@@ -43,13 +44,17 @@ PLANTS = ("pinocchio", "mujoco")
 
 
 def profile_config(name: str) -> ControllerConfig:
-    """The :class:`ControllerConfig` of a profile name (``"paper"`` or ``"tuned"``)."""
+    """The :class:`ControllerConfig` of a profile name (:data:`PROFILES`)."""
     if not isinstance(name, str):
         raise TypeError(f"profile must be a str, got {type(name).__name__}")
     if name == "paper":
         return ControllerConfig.paper()
     if name == "tuned":
         return ControllerConfig.tuned()
+    if name == "servo":
+        return ControllerConfig.servo()
+    if name == "observed":
+        return ControllerConfig.observed()
     raise ValueError(f"profile must be one of {', '.join(map(repr, PROFILES))}, got {name!r}")
 
 
