@@ -15,6 +15,14 @@
 // waits for the tick at most the time the tick takes). Nothing before the first joint state. Each
 // tick passes the measured period (steady clock) to the controller; the first the nominal one. A
 // tick later than 1.5 periods after the one before is an overrun (counted).
+// A tick without a new state ticks the newest one again, which the controller takes as measured
+// then: its jump check allows the next state a period's motion at the velocity limit plus
+// jump_margin. So the floor holds only while the newest state is at most `stale_after` old
+// (jump_margin / the fastest motor's velocity limit: the motion the margin covers): a later state
+// (a robot or a host that stalls 20 ms in a saccade) is waited for, and ticked at its arrival with
+// the measured period since the last tick, which covers the head's motion meanwhile (a stale
+// state ticked at the rate would have made it a jump, and after hold_time a fault). Not an overrun.
+// At comm_timeout the silence's tick; while silent, the floor again (the hold).
 //
 // Each tick, in order: the newest joint state (if any came since the last tick: `fresh`) and base
 // pose; the robot's silence (no fresh state for comm_timeout since the last one arrived, while
@@ -91,6 +99,8 @@ class TickLoop {
     double comm_timeout = 0.1;     // [s] no joint state for this long: the robot is silent
     const Dynamics* dynamics = nullptr;  // torque mode (update_torques); nullptr: update
     int ring = 1024;               // the outputs the ring holds for the consumer
+    // [s] a joint state this old is not ticked again at the floor (above; +inf: always)
+    double stale_after = std::numeric_limits<double>::infinity();
   };
 
   // One tick's output: what the host publishes and turns into events.
@@ -103,7 +113,7 @@ class TickLoop {
     double period = 0.0;           // [s] since the last tick (NaN: the first)
     double stamp = 0.0;            // the joint state's own stamp, as given
     double arrival = 0.0;          // [s] when the joint state was pushed (steady clock)
-    bool overrun = false;          // more than 1.5 periods since the last tick
+    bool overrun = false;          // more than 1.5 periods since the last tick (a stale state's wait aside)
     bool comm_ok = true;
     bool comm_timeout = false;     // the silence was seen this tick (`age` since the last arrival)
     bool comm_restored = false;    // a joint state after the silence
@@ -133,6 +143,8 @@ class TickLoop {
       throw std::invalid_argument("TickLoop: rate must be finite and > 0 [Hz], got " + std::to_string(o.rate));
     if (!(std::isfinite(o.comm_timeout) && o.comm_timeout > 0.0))
       throw std::invalid_argument("TickLoop: comm_timeout must be finite and > 0 [s], got " + std::to_string(o.comm_timeout));
+    if (!(o.stale_after > 0.0))
+      throw std::invalid_argument("TickLoop: stale_after must be > 0 [s] (+inf: off), got " + std::to_string(o.stale_after));
     if (o.ring < 2) throw std::invalid_argument("TickLoop: the ring must hold at least 2 outputs, got " + std::to_string(o.ring));
     ring_.resize(static_cast<std::size_t>(o.ring));
     state_.store(static_cast<std::uint8_t>(c->state()));
@@ -234,7 +246,7 @@ class TickLoop {
   void run() {
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / opt_.rate));
     const auto half = period / 2;
-    bool started = false;
+    bool started = false, waited = false;
     Clock::time_point last;
     for (;;) {
       {
@@ -248,7 +260,17 @@ class TickLoop {
             continue;
           }
           const Clock::time_point t = Clock::now();
-          if (t >= last + period || (fresh && t >= last + half)) break;
+          if (fresh && t >= last + half) break;
+          if (!fresh && t >= last + period) {
+            // the newest state's age: ticked again while young, at the silence, and while silent
+            const double age = std::chrono::duration<double>(t.time_since_epoch()).count() - js_.arrival;
+            if (age <= opt_.stale_after || age > opt_.comm_timeout || !comm_ok_.load(std::memory_order_relaxed)) break;
+            waited = true;  // stale: the next state, or the silence's tick
+            wake_.wait_until(lk, Clock::time_point(std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(js_.arrival + opt_.comm_timeout))) +
+                                     std::chrono::microseconds(1));
+            continue;
+          }
           wake_.wait_until(lk, fresh ? last + half : last + period);
         }
       }
@@ -256,16 +278,17 @@ class TickLoop {
       const double dt = started ? std::chrono::duration<double>(t - last).count() : std::numeric_limits<double>::quiet_NaN();
       last = t;
       started = true;
-      tick(std::chrono::duration<double>(t.time_since_epoch()).count(), dt);
+      tick(std::chrono::duration<double>(t.time_since_epoch()).count(), dt, waited);
+      waited = false;
     }
   }
 
-  void tick(double t, double dt) noexcept {
+  void tick(double t, double dt, bool waited) noexcept {
     Output& o = scratch_;
     o = Output();
     o.time = t;
     o.period = dt;
-    o.overrun = dt > 1.5 / opt_.rate;
+    o.overrun = !waited && dt > 1.5 / opt_.rate;  // (a stale state's wait is none)
     if (o.overrun) overruns_.fetch_add(1, std::memory_order_relaxed);
     if (const JointState* s = states_.take()) {
       js_ = *s;

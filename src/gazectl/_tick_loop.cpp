@@ -20,6 +20,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -43,12 +44,13 @@ class LoopPy {
   using Output = typename L::Output;
   using MV = typename L::MotorVector;
 
-  LoopPy(nb::object controller, double rate, double comm_timeout, nb::object head, int ring)
+  LoopPy(nb::object controller, double rate, double comm_timeout, nb::object head, int ring, double stale_after)
       : ctl_(controller) {
     typename L::Options o;
     o.rate = rate;
     o.comm_timeout = comm_timeout;
     o.ring = ring;
+    o.stale_after = stale_after;
     if (!head.is_none()) {
       dyn_ = std::make_unique<typename L::Dynamics>(gazectl::head_tree(nb::cast<const typename C::Head&>(head)));
       o.dynamics = dyn_.get();
@@ -160,8 +162,8 @@ void bind_one(nb::module_& m, const char* name, const char* out_name) {
       .def_prop_ro("angles", [](const O& o) { return nb::make_tuple(o.angles[0], o.angles[1], o.angles[2]); });
 
   nb::class_<P>(m, name)
-      .def(nb::init<nb::object, double, double, nb::object, int>(), "controller"_a, "rate"_a, "comm_timeout"_a,
-           "head"_a = nb::none(), "ring"_a = 1024)
+      .def(nb::init<nb::object, double, double, nb::object, int, double>(), "controller"_a, "rate"_a, "comm_timeout"_a,
+           "head"_a = nb::none(), "ring"_a = 1024, "stale_after"_a = std::numeric_limits<double>::infinity())
       .def("start", &P::start)
       .def("stop", &P::stop)
       .def("push_state", &P::push_state, "q"_a, "qd"_a, "stamp"_a)

@@ -1,12 +1,14 @@
-"""The transport-independent core of ``gazectl serve``: one controller, its tick on its own thread
-at the control rate, the robot's joint states in, references (or torques) out, the state and the
+"""The transport-independent core of ``gazectl serve``: one controller, its tick on its own C++
+thread at the control rate (:mod:`gazectl.serve.loop`: the GIL released, so a stalled Python
+thread stalls neither the rate nor the fail-safe below), the robot's joint states in, references (or torques) out, the state and the
 events published, every command checked on the caller's thread before it reaches the tick.
 
 The fronts (ROS 2, Zenoh, in-process) are thin: they turn messages into calls of
 :class:`GazeServer` and its outputs (``on_command``, ``on_state``, ``on_event`` callbacks) into
 messages.
 
-The tick (one thread, ``rate`` Hz, the measured period passed to the controller each tick):
+The tick (one C++ thread, ``rate`` Hz, the measured period passed to the controller each tick;
+steps 4 and 5 on a Python thread from the tick's outputs, :mod:`gazectl.serve.tick`):
 
 1. takes the newest joint state (``joint_state``: names mapped to the head's motors, checked: a
    malformed one is refused with a reason and never reaches the tick);
@@ -18,7 +20,7 @@ The tick (one thread, ``rate`` Hz, the measured period passed to the controller 
 5. turns what changed into events (below).
 
 Faults on the network: no joint state for ``comm_timeout`` seconds is ``comm-timeout``: the
-controller is deactivated (its outputs hold where last measured: q_ref that angle, qd_ref 0, torques
+controller is deactivated (by the C++ tick itself) (its outputs hold where last measured: q_ref that angle, qd_ref 0, torques
 the gravity's) and the hold is published. A fresh state afterwards is ``comm-restored``: the
 controller is activated at that measurement (no stale posture) and the last look command, if any,
 is given again. A joint state older than the last one (a restarted robot's clock) is taken as new.
@@ -52,8 +54,8 @@ import numpy as np
 
 from ..control import ControllerConfig, GazeController, SafetyConfig
 from ..control.config import _finite_positive, _number
-from ..dynamics.motor import Dynamics
 from .frames import FrameError, HeadFrames
+from .loop import exclusive, tick_loop
 from .tick import run_ticks
 from .types import Command, Event, InputRejected, ServeError, ServeState
 
@@ -96,7 +98,7 @@ class GazeServer:
         config: the controller's profile (default :meth:`ControllerConfig.servo` for servos,
             ``tuned`` for torque motors).
         actuator: ``"position"``, ``"velocity"`` or ``"torque"``.
-        rate: the control rate [Hz] (the tick thread's).
+        rate: the control rate [Hz] (the C++ tick thread's).
         joint_names: the robot's name of each motor, in the head's motor order (default the head's
             names).
         comm_timeout: no joint state for this long is ``comm-timeout`` [s].
@@ -141,26 +143,30 @@ class GazeServer:
         self.joint_names = names
         self.motor_names = motors
         self.frames = frames if frames is not None else HeadFrames(head)
-        self._dyn = Dynamics(head) if actuator == "torque" else None
+        # the C++ tick (torque mode: M and the bias from the head's motor dynamics, computed there)
+        self._loop = tick_loop(self._ctl, rate, self.comm_timeout, actuator == "torque")
+        self._generation = 0  # the loop's controller's (set_controller counts)
         self.options = _Options()
         self._checkpoints: List[float] = []
         # guarded by _lock: the newest joint state, the pending controller swap, the look to repeat
         self._lock = threading.Lock()
         self._post_lock = threading.Lock()
-        self._cv = threading.Condition()
         self._latest: Optional[Tuple[np.ndarray, Optional[np.ndarray], float, float, Dict[str, float]]] = None
-        self._seq = 0
         self._pending_ctl: Optional[GazeController] = None
         self._last_look: Optional[Tuple[str, tuple]] = None
         self._looks_posted = 0
+        # guarded by _post_lock: the commands posted to the controller's mailbox, and for each look
+        # (its post's number, the looks posted then): an output shows the looks its tick applied
+        self._posts = 0
+        self._look_posts: Deque[Tuple[int, int]] = deque()
+        self._looks_seen = 0
         self._base_R = np.eye(3)
         self._blocked_vergence: Optional[float] = None
         #: (stamp, measured motor angles) of the last joint states, for the poses at a past time
         self._history: Deque[Tuple[float, np.ndarray]] = deque(maxlen=4096)
         self._neck_held = False
         self._gyro: Optional[Tuple[np.ndarray, float]] = None
-        # the tick thread's own
-        self._consumed = 0  # the joint states taken by the tick (none yet: nothing to tick for)
+        # the tick thread's own (run_ticks: the C++ tick's outputs)
         self._comm_ok = True
         self._last_hold = -math.inf
         self._tick_count = 0
@@ -176,7 +182,11 @@ class GazeServer:
         #: per command from a fresh joint state: its arrival to the command's publication [s] (the last 100,000)
         self.added_latency: Deque[float] = deque(maxlen=100_000)
         self.ticks = 0
+        #: C++ ticks later than 1.5 periods; outputs lost by the full ring (this side stalled 1 s);
+        #: commands not sent because a newer tick's came with them (this side behind the tick)
         self.overruns = 0
+        self.outputs_dropped = 0
+        self.commands_skipped = 0
         self._on_command: List[Callable[[Command], None]] = []
         self._on_state: List[Callable[[ServeState], None]] = []
         self._on_event: List[Callable[[Event], None]] = []
@@ -200,15 +210,17 @@ class GazeServer:
         if self._thread is not None:
             raise ServeError("the server is already started")
         self._running = True
-        self._thread = threading.Thread(target=self._run, name="gazectl-tick", daemon=True)
+        self._loop.start()
+        self._thread = threading.Thread(target=self._run, name="gazectl-tick-out", daemon=True)
         self._thread.start()
         return self
 
     def close(self) -> None:
-        """Stop the tick thread (after it published ``closing``)."""
+        """Stop the tick threads (after they published ``closing``)."""
         if self._thread is None:
             return
         self._emit("closing", "the server is closing")
+        self._loop.stop()
         self._running = False
         self._thread.join(timeout=2.0)
         self._thread = None
@@ -267,9 +279,7 @@ class GazeServer:
                 qd = (q - prev[0]) / dt if prev is not None and 0.0 < dt < self.comm_timeout else np.zeros_like(q)
             self._latest = (q, qd, t, time.perf_counter(), everything)
             self._history.append((t, q))
-            self._seq += 1
-        with self._cv:
-            self._cv.notify_all()
+            self._loop.push_state(q, qd, t)  # (one writer at a time: under the lock)
 
     def gyro(self, omega: Sequence[float]) -> None:
         """The head base's angular rate [rad/s] in the base frame (an IMU's gyro), integrated into the
@@ -289,6 +299,8 @@ class GazeServer:
                     K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
                     self._base_R = self._base_R @ (np.eye(3) + math.sin(a) * K + (1 - math.cos(a)) * K @ K)
             self._gyro = (w, now)
+            if self.options.stabilization:
+                self._loop.set_base(self._base_T())
 
     # ---- commands (any thread) -----------------------------------------------------------------
 
@@ -319,19 +331,22 @@ class GazeServer:
         if self._closed():
             raise ServeError("the server is closed")
         with self._post_lock:
-            if look and self._ctl.state != "active":
-                raise self._reject("inactive", f"a look command while the controller is {self._ctl.state}; "
-                                   + ("reset(), then activate()" if self._ctl.state == "fault" else "activate() first"))
+            state = self._loop.state  # the controller's after the last tick
+            if look and state != "active":
+                raise self._reject("inactive", f"a look command while the controller is {state}; "
+                                   + ("reset(), then activate()" if state == "fault" else "activate() first"))
             try:
                 getattr(self._ctl.post, kind)(*args)
             except (TypeError, ValueError) as e:
                 raise self._reject("value", f"{kind}: {e}") from None
             except BufferError as e:  # 64 commands wait for a tick that has not come (a stalled machine)
                 raise self._reject("busy", f"{kind}: {e}") from None
+            self._posts += 1
             if look:
                 with self._lock:
                     self._last_look = (kind, args)
                     self._looks_posted += 1
+                self._look_posts.append((self._posts, self._looks_posted))
 
     def _closed(self) -> bool:
         return self._thread is None and not self._running and self.ticks > 0
@@ -399,6 +414,8 @@ class GazeServer:
             if new.stabilization and not was:
                 self._base_R, self._gyro = np.eye(3), None
             self.options = new
+            if new.stabilization != was:
+                self._loop.set_base(self._base_T() if new.stabilization else None)
         if new.stabilization != was:
             self._emit("stabilization-on" if new.stabilization else "stabilization-off", "")
 
@@ -426,7 +443,8 @@ class GazeServer:
     def store_context(self) -> int:
         """Save the settings, the modes and the neck ranges; returns the context's id."""
         n = 3 if not self._ctl.pan_tilt else 2
-        ranges = {j: self._ctl.neck_range(j) for j in range(n)}
+        with exclusive(self._loop):
+            ranges = {j: self._ctl.neck_range(j) for j in range(n)}
         with self._lock:
             cid = self._next_context
             self._next_context += 1
@@ -485,12 +503,21 @@ class GazeServer:
         kinds: Dict[str, int] = {}
         for e in list(self._events):
             kinds[e.kind] = kinds.get(e.kind, 0) + 1
+        with exclusive(self._loop):
+            dropped = self._ctl.commands_dropped
         return {"ticks": self.ticks, "overruns": self.overruns, "rejected": self.rejected, "events": kinds,
-                "commands_dropped": self._ctl.commands_dropped, "added_latency": lat}
+                "commands_dropped": dropped, "outputs_dropped": self.outputs_dropped,
+                "commands_skipped": self.commands_skipped, "added_latency": lat}
+
+    def _base_T(self) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = self._base_R
+        return T
 
     @property
     def controller(self) -> GazeController:
-        """The controller (read its state; command it through the server)."""
+        """The controller (read its state; command it through the server). The C++ tick thread
+        updates it meanwhile: a read of several values is not one tick's (``state`` is)."""
         return self._ctl
 
     @property
