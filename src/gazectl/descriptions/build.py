@@ -57,6 +57,13 @@ def _build_pan_tilt(tree: _Tree, pan: str, tilt: str, base: Optional[str], camer
     fwd = _forward(tree, q, Wb, pan, lateral, (Wb @ T_cam)[:3, 3], up)
     axis, axis_note = _optical_axis(optical_axis, cam, Wb @ T_cam, fwd, tree.frames[cam].kind)
     notes: List[str] = []
+    inner = [j for j in tree.ancestors(tree.frames[cam].joint) if j not in (pan, tilt)
+             and pan in tree.ancestors(j) and tree.joints[j].kind in ("revolute", "continuous", "prismatic")]
+    if inner:  # a neck of more joints (e.g. Romeo's NeckYaw, NeckPitch, HeadPitch, HeadRoll)
+        notes.append(f"the head's chain from {pan!r} to the camera also has {', '.join(repr(j) for j in reversed(inner))}, "
+                     f"held at {', '.join(f'{held[j]:.6g}' for j in reversed(inner))}: the gaze is turned by {pan!r} "
+                     f"and {tilt!r} only; to aim with others, name them with neck_joints=[pan, tilt] and hold the "
+                     f"rest with fixed_joints={{joint: angle}}")
     lim = [_limits(tree, j, notes) for j in (pan, tilt)]
     jp, jt = tree.joints[pan], tree.joints[tilt]
     # Conditions of the closed form (measured here so that an error can say by how much).

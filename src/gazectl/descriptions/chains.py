@@ -59,7 +59,8 @@ def _check_chain(tree: _Tree, chain: Sequence[str]) -> None:
 # Sensor frames that are not the camera a head aims: an IMU inside a depth camera, the depth or
 # infrared imagers of an RGB-D unit. Used only when nothing else is carried by the head.
 _NOT_THE_CAMERA = re.compile(r"imu|gyro|accel|depth|infra|(^|_)ir(\d|_|$)|laser|lidar|sonar", re.IGNORECASE)
-_COLOUR = re.compile(r"rgb|colou?r", re.IGNORECASE)
+# "rgbd" names an RGB-D unit (its device frame, 12 mm from its colour imager on TALOS), not the colour imager
+_COLOUR = re.compile(r"rgb(?!d)|colou?r", re.IGNORECASE)
 _CAMERA_WORD = re.compile(r"camera|cam|optical", re.IGNORECASE)
 _EYE_WORD = re.compile(r"(^|_)eyes?(_|$)", re.IGNORECASE)
 
