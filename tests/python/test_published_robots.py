@@ -151,6 +151,13 @@ def test_booster_t1_refusal_gives_the_naming_that_loads_it():
     assert "turns the camera about one axis only" not in msg  # it is not a one-joint head
     loaded = gazectl.load_mjcf(T1, neck_joints=T1_NECK)
     assert isinstance(loaded.head, gazectl.PanTiltHead) and loaded.recognition.neck_joints == tuple(T1_NECK)
+    # its effort limits are the joints' actuatorfrcrange (7 N m; read by MuJoCo itself), not placeholders
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_path(str(T1))
+    want = [float(abs(m.jnt_actfrcrange[m.joint(n).id]).max()) for n in T1_NECK]
+    assert np.allclose(loaded.head.effort_limit, want) and min(want) > 0
+    assert not any("no effort limit" in n for n in loaded.recognition.notes), loaded.recognition.notes
 
 
 def test_booster_t1_with_its_names_solves_exactly_by_mujoco():

@@ -273,6 +273,8 @@ def _tree_from_mujoco(m: Any, source: str) -> _Tree:
             act = [a for a in range(m.nu) if int(m.actuator_trnid[a][0]) == j]
             effort = float(max(abs(m.actuator_forcerange[a]).max() for a in act)) if act and any(
                 m.actuator_forcelimited[a] for a in act) else 0.0
+            if effort == 0.0 and bool(getattr(m, "jnt_actfrclimited", [False] * (j + 1))[j]):
+                effort = float(abs(m.jnt_actfrcrange[j]).max())  # the joint's actuatorfrcrange (MuJoCo >= 3)
             T_j_body = _inv(anchor)
             # Body inertia: MuJoCo keeps the principal frame (body_ipos, body_iquat).
             R_i = _quat_to_R(m.body_iquat[b])
