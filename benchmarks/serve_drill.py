@@ -12,7 +12,9 @@ many seeded random targets in a row), ``seed``, ``robot_rate`` [Hz], ``server_ra
 (seconds of a streamed circling target), ``stall`` (freeze the robot for 0.5 s), ``restart`` (kill
 the robot, start it again from another posture), ``cancel`` (ros: a goal canceled on its way), ``malformed`` (NaN target, unknown frame, wrong
 joint names, a goal while inactive), ``comm_timeout`` [s], ``port`` (zenoh), ``echo`` (seconds: the
-robot against ``serve_echo.py`` instead of the server, the transport's own round trip).
+robot against ``serve_echo.py`` instead of the server, the transport's own round trip), ``actuator``
+(both processes' --actuator: "position", "velocity" or "torque"), ``profile`` and ``delay`` [s] (the
+server's --profile and --delay, e.g. a torque-driven robot with ``"profile": "observed", "delay": 0.005``).
 
 As root, run it inside ``unshare -n`` (loopback only): the tests and ``bench_serve.py`` do.
 Everything measured goes to stdout as one JSON object. Units: seconds, radians (``*_deg``: degrees).
@@ -191,7 +193,8 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
         return _echo(req, transport, env, ep, robot_rate, seed, rargs, ros_cmd)
     late_description = transport == "ros" and bool(req.get("description"))
     server = Proc(["serve", "--transport", transport, "--head", "description" if late_description else HEAD, "--rate", str(req.get("server_rate", 1000.0)),
-                   "--comm-timeout", str(comm_timeout)] + zargs + ros_cmd, env)
+                   "--comm-timeout", str(comm_timeout), "--actuator", req.get("actuator", "position"),
+                   "--profile", req.get("profile", "servo"), "--delay", str(req.get("delay", 0.0))] + zargs + ros_cmd, env)
     out: Dict[str, Any] = {"request": req, "transport": transport}
     robot = None
     client = None
@@ -204,7 +207,8 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
 
         def start_robot(q0: Optional[str] = None) -> Proc:
             r = Proc(["sim-robot", "--transport", transport, "--head", HEAD, "--rate", str(robot_rate), "--flaws",
-                      req.get("flaws", "realistic"), "--seed", str(seed)] + (["--q0", q0] if q0 else []) + rargs + ros_cmd
+                      req.get("flaws", "realistic"), "--seed", str(seed), "--actuator", req.get("actuator", "position")]
+                     + (["--q0", q0] if q0 else []) + rargs + ros_cmd
                      + (["--publish-description"] if late_description else []), env)
             r.ready()
             return r

@@ -24,7 +24,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
         return serve_ros(args)
     sh = served_head(args.head)
-    server = GazeServer(sh.head, _config(args.profile), actuator=args.actuator, rate=args.rate,
+    server = GazeServer(sh.head, _config(args.profile, args.delay), actuator=args.actuator, rate=args.rate,
                         joint_names=_names(args.joint_names) or sh.joint_names, comm_timeout=args.comm_timeout,
                         frames=sh.frames, state_every=args.state_every, hold_rate=args.hold_rate)
     from ..serve.zenoh_front import ZenohFront
@@ -93,7 +93,11 @@ def add_serve_parsers(sub: Any) -> None:
                          "the robot_description parameter or /robot_description topic, whenever it comes")
     sv.add_argument("--actuator", choices=["position", "velocity", "torque"], default="position")
     sv.add_argument("--profile", choices=PROFILES, default="servo",
-                    help="the controller's profile (default servo: ControllerConfig.servo())")
+                    help="the controller's profile (default servo: ControllerConfig.servo(); observed: torques on "
+                         "an observer's state, ControllerConfig.observed(), with --actuator torque)")
+    sv.add_argument("--delay", type=float, default=0.0,
+                    help="the robot's known measurement delay [s] (default 0): the servo profile's servo_lead, the "
+                         "observed profile's delay_compensation")
     sv.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     sv.add_argument("--comm-timeout", type=float, default=0.1, help="no joint state this long is comm-timeout [s]")
     sv.add_argument("--hold-rate", type=float, default=0.0,

@@ -4,7 +4,9 @@ then printing (and writing) the statistics as one JSON line."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import signal
 import sys
 import threading
@@ -22,13 +24,21 @@ def prompt_threads() -> None:
     """Set :data:`SWITCH_INTERVAL` (only ever shorter than it is)."""
     sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
 
-PROFILES = ("servo", "tuned", "paper", "minjerk")
+PROFILES = ("servo", "tuned", "paper", "minjerk", "observed")
 
 
-def profile_config(profile: str) -> Any:
+def profile_config(profile: str, delay: float = 0.0) -> Any:
+    """The profile's ControllerConfig; ``delay`` [s], the robot's known measurement delay, is the servo
+    profile's ``servo_lead`` and the observed profile's ``delay_compensation`` (the others ignore it)."""
     from ..control import ControllerConfig
 
-    return {"servo": ControllerConfig.servo, "tuned": ControllerConfig.tuned, "paper": ControllerConfig.paper,
+    if not (isinstance(delay, (int, float)) and math.isfinite(delay) and 0.0 <= delay <= 0.1):
+        raise ValueError(f"--delay must be a number of seconds in [0, 0.1], got {delay!r}")
+    if profile == "servo":
+        return dataclasses.replace(ControllerConfig.servo(), servo_lead=float(delay))
+    if profile == "observed":
+        return ControllerConfig.observed(delay=float(delay))
+    return {"tuned": ControllerConfig.tuned, "paper": ControllerConfig.paper,
             "minjerk": ControllerConfig.minimum_jerk}[profile]()
 
 
