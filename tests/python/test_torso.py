@@ -269,3 +269,31 @@ def test_bad_sim_config(icub):
     ):
         with pytest.raises(err, match=field):
             simulate(icub, p, ControllerConfig.tuned(), SimConfig(duration=0.5, **kw))
+
+
+@pytest.mark.parametrize("joint,amp_deg,freq", [("yaw", 10, 1.0), ("pitch", 5, 2.0), ("roll", 5, 2.0)])
+@pytest.mark.parametrize("which", ["stereo", "pan_tilt"])
+def test_the_torso_under_stereo_and_pan_tilt_heads_in_closed_loop(which, joint, amp_deg, freq):
+    """iCub's swaying torso under the stereo head and under PR2's pan-tilt head (from its file), on the
+    Pinocchio plant, a world-fixed target: with the base compensated (the VOR) the tuned profile
+    cuts the gaze error's RMS by >= 90 % against the IK ignoring the base, as on the one-eye head."""
+    from pathlib import Path
+
+    model = gazectl.icub_stereo() if which == "stereo" else gazectl.from_urdf(
+        Path(__file__).resolve().parent.parent / "data" / "robots" / "pr2" / "pr2.urdf")
+    if which == "stereo":
+        E = model.fk(np.zeros(6))["head_center"]
+        target = E[:3, 3] + 1.5 * E[:3, 2]
+    else:
+        o, d = model.gaze_ray(np.zeros(2))
+        target = o + 1.5 * d
+    torso = TorsoMotion.sway(joint, math.radians(amp_deg), freq)
+    runs = {}
+    for comp in (True, False):
+        r = simulate(model, target, ControllerConfig.tuned(), SimConfig(duration=3.0, torso=torso, compensate=comp))
+        assert np.all(np.isfinite(r.q)) and not [e for e in r.events if e.get("kind") == "fault"]
+        assert np.ptp(r.torso[:, ("pitch", "roll", "yaw").index(joint)]) > math.radians(amp_deg)  # it swayed
+        runs[comp] = rms(np.degrees(r.gaze_error[r.t >= 1.0]))
+    print(f"\n  {which}, {joint} +-{amp_deg} deg {freq} Hz: gaze error RMS {runs[True]:.4f} deg compensated, "
+          f"{runs[False]:.3f} deg with the IK ignoring the base")
+    assert runs[True] <= 0.1 * runs[False]

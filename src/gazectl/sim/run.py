@@ -107,8 +107,8 @@ def _set_python_torso(plant: Any, config: SimConfig, no_torso_head: bool) -> boo
             set_torso(None)  # the torso held at zero: a fixed base
         return False
     if no_torso_head:
-        raise ValueError("torso: the moving torso is modelled for the one-eye head only "
-                         "(use a gazectl.HeadModel, or torso=None)")
+        raise ValueError("torso: on a Python plant (MuJoCo) the moving torso is modelled for the one-eye head only "
+                         "(use a gazectl.HeadModel, the Pinocchio plant, which takes every head, or torso=None)")
     if not (callable(set_torso) and all(callable(getattr(plant, a, None)) for a in ("read_base", "truth_base"))):
         raise ValueError(f"torso: the plant {type(plant).__name__} does not model a moving base (it needs set_torso, "
                          f"read_base and truth_base); use RigidPlant, or MujocoPlant(head, ..., torso=True)")
@@ -229,9 +229,6 @@ def simulate(
         kw: dict = dict(compensate=bool(config.compensate), base_dynamics=bool(config.base_dynamics),
                         same_model=plant.head is None or plant.head is model)
         if config.torso is not None:
-            if stereo or pan_tilt:
-                raise ValueError("torso: the moving torso is modelled for the one-eye head only "
-                                 "(use a gazectl.HeadModel, or torso=None)")
             tq, tv, ta = config.torso.evaluate(config.torso_times())
             config.torso.check_limits(tq)
             kw.update(torso_q=np.ascontiguousarray(tq), torso_v=np.ascontiguousarray(tv), torso_a=np.ascontiguousarray(ta))
