@@ -46,8 +46,11 @@ def test_ik_eye_head_from_urdf(tmp_path):
     out = tmp_path / "ik.csv"
     assert main(["ik", "-0.8,0.1,0.45", "--model", str(path), "--out", str(out)]) == 0
     row = next(csv.DictReader(out.open()))
-    r = gazectl.from_urdf(path, eye="right").solve([-0.8, 0.1, 0.45])
-    np.testing.assert_allclose([float(row[f"{n}_rad"]) for n in gazectl.JOINT_NAMES], r.q, atol=1e-11)
+    head = gazectl.from_urdf(path, eye="right")
+    r = head.solve([-0.8, 0.1, 0.45])
+    # the CSV's columns carry the file's joint names (gazectl's roles are their aliases)
+    assert head.joint_names == ("neck_pitch", "neck_roll", "neck_yaw", "eyes_tilt", "r_eye_pan_joint")
+    np.testing.assert_allclose([float(row[f"{n}_rad"]) for n in head.joint_names], r.q, atol=1e-11)
 
 
 def test_robot_file_errors(tmp_path, capsys):

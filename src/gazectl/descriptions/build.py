@@ -251,7 +251,7 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
             )
         except ValueError as e:
             raise _core_refusal(tree.source, chain, JOINT_NAMES, e) from None
-        models.append(HeadModel(core))
+        models.append(HeadModel(core, joint_names=chain))
     if len(models) == 1:
         head: Any = models[0]
         kind = "head"

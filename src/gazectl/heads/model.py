@@ -7,7 +7,7 @@ frame (for iCub, the robot's root frame: x backward, y to the robot's right, z u
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -45,9 +45,14 @@ class HeadModel(Head):
     """A five-joint head (neck pitch, roll, yaw, eye tilt, eye pan): kinematics, limits, inertia.
 
     Build one with :func:`icub`, :func:`paper_head`, :func:`from_dh` or :func:`load_model`.
+
+    A head read from a robot file (:func:`gazectl.load_urdf`) carries the file's joint names
+    (``joint_names``: what a controller's ticks, commands and a run's CSV columns are named by), with
+    gazectl's roles (``roles``: neck_pitch, ..., eye_pan) as aliases wherever a joint is named
+    (:meth:`joint`).
     """
 
-    def __init__(self, core: "_core.HeadModel") -> None:
+    def __init__(self, core: "_core.HeadModel", joint_names: Optional[Sequence[str]] = None) -> None:
         if not isinstance(core, _core.HeadModel):
             raise TypeError(
                 f"HeadModel wraps a core model; build one with icub(), paper_head(), from_dh() or load_model(), "
@@ -56,6 +61,17 @@ class HeadModel(Head):
         if not core.finalized:
             raise ValueError("HeadModel: the core model is not finalised (its IK geometry is not derived)")
         self._core = core
+        self._names: Optional[Tuple[str, ...]] = None
+        if joint_names is not None:
+            names = tuple(joint_names)
+            if len(names) != 5 or not all(isinstance(n, str) and n for n in names) or len(set(names)) != 5:
+                raise ValueError(f"joint_names must be 5 different non-empty names (neck pitch, roll, yaw, eye tilt, "
+                                 f"eye pan), got {joint_names!r}")
+            clash = [n for n in names if n in JOINT_NAMES and names.index(n) != JOINT_NAMES.index(n)]
+            if clash:
+                raise ValueError(f"joint_names {clash} are gazectl's roles of other joints (a role names its own "
+                                 f"joint only: {list(JOINT_NAMES)})")
+            self._names = None if names == JOINT_NAMES else names
 
     shape = MONO
 
@@ -63,11 +79,28 @@ class HeadModel(Head):
     r_f = core_value("r_f", "Distance from the neck roll/yaw intersection to the face line (the paper's r_f) [m].",
                      call=False)
 
+    @property
+    def joint_names(self) -> Tuple[str, ...]:
+        """The joints' names: the robot file's for a head read from one, else gazectl's roles."""
+        return self._names or JOINT_NAMES
+
+    @property
+    def roles(self) -> Tuple[str, ...]:
+        """gazectl's name of each joint's role (neck_pitch, neck_roll, neck_yaw, eye_tilt, eye_pan)."""
+        return JOINT_NAMES
+
     def joint(self, i: Union[int, str]) -> Dict[str, Any]:
-        """One joint's description (see :meth:`gazectl.heads.base.Head._joint`), and whether its
-        link's inertia is an estimate (``inertia_estimated``)."""
-        k = self._joint_index(i, JOINT_NAMES)
-        return {**self._joint(k, JOINT_NAMES[k]), "inertia_estimated": self._core.link_estimated(k)}
+        """One joint's description (see :meth:`gazectl.heads.base.Head._joint`; ``i`` an index, the
+        joint's name or its role), its ``role``, and whether its link's inertia is an estimate
+        (``inertia_estimated``)."""
+        if isinstance(i, str) and self._names is not None and i in self._names:
+            k = self._names.index(i)
+        elif isinstance(i, str) and self._names is not None and i not in JOINT_NAMES:
+            raise ValueError(f"joint must be 0..4, one of {list(self._names)} or a role {list(JOINT_NAMES)}, got {i!r}")
+        else:
+            k = self._joint_index(i, JOINT_NAMES)
+        return {**self._joint(k, self.joint_names[k]), "role": JOINT_NAMES[k],
+                "inertia_estimated": self._core.link_estimated(k)}
 
     @property
     def head_sphere_center(self) -> np.ndarray:
@@ -331,7 +364,7 @@ def _rebuild(model: HeadModel, **changes: Any) -> HeadModel:
         str(parts["provenance"]),
         np.ascontiguousarray(_armature(parts["armature"], 5)),
     )
-    return HeadModel(core)
+    return HeadModel(core, joint_names=model.joint_names)
 
 
 def _armature(value: Any, n: int) -> np.ndarray:
