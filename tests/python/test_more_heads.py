@@ -14,6 +14,7 @@ with one joint.
 * A 4-joint neck: the user chooses the two joints that turn the gaze and holds the others; exact by
   the file's FK; four named joints and a held angle that breaks the closed form are refused clearly.
 * A head with one joint is refused with what a gaze needs and what to do.
+* A one-eye head from a file carries the file's joint names, gazectl's roles as aliases.
 """
 
 from __future__ import annotations
@@ -196,3 +197,32 @@ def test_a_4_joint_neck_turns_the_gaze_with_the_joints_chosen(tmp_path, seed):
                                          r"off by 5.73 deg = 0.1 rad; allowed 1e-9 rad"):
         gazectl.load_urdf(path, neck_joints=["neck_pitch_a", "neck_yaw_a"], fixed_joints={**held, "head_pitch_a": -0.1},
                           camera_frames=["camera_link"], optical_axis="+x")
+
+
+def test_a_file_head_carries_the_files_joint_names_with_the_roles_as_aliases():
+    """iCub's file, one eye: the head's joint names are the file's, its roles gazectl's; a joint is found
+    by either (the same joint); a controller's motors and a run's columns follow; a copy with changes keeps
+    them; names that clash with another joint's role, or too few, are refused."""
+    from gazectl.heads.model import with_changes
+    from gazectl.sim import SimConfig, simulate
+
+    head = gazectl.load_urdf(ICUB, eye="right").head
+    names = ("neck_pitch", "neck_roll", "neck_yaw", "eyes_tilt", "r_eye_pan_joint")
+    assert head.joint_names == names and head.roles == gazectl.JOINT_NAMES
+    for k, (n, role) in enumerate(zip(names, gazectl.JOINT_NAMES)):
+        a, b, c = head.joint(n), head.joint(role), head.joint(k)
+        assert a["name"] == b["name"] == c["name"] == n and a["role"] == role
+        np.testing.assert_array_equal(a["placement"], b["placement"])
+    with pytest.raises(ValueError, match="one of .*'eyes_tilt'.* or a role"):
+        head.joint("l_eye_pan_joint")
+    assert gazectl.GazeController(head, gazectl.ControllerConfig.tuned(), 1000.0).motor_names == names
+    r = simulate(head, head.fk(np.zeros(5))["eye"][:3, 3] + [-1.0, 0.1, 0.1], gazectl.ControllerConfig.paper(),
+                 SimConfig(duration=0.01))
+    assert r.joint_names == names
+    assert with_changes(head, head_radius=0.08).joint_names == names
+    assert gazectl.icub().joint_names == gazectl.JOINT_NAMES  # built-in heads: the roles
+    core = head._core
+    with pytest.raises(ValueError, match="roles of other joints"):
+        gazectl.HeadModel(core, joint_names=("eye_pan", "b", "c", "d", "e"))
+    with pytest.raises(ValueError, match="5 different non-empty names"):
+        gazectl.HeadModel(core, joint_names=("a", "b"))
