@@ -14,6 +14,8 @@ with one joint.
 * A 4-joint neck: the user chooses the two joints that turn the gaze and holds the others; exact by
   the file's FK; four named joints and a held angle that breaks the closed form are refused clearly.
 * A head with one joint is refused with what a gaze needs and what to do.
+* A 3-joint neck with a camera-tilt joint and no eye pan: the neck's yaw and the camera's tilt turn the gaze
+  in closed form, the pitch and roll held; exact by the file's FK on seeded random heads.
 * A one-eye head from a file carries the file's joint names, gazectl's roles as aliases.
 """
 
@@ -226,3 +228,27 @@ def test_a_file_head_carries_the_files_joint_names_with_the_roles_as_aliases():
         gazectl.HeadModel(core, joint_names=("eye_pan", "b", "c", "d", "e"))
     with pytest.raises(ValueError, match="5 different non-empty names"):
         gazectl.HeadModel(core, joint_names=("a", "b"))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_3_joint_neck_with_a_camera_tilt_joint(tmp_path, seed):
+    """A 3-joint neck (pitch, roll, yaw) carrying a camera-tilt joint and no eye pan, seeded random heads,
+    loaded as they are: the gaze is turned by the neck's yaw and the camera's tilt in closed form, the
+    pitch and roll held (here the pitch at 0.1 rad on odd seeds), said in the notes; exact by the file's
+    FK. Held too (fixed_joints), the camera tilt leaves a neck without eyes."""
+    rng = np.random.default_rng(20 + seed)
+    names = ("neck_pitch", "neck_roll", "neck_yaw", "camera_tilt_joint")
+    path = tmp_path / "camtilt.urdf"
+    path.write_text(_neck_urdf(rng, "yxzy", names))
+    pitch = 0.1 if seed % 2 else 0.0
+    loaded = gazectl.load_urdf(path, camera_frames=["camera_link"], optical_axis="+x",
+                               fixed_joints={"neck_pitch": pitch} if pitch else None)
+    head, rec = loaded.head, loaded.recognition
+    assert isinstance(head, gazectl.PanTiltHead) and rec.neck_joints == ("neck_yaw", "camera_tilt_joint")
+    assert any("camera-tilt joint ('camera_tilt_joint')" in n for n in rec.notes), rec.notes
+    worst = _check_by_fk(path, head, rec, lambda q: {"neck_yaw": q[0], "camera_tilt_joint": q[1],
+                                                     "neck_pitch": pitch}, 600, seed)
+    assert worst <= TOL, worst
+    held = gazectl.load_urdf(path, camera_frames=["camera_link"], optical_axis="+x",
+                             fixed_joints={"camera_tilt_joint": 0.0})
+    assert held.recognition.neck_joints == ("neck_pitch", "neck_yaw")  # no eyes: the roll held

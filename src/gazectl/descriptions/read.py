@@ -89,8 +89,13 @@ def _load(tree: _Tree, base_link: Optional[str], neck_joints: Optional[Sequence[
                     f"tilt joint: head_pan/head_tilt, head_1/head_2, HeadYaw/HeadPitch, ...); name them with "
                     f"neck_joints=[...]; available revolute joints: {_rotational(tree)}")
             neck = (found2["pan"], found2["tilt"])  # type: ignore[assignment]
-    if len(neck) == 3 and not eye_joints and not _moves_below(tree, neck[2]):
+    below = _moving_below(tree, neck[-1], fixed_joints) if len(neck) == 3 and not eye_joints else None
+    if below == []:
         return _no_eyes(tree, neck, base_link, camera_frames, optical_axis, fixed_joints, u, max_optical_skew, name)
+    if below is not None and len(below) == 1 and _match(tree, _EYE_PAN_ONE, "eye pan") is None and not any(
+            _match(tree, pats, f"{side} eye pan") for side, pats in _EYE_PAN.items()):
+        return _camera_tilt(tree, neck, below[0], base_link, camera_frames, optical_axis, fixed_joints, u,
+                            max_optical_skew, name)
     if len(neck) == 2:
         if eye_joints:
             raise ValueError("a 2-joint (pan-tilt) neck takes no eye_joints")
@@ -192,10 +197,35 @@ def _next_rotational(tree: _Tree, joint: str) -> Optional[str]:
     return None
 
 
-def _moves_below(tree: _Tree, last: str) -> bool:
-    """Whether a joint that moves (revolute or prismatic) is carried by the neck's last joint: eyes, or a
-    camera joint. Only a neck with none is a neck without eyes; otherwise its eyes are looked for."""
-    return any(n != last and last in tree.ancestors(n) for n in tree.joints)
+def _moving_below(tree: _Tree, last: str, fixed_joints: Optional[Mapping[str, float]]) -> List[str]:
+    """The joints that move (revolute or prismatic, not held by ``fixed_joints``) carried by the neck's
+    last joint: eyes, or a camera joint. A neck with none is a neck without eyes; one with a single one
+    and no eye pan a neck with a camera-tilt joint; otherwise its eyes are looked for."""
+    held = set(fixed_joints or {})
+    return [n for n in tree.joints if n != last and n not in held and last in tree.ancestors(n)]
+
+
+def _camera_tilt(tree: _Tree, neck: Tuple[str, ...], tilt: str, base_link: Optional[str],
+                 camera_frames: Optional[Sequence[str]], optical_axis: Any, fixed_joints: Optional[Mapping[str, float]],
+                 up: np.ndarray, max_optical_skew: float, name: Optional[str]) -> LoadedHead:
+    """A 3-joint neck with a camera-tilt joint (one joint below the neck, no eye pan): the gaze turned by
+    the neck's last joint (its yaw) and the camera's tilt in closed form, as a pan-tilt head, the neck's
+    first two joints held (``fixed_joints``, 0 by default). To turn it otherwise, name neck_joints=[a, b]
+    and hold the rest."""
+    if camera_frames is not None and len(camera_frames) != 1:
+        raise ValueError(f"a neck with a camera-tilt joint has one camera; camera_frames names {len(camera_frames)}")
+    held = dict(fixed_joints or {})
+    for j in neck[:2]:
+        held.setdefault(j, 0.0)
+
+    def build(base: Optional[str], up_: np.ndarray) -> LoadedHead:
+        return _build_pan_tilt(tree, neck[2], tilt, base, camera_frames[0] if camera_frames else None, optical_axis,
+                               held, up_, max_optical_skew, name)
+    loaded = _with_base(tree, neck[2], base_link, held, up, build)
+    note = (f"a 3-joint neck ({', '.join(neck)}) with a camera-tilt joint ({tilt!r}) and no eye pan: the gaze is turned "
+            f"by {neck[2]!r} and {tilt!r} in closed form, as a pan-tilt head; {neck[0]!r} and {neck[1]!r} are held at "
+            f"{held[neck[0]]:.6g} and {held[neck[1]]:.6g} rad (fixed_joints; or name neck_joints=[a, b] and hold the rest)")
+    return LoadedHead(loaded.head, replace(loaded.recognition, notes=(note,) + loaded.recognition.notes))
 
 
 def _held_link(tree: _Tree, first: str, fixed_joints: Optional[Mapping[str, float]]) -> Optional[Tuple[str, str]]:
