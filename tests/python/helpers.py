@@ -63,3 +63,17 @@ def seg_dist(P: np.ndarray, V: np.ndarray) -> np.ndarray:
     u = np.clip(np.einsum("nmj,mj->nm", AP, AB) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
     D = AP - u[..., None] * AB[None]
     return np.sqrt(np.min(np.einsum("nmj,nmj->nm", D, D), axis=1))
+
+
+def targets_ahead(head, n: int, seed: int) -> np.ndarray:
+    """n seeded targets 0.5-3 m ahead of a pan-tilt head's camera at zero, within +-40 deg azimuth and
+    +-25 deg elevation about its optical axis (the base's +z up)."""
+    rng = np.random.default_rng(seed)
+    o, d = head.gaze_ray(np.zeros(2))
+    up = np.array([0.0, 0.0, 1.0])
+    left = np.cross(up, d)
+    left /= np.linalg.norm(left)
+    u = np.cross(d, left)
+    az, el = np.radians(rng.uniform(-40, 40, n)), np.radians(rng.uniform(-25, 25, n))
+    dirs = (np.cos(el) * np.cos(az))[:, None] * d + (np.cos(el) * np.sin(az))[:, None] * left + np.sin(el)[:, None] * u
+    return o + rng.uniform(0.5, 3.0, n)[:, None] * dirs

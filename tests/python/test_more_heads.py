@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import Tuple
 
 import numpy as np
 import pinocchio as pin
@@ -31,6 +32,8 @@ import pytest
 
 import gazectl
 from gazectl import Status
+
+from helpers import targets_ahead
 
 TOL = 1e-9
 ICUB = Path(__file__).resolve().parent.parent / "data" / "robots" / "icub_visuomanip" / "icub_visuomanip.urdf"
@@ -47,19 +50,6 @@ def _no_eyes(tmp_path: Path) -> Path:
     return p
 
 
-def _targets(head, n: int, seed: int) -> np.ndarray:
-    """n targets 0.5-3 m ahead of the head's camera at zero, within +-40 deg azimuth and +-25 deg elevation."""
-    rng = np.random.default_rng(seed)
-    o, d = head.gaze_ray(np.zeros(2))
-    up = np.array([0.0, 0.0, 1.0])
-    left = np.cross(up, d)
-    left /= np.linalg.norm(left)
-    u = np.cross(d, left)
-    az, el = np.radians(rng.uniform(-40, 40, n)), np.radians(rng.uniform(-25, 25, n))
-    dirs = (np.cos(el) * np.cos(az))[:, None] * d + (np.cos(el) * np.sin(az))[:, None] * left + np.sin(el)[:, None] * u
-    return o + rng.uniform(0.5, 3.0, n)[:, None] * dirs
-
-
 @pytest.mark.parametrize("roll", [0.0, 0.1])
 def test_a_3_joint_neck_without_eyes_solves_exactly_by_the_files_own_fk(tmp_path, roll, cases_scale):
     from conftest import scaled
@@ -74,27 +64,10 @@ def test_a_3_joint_neck_without_eyes_solves_exactly_by_the_files_own_fk(tmp_path
     assert cam in ("r_eye", "l_eye"), rec.camera_candidates  # an eye's frame, not head_imu_0
     assert rec.optical_axes[0].startswith(f"{cam}: +z"), rec.optical_axes
 
-    model = pin.buildModelFromUrdf(str(path))
-    data = model.createData()
-    root = model.frames[model.getFrameId(rec.base)] if rec.base != "world" else None
     n = scaled(1000, cases_scale)
-    T = _targets(head, n, seed=int(roll * 100) + 5)
-    r = head.solve_batch(T)
-    ok = np.flatnonzero(r.status == Status.OK)
-    assert len(ok) > 0.5 * n, np.unique(r.status, return_counts=True)
-    worst = 0.0
-    for i in ok[:400]:
-        q = pin.neutral(model)
-        for name, v in (("neck_pitch", r.q[i, 0]), ("neck_roll", roll), ("neck_yaw", r.q[i, 1])):
-            q[model.joints[model.getJointId(name)].idx_q] = v
-        pin.framesForwardKinematics(model, data, q)
-        M = data.oMf[model.getFrameId(cam)]
-        if root is not None:
-            M = data.oMf[model.getFrameId(rec.base)].inverse() * M
-        H = M.homogeneous
-        v = T[i] - H[:3, 3]
-        worst = max(worst, math.atan2(float(np.linalg.norm(np.cross(H[:3, 2], v))), float(H[:3, 2] @ v)))
-    print(f"\n  iCub without eyes, roll held at {roll}: {len(ok)} of {n} targets solved, worst axis error by the "
+    worst, solved = _check_by_fk(path, head, rec, lambda q: {"neck_pitch": q[0], "neck_roll": roll, "neck_yaw": q[1]},
+                                 n, int(roll * 100) + 5, camera=cam, axis=2, share=0.5, checked=400)
+    print(f"\n  iCub without eyes, roll held at {roll}: {solved} of {n} targets solved, worst axis error by the "
           f"file's FK {worst:.2e} rad")
     assert worst <= TOL, worst
 
@@ -137,25 +110,30 @@ def _neck_urdf(rng, axes, names) -> str:
     return '<robot name="neck">' + "".join(links) + "".join(joints) + "</robot>"
 
 
-def _check_by_fk(path: Path, head, rec, angles_of, n: int, seed: int) -> float:
-    """The worst angle [rad] between the camera's optical axis (+x of camera_link) and the target, by
-    Pinocchio's FK of the file, over the solved ones of n seeded targets; asserts most are solved."""
+def _check_by_fk(path: Path, head, rec, angles_of, n: int, seed: int, camera: str = "camera_link", axis: int = 0,
+                 share: float = 0.3, checked: int = 300) -> Tuple[float, int]:
+    """(the worst angle [rad] between the camera's optical axis (column ``axis`` of frame ``camera``, in
+    the recognition's base frame) and the target by Pinocchio's FK of the file over the first ``checked``
+    solved of n seeded targets, how many were solved); asserts at least ``share`` of them are."""
     model = pin.buildModelFromUrdf(str(path))
     data = model.createData()
-    T = _targets(head, n, seed)
+    T = targets_ahead(head, n, seed)
     r = head.solve_batch(T)
     ok = np.flatnonzero(r.status == Status.OK)
-    assert len(ok) > 0.3 * n, np.unique(r.status, return_counts=True)
+    assert len(ok) > share * n, np.unique(r.status, return_counts=True)
     worst = 0.0
-    for i in ok[:300]:
+    for i in ok[:checked]:
         q = pin.neutral(model)
         for name, v in angles_of(r.q[i]).items():
             q[model.joints[model.getJointId(name)].idx_q] = v
         pin.framesForwardKinematics(model, data, q)
-        H = data.oMf[model.getFrameId("camera_link")].homogeneous
+        M = data.oMf[model.getFrameId(camera)]
+        if rec.base not in ("world", model.frames[0].name):
+            M = data.oMf[model.getFrameId(rec.base)].inverse() * M
+        H = M.homogeneous
         v = T[i] - H[:3, 3]
-        worst = max(worst, math.atan2(float(np.linalg.norm(np.cross(H[:3, 0], v))), float(H[:3, 0] @ v)))
-    return worst
+        worst = max(worst, math.atan2(float(np.linalg.norm(np.cross(H[:3, axis], v))), float(H[:3, axis] @ v)))
+    return worst, len(ok)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -172,7 +150,7 @@ def test_a_pitch_yaw_pitch_neck_without_eyes_holds_a_pitch(tmp_path, seed):
     note = next(n for n in rec.notes if "3-joint neck without eyes" in n)
     assert "'upper_neck_pitch' is held at 0 rad (the other two would not turn the gaze in closed form)" in note
     assert "with 'neck_yaw_joint' held" in note  # what was tried first, and why it failed
-    worst = _check_by_fk(path, head, rec, lambda q: {names[0]: q[0], names[1]: q[1]}, 600, seed)
+    worst, _ = _check_by_fk(path, head, rec, lambda q: {names[0]: q[0], names[1]: q[1]}, 600, seed)
     assert worst <= TOL, worst
 
 
@@ -189,7 +167,7 @@ def test_a_4_joint_neck_turns_the_gaze_with_the_joints_chosen(tmp_path, seed):
     held = {"neck_roll_a": 0.05, "head_pitch_a": 0.0}
     loaded = gazectl.load_urdf(path, neck_joints=["neck_pitch_a", "neck_yaw_a"], fixed_joints=held,
                                camera_frames=["camera_link"], optical_axis="+x")
-    worst = _check_by_fk(path, loaded.head, loaded.recognition,
+    worst, _ = _check_by_fk(path, loaded.head, loaded.recognition,
                          lambda q: {"neck_pitch_a": q[0], "neck_yaw_a": q[1], **held}, 600, seed)
     assert worst <= TOL, worst
     with pytest.raises(ValueError, match=r"neck_joints must name 2 .* or 3 .* got 4"):
@@ -246,7 +224,7 @@ def test_a_3_joint_neck_with_a_camera_tilt_joint(tmp_path, seed):
     head, rec = loaded.head, loaded.recognition
     assert isinstance(head, gazectl.PanTiltHead) and rec.neck_joints == ("neck_yaw", "camera_tilt_joint")
     assert any("camera-tilt joint ('camera_tilt_joint')" in n for n in rec.notes), rec.notes
-    worst = _check_by_fk(path, head, rec, lambda q: {"neck_yaw": q[0], "camera_tilt_joint": q[1],
+    worst, _ = _check_by_fk(path, head, rec, lambda q: {"neck_yaw": q[0], "camera_tilt_joint": q[1],
                                                      "neck_pitch": pitch}, 600, seed)
     assert worst <= TOL, worst
     held = gazectl.load_urdf(path, camera_frames=["camera_link"], optical_axis="+x",

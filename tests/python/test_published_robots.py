@@ -27,6 +27,8 @@ import pytest
 import gazectl
 from gazectl import Status
 
+from helpers import targets_ahead
+
 TOL = 1e-9
 DATA = Path(__file__).resolve().parent.parent / "data" / "robots"
 _AXIS = {"x": 0, "y": 1, "z": 2}
@@ -45,22 +47,8 @@ def _axis_of(optical_axis: str) -> np.ndarray:
     return v
 
 
-def _targets(head, n: int, seed: int) -> np.ndarray:
-    """n targets 0.5-3 m ahead of the head's camera at zero, within +-40 deg azimuth and +-25 deg
-    elevation about its optical axis (the base's +z up)."""
-    rng = np.random.default_rng(seed)
-    o, d = head.gaze_ray(np.zeros(2))
-    up = np.array([0.0, 0.0, 1.0])
-    left = np.cross(up, d)
-    left /= np.linalg.norm(left)
-    u = np.cross(d, left)
-    az, el = np.radians(rng.uniform(-40, 40, n)), np.radians(rng.uniform(-25, 25, n))
-    dirs = (np.cos(el) * np.cos(az))[:, None] * d + (np.cos(el) * np.sin(az))[:, None] * left + np.sin(el)[:, None] * u
-    return o + rng.uniform(0.5, 3.0, n)[:, None] * dirs
-
-
 def _solve(head, n: int, seed: int):
-    T = _targets(head, n, seed)
+    T = targets_ahead(head, n, seed)
     r = head.solve_batch(T)
     ok = np.flatnonzero(r.status == Status.OK)
     assert len(ok) > 0.5 * n, np.unique(r.status, return_counts=True)
