@@ -230,3 +230,20 @@ def test_a_3_joint_neck_with_a_camera_tilt_joint(tmp_path, seed):
     held = gazectl.load_urdf(path, camera_frames=["camera_link"], optical_axis="+x",
                              fixed_joints={"camera_tilt_joint": 0.0})
     assert held.recognition.neck_joints == ("neck_pitch", "neck_yaw")  # no eyes: the roll held
+
+
+def test_a_stereo_file_head_names_its_motors_as_the_file_does():
+    """iCub's file, both eyes: the 6 motors carry the file's names (the controller's motors follow),
+    the control coordinates stay version/vergence, each eye's head carries its own pan's name, and the
+    built-in stereo head keeps the roles; clashing or too few names are refused."""
+    head = gazectl.load_urdf(ICUB).head
+    names = ("neck_pitch", "neck_roll", "neck_yaw", "eyes_tilt", "r_eye_pan_joint", "l_eye_pan_joint")
+    assert isinstance(head, gazectl.StereoHead) and head.motor_names == names
+    assert head.joint_names == gazectl.icub_stereo().joint_names  # control coordinates: version, vergence
+    assert head.right.joint_names == names[:5] and head.left.joint_names == names[:4] + names[5:]
+    assert gazectl.GazeController(head, gazectl.ControllerConfig.tuned(), 1000.0).motor_names == names
+    assert gazectl.icub_stereo().motor_names == gazectl.icub_stereo().shape.motors
+    with pytest.raises(ValueError, match="roles of other motors"):
+        gazectl.StereoHead(head._core, motor_names=("eye_pan_left", "b", "c", "d", "e", "f"))
+    with pytest.raises(ValueError, match="6 different non-empty names"):
+        gazectl.StereoHead(head._core, motor_names=("a",) * 6)

@@ -204,7 +204,7 @@ class GazeController:
             _core.PanTiltGazeController if self.pan_tilt else _core.MonoGazeController)
         self._c = cls(head._core, cfg, rate)
         self.joint_names: Tuple[str, ...] = head.joint_names
-        self.motor_names: Tuple[str, ...] = head.shape.motors if self.stereo else head.joint_names
+        self.motor_names: Tuple[str, ...] = tuple(head.motor_names) if self.stereo else head.joint_names
         self.eyes: Tuple[str, ...] = ("right", "left") if self.stereo else (
             ("camera",) if self.pan_tilt else (head.eye_side,))
         self._eye_names: Tuple[str, ...] = ("camera",) if self.pan_tilt else ("right", "left")

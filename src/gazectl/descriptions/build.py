@@ -265,7 +265,9 @@ def _build_eye_head(tree: _Tree, neck: Sequence[str], tilt: str, pans: Sequence[
         notes.append(f"stereo: version within [{math.degrees(v_lo):.4g}, {math.degrees(v_hi):.4g}] deg (both pans' "
                      f"common range), vergence within [0, {math.degrees(g_hi):.4g}] deg")
         try:
-            head = StereoHead(_core.make_stereo(right._core, left._core, v_lo, v_hi, 0.0, g_hi))
+            r_pan, l_pan = (pans[0], pans[1]) if sides[0] == "right" else (pans[1], pans[0])
+            head = StereoHead(_core.make_stereo(right._core, left._core, v_lo, v_hi, 0.0, g_hi),
+                              motor_names=tuple(neck) + (tilt, r_pan, l_pan))
         except ValueError as e:
             r_chain = list(neck) + [tilt, pans[0] if sides[0] == "right" else pans[1]]
             l_chain = list(neck) + [tilt, pans[1] if sides[0] == "right" else pans[0]]

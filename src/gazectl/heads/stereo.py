@@ -7,7 +7,7 @@ pass through the target (a 3D fixation point) whenever the status is ok or neck_
 
 from __future__ import annotations
 
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -31,14 +31,36 @@ StereoBatchResult = BatchResult
 
 
 class StereoHead(Head):
-    """A head with both eyes (one neck, a shared tilt, version and vergence)."""
+    """A head with both eyes (one neck, a shared tilt, version and vergence).
 
-    def __init__(self, core: "_core.StereoHead") -> None:
+    Its ``joint_names`` are the control coordinates (version and vergence for the pans); its
+    ``motor_names`` the 6 motors', the robot file's for a head read from one (a controller's ticks,
+    commands and a run's motor columns are named by them; gazectl's roles, ``shape.motors``, are their
+    aliases).
+    """
+
+    def __init__(self, core: "_core.StereoHead", motor_names: Optional[Sequence[str]] = None) -> None:
         if not isinstance(core, _core.StereoHead):
             raise TypeError(f"StereoHead wraps a core stereo head; build one with icub_stereo(), got {type(core).__name__}")
         if not core.finalized:
             raise ValueError("StereoHead: the core stereo head is not finalised")
         self._core = core
+        self._motors: Optional[Tuple[str, ...]] = None
+        if motor_names is not None:
+            names = tuple(motor_names)
+            roles = STEREO.motors
+            if len(names) != 6 or not all(isinstance(n, str) and n for n in names) or len(set(names)) != 6:
+                raise ValueError(f"motor_names must be 6 different non-empty names ({', '.join(roles)}), got "
+                                 f"{motor_names!r}")
+            clash = [n for n in names if n in roles and names.index(n) != roles.index(n)]
+            if clash:
+                raise ValueError(f"motor_names {clash} are gazectl's roles of other motors ({list(roles)})")
+            self._motors = None if names == tuple(roles) else names
+
+    @property
+    def motor_names(self) -> Tuple[str, ...]:
+        """The 6 motors' names: the robot file's for a head read from one, else gazectl's roles."""
+        return self._motors or tuple(STEREO.motors)
 
     shape = STEREO
 
@@ -61,12 +83,14 @@ class StereoHead(Head):
     @property
     def right(self) -> HeadModel:
         """The head seen from the right eye (5 joints, eye pan = version - vergence/2)."""
-        return HeadModel(self._core.right)
+        m = self.motor_names
+        return HeadModel(self._core.right, joint_names=None if self._motors is None else m[:5])
 
     @property
     def left(self) -> HeadModel:
         """The head seen from the left eye (5 joints, eye pan = version + vergence/2)."""
-        return HeadModel(self._core.left)
+        m = self.motor_names
+        return HeadModel(self._core.left, joint_names=None if self._motors is None else m[:4] + m[5:])
 
     @property
     def lower(self) -> np.ndarray:

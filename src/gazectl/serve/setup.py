@@ -31,7 +31,7 @@ class ServedHead:
 def _built_in(spec: str) -> ServedHead:
     head = {"icub": lambda: icub("right"), "icub-left": lambda: icub("left"), "icub-stereo": icub_stereo,
             "paper": lambda: paper_head("right")}[spec]()
-    motors = head.shape.motors if head.shape.name == "stereo" else head.joint_names
+    motors = head.motor_names if head.shape.name == "stereo" else head.joint_names
     return ServedHead(head, tuple(motors), HeadFrames(head), spec)
 
 

@@ -54,7 +54,7 @@ class SimRobot:
         self.flaws = text
         self.plant = MujocoPlant(head, actuator, Imperfections.parse(text) if text else None, seed=seed)
         n = self.plant.n_joints
-        motors = head.shape.motors if head.shape.name == "stereo" else head.joint_names
+        motors = head.motor_names if head.shape.name == "stereo" else head.joint_names
         self.joint_names = tuple(motors if joint_names is None else joint_names)
         if len(self.joint_names) != n:
             raise ValueError(f"joint_names must be {n} names, got {list(self.joint_names)}")
