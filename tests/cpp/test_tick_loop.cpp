@@ -12,7 +12,10 @@
 //     states whose values are functions of their number, a commanding thread posting, a host thread
 //     taking the controller (lock()) and swapping two controllers, the consumer checking that each
 //     output's measurement is one whole state (never torn), numbers and generations in order, and
-//     (a slow consumer now and then) every tick either taken or counted as dropped.
+//     (a slow consumer now and then) every tick either taken or counted as dropped;
+//  6. a late state (stale_after 5 ms): the states stop for 25 ms; no tick of the stale state after
+//     5 ms, the late one ticked at its arrival with the measured period, not an overrun, the controller
+//     still active; with stale_after off the gap is ticked at the rate (the check can fail).
 // argv[1]: the stress's seconds (default 2); argv[2] = "tsan": no timing checks (TSan slows the tick).
 #include <algorithm>
 #include <atomic>
@@ -290,6 +293,55 @@ static void stress(double seconds) {
               posted.load(), timeouts, restored);
 }
 
+// 6. A late state (stale_after): the robot's states stop for 25 ms and come back. With stale_after
+// the loop does not tick the newest state again once it is that old: no tick in the gap after
+// stale_after, the late state ticked at its arrival with the measured period, not an overrun. Off
+// (+inf), the gap is ticked at the rate (the ticks a controller's jump check then counts against).
+static void late_state(bool on) {
+  const char* kind = on ? "stale_after 5 ms" : "stale_after off";
+  const HeadModel h = icub();
+  MonoGazeController c(h);
+  c.look_at_point(Vec3(-1.0, 0.1, 0.4));
+  Loop::Options o;
+  o.rate = 1000.0;
+  o.comm_timeout = 0.1;
+  o.ring = 4096;
+  if (on) o.stale_after = 0.005;
+  Loop loop(&c, o);
+  Consumer cons(loop, 20000, nullptr);
+  loop.start();
+  {
+    Robot robot(loop, 1000.0);
+    sleep_s(0.2);
+    robot.feeding = false;
+    sleep_s(0.025);
+    const double gap_from = robot.last.load();
+    robot.feeding = true;
+    sleep_s(0.05);
+    const std::vector<Out> all = cons.since(0);
+    long in_gap = 0;
+    const Out* back = nullptr;
+    for (const Out& x : all) {
+      if (x.time > gap_from + 0.0065 && x.time < gap_from + 0.024 && !x.fresh) ++in_gap;  // 5 ms + 1.5 periods on
+      if (back == nullptr && x.fresh && x.arrival > gap_from + 0.02) back = &x;
+    }
+    CHECK_MSG(back != nullptr, "%s: the late state was never ticked", kind);
+    if (on) {
+      if (g_timing) CHECK_MSG(in_gap == 0, "%s: %ld ticks of a stale state in the gap", kind, in_gap);
+      if (back != nullptr) {
+        if (g_timing) CHECK_MSG(back->period > 0.015, "%s: the late state's tick had period %.4f s", kind, back->period);
+        CHECK_MSG(!back->overrun, "%s: the wait for the late state counted as an overrun", kind);
+      }
+    } else if (g_timing) {
+      CHECK_MSG(in_gap > 10, "%s: only %ld ticks in the gap (the floor should tick on)", kind, in_gap);
+    }
+    CHECK_MSG(c.state() == ControllerState::Active, "%s: the controller left active", kind);
+    std::printf("%s: %ld ticks of the stale state in the 25 ms gap; the late state ticked with period %.4f s%s\n", kind,
+                in_gap, back ? back->period : NAN, back && back->overrun ? " (an overrun)" : "");
+  }
+  loop.stop();
+}
+
 static void bad_options() {
   const HeadModel h = icub();
   MonoGazeController c(h);
@@ -318,6 +370,8 @@ int main(int argc, char** argv) {
   bad_options();
   rate_and_silence(false, false);
   rate_and_silence(true, true);
+  late_state(true);
+  late_state(false);
   stress(seconds);
   return check::finish("test_tick_loop");
 }
