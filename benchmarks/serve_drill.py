@@ -150,14 +150,15 @@ def private_network() -> List[str]:
     return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" "$@"'] if probe.returncode == 0 else []
 
 
-def run_isolated(request: Dict[str, Any], timeout: float) -> Dict[str, Any]:
-    """This drill for ``request`` in its own process (in a private network namespace where one can be
-    had), on a ROS domain of its own, killed with everything it started if it outlives ``timeout`` [s].
-    RuntimeError with the end of its stderr if it fails."""
+def run_isolated(request: Dict[str, Any], timeout: float, script: Optional[Path] = None) -> Dict[str, Any]:
+    """This drill (or ``script``, a driver reading a JSON request on stdin and printing its JSON report
+    as the last line) for ``request`` in its own process (in a private network namespace where one can
+    be had), on a ROS domain of its own, killed with everything it started if it outlives ``timeout``
+    [s]. RuntimeError with the end of its stderr if it fails."""
     env = dict(os.environ, PYTHONUNBUFFERED="1", ROS_DOMAIN_ID=str(random.randint(1, 100)),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.pop("ROS_STATIC_PEERS", None)
-    p = subprocess.Popen(private_network() + [sys.executable, str(Path(__file__).resolve())], stdin=subprocess.PIPE,
+    p = subprocess.Popen(private_network() + [sys.executable, str(script or Path(__file__).resolve())], stdin=subprocess.PIPE,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
     try:
         out, err = p.communicate(json.dumps(request), timeout=timeout)
@@ -166,8 +167,8 @@ def run_isolated(request: Dict[str, Any], timeout: float) -> Dict[str, Any]:
             os.killpg(p.pid, signal.SIGKILL)
             p.wait(timeout=10)
     if p.returncode != 0:
-        raise RuntimeError(f"the drill {request} failed:\n{err[-4000:]}")
-    return json.loads(out)
+        raise RuntimeError(f"{(script or Path(__file__)).name} {request} failed:\n{err[-4000:]}")
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def run(req: Dict[str, Any]) -> Dict[str, Any]:

@@ -10,12 +10,7 @@ both run in a private network namespace with only loopback. Skipped without rclp
 
 from __future__ import annotations
 
-import json
 import os
-import random
-import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +19,7 @@ import pytest
 pytest.importorskip("rclpy", reason="rclpy is not installed (pip install ./ros/control_msgs)")
 pytest.importorskip("control_msgs.action", reason="control_msgs is not installed (pip install ./ros/control_msgs)")
 
-from serve_drill import private_network  # noqa: E402  (benchmarks/serve_drill.py: conftest.py puts benchmarks/ on sys.path)
+from serve_drill import private_network, run_isolated  # noqa: E402  (benchmarks/serve_drill.py: conftest.py puts benchmarks/ on sys.path)
 
 DRIVER = Path(__file__).resolve().parent / "ros_helpers" / "point_head_driver.py"
 TIMEOUT_S = 45.0
@@ -48,23 +43,8 @@ def _angle(axis, target) -> float:
 
 
 def test_point_head_goal_round_trips():
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(random.randint(1, 100))
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.pop("ROS_STATIC_PEERS", None)
-    env["PYTHONUNBUFFERED"] = "1"
     request = {"action": f"gazectl_test_point_head_{os.getpid()}", "timeout": TIMEOUT_S - 10, "goals": GOALS}
-    cmd = private_network() + [sys.executable, str(DRIVER)]
-    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, start_new_session=True)
-    try:
-        out, err = proc.communicate(json.dumps(request), timeout=TIMEOUT_S)
-    finally:
-        if proc.poll() is None:  # the driver and its server share the session we gave the driver
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
-    assert proc.returncode == 0, f"driver failed ({cmd[:3]}...):\n{err[-4000:]}"
-    report = json.loads(out.strip().splitlines()[-1])
+    report = run_isolated(request, TIMEOUT_S, DRIVER)  # fails (RuntimeError, the driver's stderr) unless it exits 0
 
     # The server received exactly the goals sent, in order.
     server = report["server"]
@@ -90,4 +70,4 @@ def test_point_head_goal_round_trips():
         assert got["feedback"] == pytest.approx([angle * s for s in FEEDBACK_SCALES], abs=1e-9)
         assert 0.0 < got["round_trip_s"] < TIMEOUT_S
     print("PointHead goal -> result (s):", [round(g["round_trip_s"], 4) for g in client],
-          "discovery (s):", round(client[0]["discovery_s"], 3), "netns:", bool(cmd[0] == "unshare"))
+          "discovery (s):", round(client[0]["discovery_s"], 3), "netns:", bool(private_network()))
