@@ -65,15 +65,22 @@ def seg_dist(P: np.ndarray, V: np.ndarray) -> np.ndarray:
     return np.sqrt(np.min(np.einsum("nmj,nmj->nm", D, D), axis=1))
 
 
+def front_targets(centre: np.ndarray, forward: np.ndarray, up: np.ndarray, n: int, seed: int,
+                  az_deg: float = 50.0, el_deg: float = 30.0) -> np.ndarray:
+    """n seeded targets 0.5-3 m ahead of ``centre``: azimuth within +-az_deg, elevation within +-el_deg
+    about ``forward`` (``up`` the vertical)."""
+    rng = np.random.default_rng(seed)
+    f = forward / np.linalg.norm(forward)
+    left = np.cross(up, f)
+    left /= np.linalg.norm(left)
+    u = np.cross(f, left)
+    az, el = np.radians(rng.uniform(-az_deg, az_deg, n)), np.radians(rng.uniform(-el_deg, el_deg, n))
+    d = (np.cos(el) * np.cos(az))[:, None] * f + (np.cos(el) * np.sin(az))[:, None] * left + np.sin(el)[:, None] * u
+    return centre + rng.uniform(0.5, 3.0, n)[:, None] * d
+
+
 def targets_ahead(head, n: int, seed: int) -> np.ndarray:
     """n seeded targets 0.5-3 m ahead of a pan-tilt head's camera at zero, within +-40 deg azimuth and
     +-25 deg elevation about its optical axis (the base's +z up)."""
-    rng = np.random.default_rng(seed)
     o, d = head.gaze_ray(np.zeros(2))
-    up = np.array([0.0, 0.0, 1.0])
-    left = np.cross(up, d)
-    left /= np.linalg.norm(left)
-    u = np.cross(d, left)
-    az, el = np.radians(rng.uniform(-40, 40, n)), np.radians(rng.uniform(-25, 25, n))
-    dirs = (np.cos(el) * np.cos(az))[:, None] * d + (np.cos(el) * np.sin(az))[:, None] * left + np.sin(el)[:, None] * u
-    return o + rng.uniform(0.5, 3.0, n)[:, None] * dirs
+    return front_targets(o, d, np.array([0.0, 0.0, 1.0]), n, seed, 40.0, 25.0)

@@ -18,6 +18,8 @@ import pytest
 import gazectl
 from gazectl import Status, _core
 
+from helpers import front_targets
+
 TOL = 1e-9
 DATA = Path(__file__).resolve().parent.parent / "data" / "robots"
 ICUB = DATA / "icub_visuomanip" / "icub_visuomanip.urdf"
@@ -34,18 +36,6 @@ def _rot(axis, angle: float) -> np.ndarray:
     a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
-
-
-def _front(centre: np.ndarray, forward: np.ndarray, up: np.ndarray, n: int, seed: int) -> np.ndarray:
-    """n targets 0.5-3 m ahead of `centre`: azimuth +-50, elevation +-30 deg about `forward`."""
-    rng = np.random.default_rng(seed)
-    f = forward / np.linalg.norm(forward)
-    left = np.cross(up, f)
-    left /= np.linalg.norm(left)
-    u = np.cross(f, left)
-    az, el = np.radians(rng.uniform(-50, 50, n)), np.radians(rng.uniform(-30, 30, n))
-    d = (np.cos(el) * np.cos(az))[:, None] * f + (np.cos(el) * np.sin(az))[:, None] * left + np.sin(el)[:, None] * u
-    return centre + rng.uniform(0.5, 3.0, n)[:, None] * d
 
 
 # ---- 1. one tolerance, stated once ---------------------------------------------------------------
@@ -109,7 +99,7 @@ def test_a_files_rounding_loads_everywhere(tmp_path):
     model = pin.buildModelFromUrdf(str(p))
     data = model.createData()
     hc = stereo.fk(np.zeros(6))["head_center"]
-    T = _front(hc[:3, 3], hc[:3, 2], np.array([0.0, 0.0, 1.0]), 200, seed=21)
+    T = front_targets(hc[:3, 3], hc[:3, 2], np.array([0.0, 0.0, 1.0]), 200, seed=21)
     r = stereo.solve_batch(T)
     worst, n = 0.0, 0
     for i in np.flatnonzero(r.status == Status.OK):
@@ -225,7 +215,7 @@ def test_held_torso_posture_gives_a_head_on_the_link_after_it(cases_scale):
     up_chest = W.rotation.T @ np.array([0.0, 0.0, 1.0])
     hc = stereo.fk(np.zeros(6))["head_center"]
     n = scaled(2000, cases_scale)
-    T = _front(hc[:3, 3], hc[:3, 2], up_chest, n, seed=3)  # targets in the chest frame
+    T = front_targets(hc[:3, 3], hc[:3, 2], up_chest, n, seed=3)  # targets in the chest frame
     r = stereo.solve_batch(T)
     reached = np.flatnonzero((r.status == Status.OK) | (r.status == Status.NECK_LIMITED))
     assert len(reached) > 0.5 * n
@@ -338,7 +328,7 @@ def _check_mjcf_camera(path: Path, head, camera: str, base: str, seed: int, move
     cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, camera)
     bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, base)
     o, ray = head.gaze_ray(np.zeros(2))
-    T = _front(o, ray * np.array([1.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]), 300, seed)
+    T = front_targets(o, ray * np.array([1.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]), 300, seed)
     r = head.solve_batch(T)
     ok = np.flatnonzero(r.status == Status.OK)
     assert len(ok) > 100
@@ -437,7 +427,7 @@ def test_rgbd_head_picks_the_colour_camera_and_says_why(tmp_path):
         assert "not the camera" in cands[order.index(bad)]
     model = pin.buildModelFromUrdf(str(p))
     data = model.createData()
-    T = _front(head.gaze_ray(np.zeros(2))[0], np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), 300, seed=8)
+    T = front_targets(head.gaze_ray(np.zeros(2))[0], np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), 300, seed=8)
     r = head.solve_batch(T)
     worst = 0.0
     for i in np.flatnonzero(r.status == Status.OK):
