@@ -67,6 +67,23 @@ def test_zenoh_end_to_end():
     assert lat["n"] > 1000  # every command carried the stamp of the state it answered
 
 
+def test_zenoh_torque_robot_observed():
+    """A torque-driven robot (the ideal MuJoCo plant with iCub's rotors) served the ``observed``
+    profile: the server's model of the built-in iCub has the same rotor inertia as the robot, so the
+    observer's input gain is right. With the bare rigid bodies as the server's model (the eyes ~100-400 x
+    lighter than the robot's rotors make them) the goals ended 10-39 deg off, none done in 10 s."""
+    pytest.importorskip("zenoh", reason='eclipse-zenoh is not installed (pip install "gazectl[zenoh]")')
+    d = _drill({"transport": "zenoh", "goals": 4, "actuator": "torque", "profile": "observed", "flaws": "ideal",
+                "robot_rate": 1000, "server_rate": 1000})
+    goals = d["goals"]
+    assert len(goals) == 4 and all(g["accepted"] and g["status"] == SUCCEEDED for g in goals), goals
+    # in-process on the ideal plant the same mode settles within 0.03 deg; over the network 0.2 deg is
+    # the bound (the commands arrive a varying fraction of a tick late on a loaded machine)
+    assert max(g["mean_deg"] for g in goals) <= 0.2, [g["mean_deg"] for g in goals]
+    assert all(g["time"] < 2.0 for g in goals), [g["time"] for g in goals]
+    assert d["robot_stats"]["commands"] > 200 and d["server_stats"]["commands_dropped"] == 0
+
+
 def test_ros_end_to_end_point_head():
     pytest.importorskip("rclpy", reason='rclpy is not installed (pip install "gazectl[ros]" ./ros/control_msgs)')
     pytest.importorskip("control_msgs.action", reason="control_msgs is not installed (pip install ./ros/control_msgs)")

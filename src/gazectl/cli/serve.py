@@ -46,11 +46,7 @@ def cmd_sim_robot(args: argparse.Namespace) -> int:
 
     prompt_threads()
     sh = served_head(args.head)
-    plant_head = sh.head
-    if args.head in ("icub", "icub-left"):  # a robot has motors: iCub's rotor inertia at the joints (the report's realistic row)
-        from ..heads.model import icub
-
-        plant_head = icub("left" if args.head == "icub-left" else "right", rotors=True)
+    plant_head = sh.head  # the built-in icub, icub-left: with the rotors' inertia, as the server models them
     q0 = None if not args.q0 else [float(v) for v in args.q0.split(",")]
     robot = SimRobot(plant_head, args.actuator, args.flaws, args.rate, args.seed, q0,
                      joint_names=_names(args.joint_names) or sh.joint_names)
@@ -89,7 +85,8 @@ def add_serve_parsers(sub: Any) -> None:
     sv = sub.add_parser("serve", help="the gaze controller as a process a robot talks to (ROS 2 or Zenoh)")
     sv.add_argument("--transport", choices=["zenoh", "ros"], default="ros", help="ros (rclpy, default) or zenoh")
     sv.add_argument("--head", default="icub",
-                    help="icub (default: one eye), icub-left, icub-stereo, paper, a .urdf / .xml file, or (ros) 'description': "
+                    help="icub (default: one eye; icub and icub-left with the motors' rotor inertia at the joints, which a "
+                         "torque-driven robot's observer needs), icub-left, icub-stereo, paper, a .urdf / .xml file, or (ros) 'description': "
                          "the robot_description parameter or /robot_description topic, whenever it comes")
     sv.add_argument("--actuator", choices=["position", "velocity", "torque"], default="position")
     sv.add_argument("--profile", choices=PROFILES, default="servo",

@@ -29,7 +29,9 @@ class ServedHead:
 
 
 def _built_in(spec: str) -> ServedHead:
-    head = {"icub": lambda: icub("right"), "icub-left": lambda: icub("left"), "icub-stereo": icub_stereo,
+    # iCub's motors: the rotors' inertia at the joints (icub(rotors=True)), as a torque-driven robot
+    # (and gazectl sim-robot) has them; the kinematics and limits are those of icub()
+    head = {"icub": lambda: icub("right", rotors=True), "icub-left": lambda: icub("left", rotors=True), "icub-stereo": icub_stereo,
             "paper": lambda: paper_head("right")}[spec]()
     motors = head.motor_names if head.shape.name == "stereo" else head.joint_names
     return ServedHead(head, tuple(motors), HeadFrames(head), spec)
