@@ -1310,6 +1310,7 @@ class BasicGazeController {
     for (int i = 0; i < N; ++i) mj_[i].reset(i < kNeckJoints ? hold_[i] : 0.0);
     mj_goal_ = hold_;
     diff_.reset();
+    ref_n_ = 0;      // no references yet at this posture
     servo_.reset();  // the servo shaper restarts where the head stands too: a goal unchanged since before
                      // the deactivation is then a jump from HERE, played out by the tracker, not a step
     sent_count_ = 0;
@@ -1503,6 +1504,19 @@ class BasicGazeController {
     return lead_hist_[(lead_head_ - back + kLeadHistory) % kLeadHistory];
   }
 
+  // servo.encoder: a servo holds its joint within a count or so of its reference, so the measured
+  // count says less than the reference does about where the neck is. Each neck joint is taken at
+  // its reference of lead_ticks_ ago (as old as the measurement), clamped into the measured count
+  // (the measurement +- half a count): at rest the eyes stop chasing the counts' flips; a neck that
+  // lags its reference by more than half a count is taken at the edge of its count, the nearest
+  // position the encoder allows.
+  void neck_within_count(typename Shape::Neck* neck) const noexcept {
+    const int back = std::min(lead_ticks_, ref_n_ - 1);
+    const typename Shape::Neck& r = ref_hist_[(ref_head_ - back + kLeadHistory) % kLeadHistory];
+    const double h = 0.5 * config_.servo.encoder;
+    for (int i = 0; i < neck->size(); ++i) (*neck)[i] = detail::clamp(r[i], (*neck)[i] - h, (*neck)[i] + h);
+  }
+
   static bool is_identity(const Transform& T) noexcept {
     return T.p.isZero(0.0) && T.R == Mat3::Identity();
   }
@@ -1519,7 +1533,8 @@ class BasicGazeController {
       const Vec3 aim = lead_ticks_ > 0 && !direction_ ? lead_target(target_w_) : target_w_;
       target_b_ = is_identity(base_pose_) ? aim : base_pose_.inverse().apply(aim);
       if (direction_) dir_b_ = base_pose_.R.transpose() * dir_w_;
-      const typename Shape::Neck neck = Shape::neck_of(q_meas_);
+      typename Shape::Neck neck = Shape::neck_of(q_meas_);
+      if (config_.servo.encoder > 0.0 && ref_n_ > 0) neck_within_count(&neck);
       last_ = solve(config_.eyes_on_measured_neck ? &neck : nullptr);
       tick_.status = last_.status;
       if (Shape::usable(last_)) {
@@ -1557,6 +1572,11 @@ class BasicGazeController {
     servo_.apply(config_.servo, dt_, kNeckJoints, q_meas_, [this](int i) { return lower(i); },
                  [this](int i) { return upper(i); }, max_step_, &tick_.q_des, &tick_.qd_des, &tick_.qdd_des, &qd_cmd);
     tick_.qd_cmd = Shape::to_motors(qd_cmd);
+    if (config_.servo.encoder > 0.0) {  // the neck's references, for neck_within_count
+      ref_head_ = (ref_head_ + 1) % kLeadHistory;
+      ref_hist_[ref_head_] = Shape::neck_of(tick_.q_des);
+      if (ref_n_ < kLeadHistory) ++ref_n_;
+    }
     tick_.q_ref = Shape::to_motors(tick_.q_des);
     tick_.qd_ref = Shape::to_motors(tick_.qd_des);
   }
@@ -1738,6 +1758,9 @@ class BasicGazeController {
   static constexpr int kLeadHistory = 256;
   std::array<Vec3, kLeadHistory> lead_hist_{};
   int lead_ticks_ = 0, lead_n_ = 0, lead_head_ = 0;
+  // servo.encoder: the neck's references of the last kLeadHistory ticks (a ring)
+  std::array<typename Shape::Neck, kLeadHistory> ref_hist_{};
+  int ref_n_ = 0, ref_head_ = 0;
   Result goal_, last_;
   Vector q_meas_ = Vector::Zero(), qd_meas_ = Vector::Zero(), hold_ = Vector::Zero(), max_step_ = Vector::Zero();
   MotorVector effort_ = MotorVector::Zero(), motor_speed_ = MotorVector::Zero();

@@ -75,6 +75,8 @@ struct ServoOptions {
   double eye_bandwidth = 150.0;  // [rad/s] the same, eye joints
   double lead = 0.0;         // [s] a known measurement delay: the eyes' q_des led by lead x qd_des, the goal for the target of lead ago
   bool smooth = false;       // with `filter`: q_des is the differentiator's position state x, not the raw goal
+  double encoder = 0.0;      // [rad] the neck encoders' count (0: off): the eyes' goal is solved on the neck's
+                             // reference of `lead` ago where the measured count allows it (controller.hpp)
 };
 
 // The rate-dependent bounds (w dt <= 0.5, kp dt <= 1) apply only when the shaping is on (a
@@ -98,6 +100,8 @@ inline void validate(const ServoOptions& o, double dt) {
     bad("eye_bandwidth", o.eye_bandwidth, "in (0, 0.5 * rate] rad/s");
   if (!(std::isfinite(o.lead) && o.lead >= 0.0 && o.lead <= 0.1)) bad("lead", o.lead, "[0, 0.1] s");
   if (o.lead > 0.0 && !(o.filter || o.track)) bad("lead", o.lead, "0 unless filter or track is on (the lead is along their rate)");
+  if (!(std::isfinite(o.encoder) && o.encoder >= 0.0 && o.encoder <= 0.01))
+    bad("encoder", o.encoder, "[0, 0.01] rad (a count of the neck's encoders; 0: off)");
 }
 
 template <int N>

@@ -62,7 +62,7 @@ gazectl::ControllerConfig config_of(const Vec3& neck, const Vec3& eye, int switc
                                     double servo_margin, double servo_bandwidth, double servo_accel_limit,
                                     double servo_neck_kp, double servo_eye_kp, bool servo_track,
                                     double servo_neck_bandwidth, double servo_eye_bandwidth, double servo_lead,
-                                    bool servo_smooth, double observer_bandwidth) {
+                                    bool servo_smooth, double observer_bandwidth, double servo_encoder) {
   if (switching < 0 || switching > 2)
     throw std::invalid_argument("switch must be 0 (sign), 1 (sat) or 2 (paper), got " + std::to_string(switching));
   if (rule != 0 && rule != 1) throw std::invalid_argument("rule must be 0 (no_side_tilt) or 1 (fixed_roll)");
@@ -103,6 +103,7 @@ gazectl::ControllerConfig config_of(const Vec3& neck, const Vec3& eye, int switc
   c.servo.eye_bandwidth = servo_eye_bandwidth;
   c.servo.lead = servo_lead;
   c.servo.smooth = servo_smooth;
+  c.servo.encoder = servo_encoder;
   return c;
 }
 
@@ -307,7 +308,7 @@ void bind_controller(nb::module_& m) {
         "servo_neck_kp"_a = gazectl::ServoOptions{}.neck_kp, "servo_eye_kp"_a = gazectl::ServoOptions{}.eye_kp,
         "servo_track"_a = false, "servo_neck_bandwidth"_a = gazectl::ServoOptions{}.neck_bandwidth,
         "servo_eye_bandwidth"_a = gazectl::ServoOptions{}.eye_bandwidth,
-        "servo_lead"_a = 0.0, "servo_smooth"_a = false, "observer_bandwidth"_a = 0.0);
+        "servo_lead"_a = 0.0, "servo_smooth"_a = false, "observer_bandwidth"_a = 0.0, "servo_encoder"_a = 0.0);
   m.def("with_safety", &with_safety, "config"_a, "hold_time"_a, "jump_margin"_a, "runaway_speed"_a, "runaway_time"_a,
         "fault_damping"_a, "fault_bandwidth"_a, "stop_time"_a, "max_period"_a, "settle_gaze_tol"_a, "settle_speed_tol"_a, "settle_time"_a,
         "speed_filter_time"_a);

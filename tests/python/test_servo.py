@@ -236,3 +236,76 @@ def test_servo_lead_lowers_the_pursuit_error_behind_a_measurement_delay(icub):
         rms[lead] = float(np.sqrt(np.mean(e ** 2)))
     print(f"\n  pursuit RMS behind 5 ms: no lead {math.degrees(rms[0.0]):.4f} deg, lead 5 ms {math.degrees(rms[0.005]):.4f} deg")
     assert rms[0.005] < 0.7 * rms[0.0]
+
+
+@pytest.mark.parametrize("stereo", [False, True])
+def test_servo_encoder_solves_the_eyes_on_the_neck_reference_within_the_measured_count(stereo):
+    """Every tick on a randomly moving neck (its measurement about the last reference, within a
+    count of it or up to 5 counts off) and a moving target, with ``servo_encoder`` and a lead of 3
+    ticks: the eyes' q_des less lead x qd_des is the IK's eyes for the target of lead ago on each
+    neck joint's reference of lead ago (the q_des it sent then) clipped into the measured count
+    (measurement +- half a count). Off, on the measured neck itself. Out-of-range values refused."""
+    head = gazectl.icub_stereo() if stereo else gazectl.icub()
+    lead, back = 0.003, 3
+    for enc in (COUNT, 0.0):
+        cfg = dataclasses.replace(ControllerConfig.tuned(), reference="direct", servo_filter=True, servo_lead=lead,
+                                  servo_encoder=enc)
+        c = gazectl.GazeController(head, cfg, rate=1000.0)
+        n = c.n_joints
+        rng = np.random.default_rng(23)
+        q = np.array(head.solve(np.array([-1.0, 0.3, 0.35])).q, dtype=float)  # at the first target's goal
+        c.update(q, np.zeros(n))
+        targets, refs = [], []
+        worst = off_meas = 0.0
+        clipped = inside = 0
+        for k in range(300):
+            targets.append(np.array([-1.0, 0.3 - 1.5e-3 * k, 0.35 + 0.5e-3 * k]))
+            c.look_at_point(targets[-1])
+            if refs:  # the neck about its last reference: within a count of it or up to 5 counts off
+                q[:3] = refs[-1] + rng.uniform(-1.0, 1.0, 3) * (COUNT if rng.uniform() < 0.5 else 5 * COUNT)
+            q[3:] += rng.uniform(-1e-3, 1e-3, n - 3)
+            u = c.update(q, np.zeros(n))
+            neck = q[:3].copy()
+            if enc and refs:
+                r = refs[max(0, len(refs) - 1 - back)]
+                neck = np.clip(r, q[:3] - 0.5 * enc, q[:3] + 0.5 * enc)
+                d = np.abs(r - q[:3]) > 0.5 * enc
+                clipped += int(d.sum())
+                inside += int((~d).sum())
+            want = head.solve(targets[max(0, k - back)], neck=neck).q
+            worst = max(worst, float(np.max(np.abs(u.q_des[3:] - lead * u.qd_des[3:] - want[3:]))))
+            on_meas = head.solve(targets[max(0, k - back)], neck=q[:3]).q
+            off_meas = max(off_meas, float(np.max(np.abs(u.q_des[3:] - lead * u.qd_des[3:] - on_meas[3:]))))
+            refs.append(np.array(u.q_des[:3], dtype=float))
+        assert worst < 1e-9, (enc, worst)
+        if enc:
+            assert clipped > 50 and inside > 50, (clipped, inside)  # both branches ran
+            assert off_meas > 1e-4, off_meas  # and it is not the measured neck
+    for bad in (-1e-3, 0.02, float("nan")):
+        with pytest.raises(ValueError, match="servo_encoder"):
+            gazectl.GazeController(head, dataclasses.replace(ControllerConfig.servo(), servo_encoder=bad))
+
+
+def test_servo_encoder_holds_the_gaze_stiller_on_the_realistic_plant():
+    """The 25 deg shift on the realistic preset (4096 counts, 5 ms delay, noise, firmware servos),
+    held from 1 to 1.6 s: with the count known the true gaze error's RMS is lower on each of 3 seeds
+    (benchmarks/bench_rest.py over 8 seeds: 0.097 deg against 0.123 deg)."""
+    pytest.importorskip("mujoco")
+    from gazectl.experiments import robustness as R
+    from gazectl.sim import SimConfig, simulate
+    from gazectl.sim.mujoco_plant import MujocoPlant
+
+    head = gazectl.icub(rotors=True)
+    imp = R.imperfections_of(R.REALISTIC)
+    sc = R.scenario_for(R.GAZE_SHIFT, head)
+    base = dataclasses.replace(ControllerConfig.servo(), servo_lead=float(imp.delay))
+    for seed in range(3):
+        rms = {}
+        for enc in (0.0, COUNT):
+            plant = MujocoPlant(head, "position", imp, seed=seed)
+            r = simulate(head, sc.target, dataclasses.replace(base, servo_encoder=enc),
+                         SimConfig(duration=1.6, q0=sc.q0.copy(), qd0=sc.qd0.copy()), plant=plant)
+            e = r.gaze_error[r.t >= 1.0]
+            rms[enc] = float(np.sqrt(np.mean(e ** 2)))
+        print(f"\n  seed {seed}: held RMS {math.degrees(rms[0.0]):.4f} deg without, {math.degrees(rms[COUNT]):.4f} deg with the count")
+        assert rms[COUNT] < rms[0.0], (seed, rms)

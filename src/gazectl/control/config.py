@@ -160,6 +160,10 @@ class ControllerConfig:
             the goal through w (w + 2 s) / (s + w)^2 at w = ``servo_bandwidth``, unit gain, no lag on a
             ramp) instead of the raw goal, so most of the measured neck's encoder counts and noise do
             not reach the servos through the eyes' goal. Default off (see the README's measurements).
+        servo_encoder: a count of the neck's encoders [rad] (0: off; at most 0.01): the eyes' goal is
+            solved on each neck joint's reference of ``servo_lead`` ago clamped into the measured
+            count (the measurement +- half a count) instead of on the measured neck, so the eyes do not
+            chase the neck encoders' flips where its servo holds it (iCub: 2 pi / 4096).
     """
 
     neck_lambda: float = 3.5
@@ -190,6 +194,7 @@ class ControllerConfig:
     servo_lead: float = 0.0
     servo_smooth: bool = False
     observer_bandwidth: float = 0.0
+    servo_encoder: float = 0.0
 
     @classmethod
     def paper(cls) -> "ControllerConfig":
@@ -286,6 +291,10 @@ class ControllerConfig:
         if not (math.isfinite(w) and w >= 0.0):
             raise ValueError(f"observer_bandwidth must be a finite number >= 0 [1/s] (0: off), got "
                              f"{_fmt(self.observer_bandwidth)}")
+        ce = _number("servo_encoder", self.servo_encoder, "[rad]")
+        if not (math.isfinite(ce) and 0.0 <= ce <= 0.01):
+            raise ValueError(f"servo_encoder must be a number in [0, 0.01] rad (a neck encoder's count; 0: off), "
+                             f"got {_fmt(self.servo_encoder)}")
         ld = _number("servo_lead", self.servo_lead, "[s]")
         if not (math.isfinite(ld) and 0.0 <= ld <= 0.1):
             raise ValueError(f"servo_lead must be a number in [0, 0.1] s, got {_fmt(self.servo_lead)}")
@@ -314,7 +323,7 @@ class ControllerConfig:
                     servo_eye_kp=float(self.servo_eye_kp), servo_track=bool(self.servo_track),
                     servo_neck_bandwidth=float(self.servo_neck_bandwidth),
                     servo_eye_bandwidth=float(self.servo_eye_bandwidth), servo_lead=float(self.servo_lead),
-                    servo_smooth=bool(self.servo_smooth))
+                    servo_smooth=bool(self.servo_smooth), servo_encoder=float(self.servo_encoder))
 
     def _rule_code(self) -> int:
         return 0 if NeckRule.parse(self.rule) is NeckRule.NO_SIDE_TILT else 1
