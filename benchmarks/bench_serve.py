@@ -10,6 +10,7 @@ a private network namespace, loopback only), all in one run:
   server) and the robot's round trip (its state's stamp to the command's arrival), p50 / p99, beside
   the transport's own round trip without a controller (``serve_echo.py``) in the same run;
 * the ideal plant (the same goals' error, to tell the plant's flaws from the servers');
+* a torque-driven robot (the realistic flaws) over Zenoh at 1 kHz, served the ``observed`` profile;
 * a frozen robot: comm-timeout and recovery.
 
     python benchmarks/bench_serve.py --out benchmarks/results/bench_serve.json [--goals 100]
@@ -59,8 +60,14 @@ def main() -> int:
     t0 = time.perf_counter()
     runs: Dict[str, Any] = {}
     for name, req in (
-        ("ros_realistic", {"transport": "ros", "goals": a.goals, "robot_rate": 250.0, "stall": True}),
-        ("zenoh_realistic", {"transport": "zenoh", "goals": a.goals, "robot_rate": 1000.0, "stall": True}),
+        # the server told the robot's encoders (4096 counts per turn, its data sheet): servo_encoder
+        ("ros_realistic", {"transport": "ros", "goals": a.goals, "robot_rate": 250.0, "stall": True,
+                           "encoder_counts": 4096}),
+        ("zenoh_realistic", {"transport": "zenoh", "goals": a.goals, "robot_rate": 1000.0, "stall": True,
+                             "encoder_counts": 4096}),
+        # a torque-driven robot (realistic flaws) served the observed profile over its known 5 ms
+        ("zenoh_torque_realistic", {"transport": "zenoh", "goals": max(10, a.goals // 5), "robot_rate": 1000.0,
+                                    "actuator": "torque", "profile": "observed", "delay": 0.005}),
         ("ros_ideal", {"transport": "ros", "goals": max(10, a.goals // 5), "robot_rate": 250.0, "flaws": "ideal"}),
         ("zenoh_ideal", {"transport": "zenoh", "goals": max(10, a.goals // 5), "robot_rate": 1000.0, "flaws": "ideal"}),
         ("ros_echo", {"transport": "ros", "robot_rate": 250.0, "echo": 6.0}),
@@ -88,6 +95,9 @@ def main() -> int:
             "server_overruns": ss["overruns"], "server_ticks": ss["ticks"],
             "stall": real.get("stall"),
         }
+    tq = runs["zenoh_torque_realistic"]
+    res["zenoh_torque"] = {"goals_realistic": goal_summary(tq), "server_added_latency_ms": tq["server_stats"]["added_latency"],
+                           "commands_per_state": tq["robot_stats"]["commands"] / max(1, tq["robot_stats"]["steps"])}
     r, z = res["ros"], res["zenoh"]
     out["targets"] = {
         "100 PointHead goals in a row, 0 lost": {"lost": r["goals_realistic"]["lost"], "met": r["goals_realistic"]["lost"] == 0},

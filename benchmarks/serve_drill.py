@@ -14,7 +14,8 @@ the robot, start it again from another posture), ``cancel`` (ros: a goal cancele
 joint names, a goal while inactive), ``comm_timeout`` [s], ``port`` (zenoh), ``echo`` (seconds: the
 robot against ``serve_echo.py`` instead of the server, the transport's own round trip), ``actuator``
 (both processes' --actuator: "position", "velocity" or "torque"), ``profile`` and ``delay`` [s] (the
-server's --profile and --delay, e.g. a torque-driven robot with ``"profile": "observed", "delay": 0.005``).
+server's --profile and --delay, e.g. a torque-driven robot with ``"profile": "observed", "delay": 0.005``),
+``encoder_counts`` (the server's --encoder-counts: the robot's counts per turn, 4096 on the realistic preset; default 0).
 
 As root, run it inside ``unshare -n`` (loopback only): the tests and ``bench_serve.py`` do.
 Everything measured goes to stdout as one JSON object. Units: seconds, radians (``*_deg``: degrees).
@@ -195,7 +196,8 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
     late_description = transport == "ros" and bool(req.get("description"))
     server = Proc(["serve", "--transport", transport, "--head", "description" if late_description else HEAD, "--rate", str(req.get("server_rate", 1000.0)),
                    "--comm-timeout", str(comm_timeout), "--actuator", req.get("actuator", "position"),
-                   "--profile", req.get("profile", "servo"), "--delay", str(req.get("delay", 0.0))] + zargs + ros_cmd, env)
+                   "--profile", req.get("profile", "servo"), "--delay", str(req.get("delay", 0.0)),
+                   "--encoder-counts", str(int(req.get("encoder_counts", 0)))] + zargs + ros_cmd, env)
     out: Dict[str, Any] = {"request": req, "transport": transport}
     robot = None
     client = None

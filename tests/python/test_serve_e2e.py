@@ -56,7 +56,8 @@ def _check(d: dict, comm_timeout: float) -> None:
     assert d["server_stats"]["rejected"] >= 3 and d["server_stats"]["commands_dropped"] == 0
 
 
-REQUEST = {"goals": 6, "pursuit": 2.0, "stall": True, "restart": True, "malformed": True, "comm_timeout": 0.1}
+REQUEST = {"goals": 6, "pursuit": 2.0, "stall": True, "restart": True, "malformed": True, "comm_timeout": 0.1,
+           "encoder_counts": 4096}  # the server told the robot's encoders (servo_encoder)
 
 
 def test_zenoh_end_to_end():

@@ -24,7 +24,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
         return serve_ros(args)
     sh = served_head(args.head)
-    server = GazeServer(sh.head, _config(args.profile, args.delay), actuator=args.actuator, rate=args.rate,
+    server = GazeServer(sh.head, _config(args.profile, args.delay, args.encoder_counts), actuator=args.actuator, rate=args.rate,
                         joint_names=_names(args.joint_names) or sh.joint_names, comm_timeout=args.comm_timeout,
                         frames=sh.frames, state_every=args.state_every, hold_rate=args.hold_rate)
     from ..serve.zenoh_front import ZenohFront
@@ -95,6 +95,9 @@ def add_serve_parsers(sub: Any) -> None:
     sv.add_argument("--delay", type=float, default=0.0,
                     help="the robot's known measurement delay [s] (default 0): the servo profile's servo_lead, the "
                          "observed profile's delay_compensation")
+    sv.add_argument("--encoder-counts", type=int, default=0,
+                    help="the robot's joint encoders' counts per turn (default 0: not known): the servo profile's "
+                         "servo_encoder, 2 pi / counts (the eyes' goal on the neck's references within the measured counts)")
     sv.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     sv.add_argument("--comm-timeout", type=float, default=0.1, help="no joint state this long is comm-timeout [s]")
     sv.add_argument("--hold-rate", type=float, default=0.0,

@@ -27,15 +27,22 @@ def prompt_threads() -> None:
 PROFILES = ("servo", "tuned", "paper", "minjerk", "observed")
 
 
-def profile_config(profile: str, delay: float = 0.0) -> Any:
+def profile_config(profile: str, delay: float = 0.0, encoder_counts: int = 0) -> Any:
     """The profile's ControllerConfig; ``delay`` [s], the robot's known measurement delay, is the servo
-    profile's ``servo_lead`` and the observed profile's ``delay_compensation`` (the others ignore it)."""
+    profile's ``servo_lead`` and the observed profile's ``delay_compensation`` (the others ignore it);
+    ``encoder_counts``, the robot's joint encoders' counts per turn (0: not known), gives the servo
+    profile's ``servo_encoder`` (2 pi / counts: the eyes' goal on the neck's references within the
+    measured counts)."""
     from ..control import ControllerConfig
 
     if not (isinstance(delay, (int, float)) and math.isfinite(delay) and 0.0 <= delay <= 0.1):
         raise ValueError(f"--delay must be a number of seconds in [0, 0.1], got {delay!r}")
+    if not (isinstance(encoder_counts, int) and (encoder_counts == 0 or 629 <= encoder_counts <= 2 ** 24)):
+        raise ValueError(f"--encoder-counts must be 0 (not known) or an integer of counts per turn in [629, 2^24] "
+                         f"(a count of at most 0.01 rad), got {encoder_counts!r}")
     if profile == "servo":
-        return dataclasses.replace(ControllerConfig.servo(), servo_lead=float(delay))
+        enc = 2.0 * math.pi / encoder_counts if encoder_counts else 0.0
+        return dataclasses.replace(ControllerConfig.servo(), servo_lead=float(delay), servo_encoder=enc)
     if profile == "observed":
         return ControllerConfig.observed(delay=float(delay))
     return {"tuned": ControllerConfig.tuned, "paper": ControllerConfig.paper,

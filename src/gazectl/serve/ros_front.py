@@ -469,7 +469,7 @@ def serve_ros(args: Any) -> int:
         with lock:
             if "server" in holder:
                 return
-            server = GazeServer(sh.head, _config(args.profile, args.delay), actuator=args.actuator, rate=args.rate,
+            server = GazeServer(sh.head, _config(args.profile, args.delay, args.encoder_counts), actuator=args.actuator, rate=args.rate,
                                 joint_names=_names(args.joint_names) or sh.joint_names, comm_timeout=args.comm_timeout,
                                 frames=sh.frames, state_every=args.state_every, hold_rate=args.hold_rate)
             holder["front"] = RosFront(server, node, args.command_topic, args.command_type, action_node=action_node)
