@@ -88,7 +88,8 @@ class ServoRobot:
     """A robot in a thread at ~1 kHz: each joint follows the last command's q_ref through a first-order
     lag ``tau`` [s] (hold commands included), publishing (names, q, qd, wall stamp) to the server.
 
-    ``feeding`` False: silent (the plant still runs). ``hook(q, qd) -> (q, qd)``: what is reported
+    ``feeding`` False: silent (the plant still runs, toward the last reference obeyed; the commands
+    that come meanwhile are recorded, not obeyed, as by a robot restarting). ``hook(q, qd) -> (q, qd)``: what is reported
     (a fault injected). ``gyro``: a base rate [rad/s] fed to ``srv.gyro`` each period while not None;
     ``R`` the base orientation it integrates (the truth the gaze in the world is judged by)."""
 
@@ -114,7 +115,8 @@ class ServoRobot:
     def _command(self, c) -> None:
         with self.lock:
             self.commands.append((time.perf_counter(), c))
-            self.ref = np.array(c.q_ref, dtype=np.float64)
+            if self.feeding:  # silent (stopped or restarting): commands are recorded, not obeyed
+                self.ref = np.array(c.q_ref, dtype=np.float64)
 
     def set_posture(self, q: Sequence[float]) -> None:
         """Teleport (a restarted robot)."""

@@ -353,7 +353,7 @@ def test_comm_timeout_hold_and_recovery_from_another_posture(cases_scale):
             assert ei.value.reason == "inactive"
             # the robot is back, restarted somewhere else
             q_new = _random_q(head, rng, 0.4)
-            n_ev, n_cmd = len(srv.events), len(robot.commands)
+            n_ev, n_cmd, n_sent = len(srv.events), len(robot.commands), len(robot.sent)
             robot.set_posture(q_new)
             robot.feeding = True
             assert wait_for(lambda: "comm-restored" in _kinds(srv, n_ev), 0.5)
@@ -365,9 +365,14 @@ def test_comm_timeout_hold_and_recovery_from_another_posture(cases_scale):
             # at it, the next ones no further from it than the velocity limits allow since
             t_back = next(e for e in srv.events[n_ev:] if e.kind == "comm-restored").time
             vmax = np.asarray(head.velocity_limit)
+            # where the robot stood when it was heard again: its first state since (q_new, unless a
+            # hold command still in flight after the teleport moved it a little toward last_q: the
+            # robot obeys it, as a real one would)
+            q_back = robot.sent[n_sent][1]
+            assert np.max(np.abs(q_back - q_new)) < 0.5 * np.max(np.abs(last_q - q_new)), (q_back, q_new, last_q)
             for c in first:  # (a spring back: 0.15 .. 0.5 rad at once)
-                assert np.all(np.abs(c.q_ref - q_new) <= vmax * (c.time - t_back + 0.002) + 0.005), \
-                    (c.time - t_back, c.q_ref, q_new, last_q)
+                assert np.all(np.abs(c.q_ref - q_back) <= vmax * (c.time - t_back + 0.002) + 0.005), \
+                    (c.time - t_back, c.q_ref, q_back, q_new, last_q)
             # the last look is carried on: a motion the client can wait for, done when the gaze is there
             assert srv.wait_motion_done(1.5)
             assert gaze_error(head, robot.q, p) < 3e-3, gaze_error(head, robot.q, p)
