@@ -259,6 +259,8 @@ def test_every_method_is_callable():
         ul, vl, _ = c.project("left", pt, qm)
         tri = np.asarray(rpc("triangulate", ur=ur, vr=vr, ul=ul, vl=vl))
         assert np.linalg.norm(tri - pt) < 0.02  # the robot moves a little between the two reads
+        # streamed (test_stereo_servo.py): one call with kp = 1 corrects the whole disparity at once
+        assert rpc("set_stereo_options", kp=1.0)["kp"] == 1.0 and rpc("get_stereo_options")["dominant_eye"] == "left"
         r = rpc("look_at_stereo_pixels", ur=ur, vr=vr, ul=ul, vl=vl)
         assert np.linalg.norm(np.asarray(r["point"]) - pt) < 0.02
         p3 = np.asarray(rpc("get_3d_point", eye="left", u=150.0, v=110.0, depth=0.9))

@@ -14,12 +14,14 @@ Units: metres, radians, seconds, pixels. Points in the base frame unless a ``fra
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .core import GazeServer
+from .stereo_servo import StereoPixelServo, vergence_error
 from .types import InputRejected
 
 __all__ = ["METHODS", "IGAZECONTROL", "call", "triangulate", "point_on_plane"]
@@ -119,23 +121,53 @@ def _neck_tolerance(s: GazeServer, p: np.ndarray) -> None:
         s._neck_held = False
 
 
-def _mono_pixel_vergence(s: GazeServer, eye: str, u: float, v: float, vergence: float) -> Any:
-    """The point on pixel (u, v)'s ray whose vergence is ``vergence`` (bisection on the depth)."""
-    _stereo(s, "look_at_mono_pixel_with_vergence")
-    if not 0.0 < vergence < math.pi:
-        raise ValueError(f"vergence must lie within (0, pi) [rad], got {vergence}")
-    o, d = _ray(s, eye, u, v)
+def _on_ray_with_vergence(s: GazeServer, o: np.ndarray, d: np.ndarray, vergence: float, clamp: bool) -> np.ndarray:
+    """The point o + t d (t in [0.05, 100] m) whose vergence is ``vergence`` (bisection on the depth);
+    beyond that range the nearer end with ``clamp``, else ValueError."""
     c = s.controller
     lo, hi = 0.05, 100.0
     if c.angles_of(o + hi * d)[2] > vergence or c.angles_of(o + lo * d)[2] < vergence:
-        raise ValueError(f"no point on the pixel's ray between {lo} and {hi} m has vergence {math.degrees(vergence):.3g} deg")
+        if not clamp:
+            raise ValueError(f"no point on the pixel's ray between {lo} and {hi} m has vergence {math.degrees(vergence):.3g} deg")
+        return o + (hi if c.angles_of(o + hi * d)[2] > vergence else lo) * d
     for _ in range(60):  # vergence falls with depth along the ray
         mid = 0.5 * (lo + hi)
         if c.angles_of(o + mid * d)[2] > vergence:
             lo = mid
         else:
             hi = mid
-    return _look_point(s, o + 0.5 * (lo + hi) * d)
+    return o + 0.5 * (lo + hi) * d
+
+
+def _mono_pixel_vergence(s: GazeServer, eye: str, u: float, v: float, vergence: float) -> Any:
+    """The point on pixel (u, v)'s ray whose vergence is ``vergence``."""
+    _stereo(s, "look_at_mono_pixel_with_vergence")
+    if not 0.0 < vergence < math.pi:
+        raise ValueError(f"vergence must lie within (0, pi) [rad], got {vergence}")
+    return _look_point(s, _on_ray_with_vergence(s, *_ray(s, eye, u, v), vergence, clamp=False))
+
+
+def _stereo_servo(s: GazeServer) -> StereoPixelServo:
+    with s._lock:
+        sv = s.__dict__.get("_stereo_servo")
+        if sv is None:
+            sv = s.__dict__["_stereo_servo"] = StereoPixelServo()
+        return sv
+
+
+def _look_stereo(s: GazeServer, ur: float, vr: float, ul: float, vl: float) -> Any:
+    """lookAtStereoPixels, streamed (gazectl.serve.stereo_servo): along the dominant eye's pixel ray,
+    at the vergence the PID on the pixels' disparity asks for."""
+    _stereo(s, "look_at_stereo_pixels")
+    q = _q(s)
+    c = s.controller
+    e = vergence_error(float(ul), float(ur), c.intrinsics("left"), c.intrinsics("right"))
+    sv = _stereo_servo(s)
+    ver = min(max(c.angles(q)[2] + sv.vergence_step(e), 1e-3), math.pi - 1e-3)
+    eye = sv.options.dominant_eye
+    u, v = (ul, vl) if eye == "left" else (ur, vr)
+    r = _look_point(s, _on_ray_with_vergence(s, *_ray(s, eye, u, v), ver, clamp=True))
+    return dict(r, vergence=ver, vergence_error=e)
 
 
 def _stereo_pixels(s: GazeServer, ur: float, vr: float, ul: float, vl: float) -> Optional[np.ndarray]:
@@ -215,8 +247,9 @@ METHODS: Dict[str, Tuple[Callable[..., Any], str]] = {
     "look_at_mono_pixel": (lambda s, eye, u, v, depth: s.look_at_pixel(eye, u, v, depth), "lookAtMonoPixel"),
     "look_at_mono_pixel_with_vergence": (lambda s, eye, u, v, vergence: _mono_pixel_vergence(s, eye, u, v, vergence),
                                          "lookAtMonoPixelWithVergence"),
-    "look_at_stereo_pixels": (lambda s, ur, vr, ul, vl: _look_point(s, _stereo_pixels(s, ur, vr, ul, vl)),
-                              "lookAtStereoPixels (triangulated each call)"),
+    "look_at_stereo_pixels": (_look_stereo, "lookAtStereoPixels (streamed: a PID on the disparity)"),
+    "set_stereo_options": (lambda s, **options: _stereo_servo(s).set_options(**options), "setStereoOptions"),
+    "get_stereo_options": (lambda s: dataclasses.asdict(_stereo_servo(s).options), "getStereoOptions"),
     "get_3d_point": (lambda s, eye, u, v, depth: _arr(s.controller.pixel_point(eye, u, v, depth, _q(s))), "get3DPoint"),
     "get_3d_point_on_plane": (lambda s, eye, u, v, plane: _arr(point_on_plane(*_ray(s, eye, u, v), plane)),
                               "get3DPointOnPlane"),
