@@ -209,7 +209,7 @@ void check_initial(const Tree& t, const Eigen::Matrix<double, NM, 1>& q0, const 
 // the controller does not know). NB = 0 fixed base, 3 iCub's torso.
 template <class C, int NB>
 nb::tuple run_rigid_impl(C& ctl_py, const typename C::Head& plant_head, const InN3& targets, bool directions,
-                         const Vec& q0v, const Vec& qd0v, bool gravity, bool joint_limits, int substeps,
+                         const Vec& q0v, const Vec& qd0v, bool gravity, bool joint_limits, int substeps, int order,
                          const Track* track, bool compensate, bool base_dynamics, bool same_model,
                          const nb::object& hook, bool scheduled) {
   constexpr int NM = C::NM;
@@ -222,14 +222,17 @@ nb::tuple run_rigid_impl(C& ctl_py, const typename C::Head& plant_head, const In
     const gazectl::sim::TorsoChain chain;
     t_plant = gazectl::sim::with_torso(t_plant, chain);
     t_model = gazectl::sim::with_torso(t_model, chain);
-    if (!track || track->view.rows != 2L * substeps * static_cast<long>(n - 1) + 1)
-      throw std::invalid_argument("torso track must have 2 * substeps * (N - 1) + 1 rows");
+    const long per = gazectl::sim::track_rows_per_step(order);
+    if (!track || track->view.rows != per * substeps * static_cast<long>(n - 1) + 1)
+      throw std::invalid_argument("torso track must have " + std::to_string(per) + " * substeps * (N - 1) + 1 rows (order " +
+                                  std::to_string(order) + ")");
   }
   check_initial<NM>(t_plant, q0, qd0);
   gazectl::sim::PlantOptions po;
   po.gravity = gravity;
   po.joint_limits = joint_limits;
   po.substeps = substeps;
+  po.order = order;
   gazectl::sim::RigidBodyPlant<NM, NB> plant(t_plant, po, track ? &track->view : nullptr);
   gazectl::sim::RigidBodyDynamics<NM, NB> model(t_model, gravity);
   plant.reset(q0, qd0);
@@ -341,21 +344,22 @@ void bind_runs(nb::module_& m) {
         [](C& ctl, const typename C::Head& plant_head, const InN3& targets, bool directions, const Vec& q0, const Vec& qd0,
            bool gravity, bool joint_limits, int substeps, std::optional<InN3> tq, std::optional<InN3> tv,
            std::optional<InN3> ta, bool compensate, bool base_dynamics, bool same_model, nb::object hook,
-           bool scheduled) {
+           bool scheduled, int order) {
           if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
           if (substeps < 1) throw std::invalid_argument("substeps must be an integer >= 1, got " + std::to_string(substeps));
+          if (order != 4 && order != 5) throw std::invalid_argument("order must be 4 (RK4) or 5, got " + std::to_string(order));
           if (tq) {
             if (!tv || !ta) throw std::invalid_argument("torso needs q, v and a");
             const Track track(*tq, *tv, *ta);
             return run_rigid_impl<C, 3>(ctl, plant_head, targets, directions, q0, qd0, gravity, joint_limits, substeps,
-                                        &track, compensate, base_dynamics, same_model, hook, scheduled);
+                                        order, &track, compensate, base_dynamics, same_model, hook, scheduled);
           }
           return run_rigid_impl<C, 0>(ctl, plant_head, targets, directions, q0, qd0, gravity, joint_limits, substeps,
-                                      nullptr, compensate, base_dynamics, same_model, hook, scheduled);
+                                      order, nullptr, compensate, base_dynamics, same_model, hook, scheduled);
         },
         "controller"_a, "plant_head"_a, "targets"_a, "directions"_a, "q0"_a, "qd0"_a, "gravity"_a, "joint_limits"_a,
         "substeps"_a, "torso_q"_a = nb::none(), "torso_v"_a = nb::none(), "torso_a"_a = nb::none(), "compensate"_a = true,
-        "base_dynamics"_a = true, "same_model"_a = true, "hook"_a = nb::none(), "scheduled"_a = true);
+        "base_dynamics"_a = true, "same_model"_a = true, "hook"_a = nb::none(), "scheduled"_a = true, "order"_a = 4);
   m.def("run_python",
         [](C& ctl, nb::object plant, const InN3& targets, bool directions, bool gravity, nb::object hook,
            bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
@@ -406,13 +410,14 @@ void bind_dynamics(nb::module_& m) {
   // The plant alone under a constant torque (open loop): (ticks, NM) q and qd.
   m.def("rollout",
         [](const Head& h, const Vec& q0, const Vec& qd0, const Vec& tau, double rate, int substeps, long ticks,
-           bool gravity, bool joint_limits) {
-          if (!(rate > 0.0) || substeps < 1 || ticks < 1)
-            throw std::invalid_argument("rollout: rate > 0, substeps >= 1, ticks >= 1");
+           bool gravity, bool joint_limits, int order) {
+          if (!(rate > 0.0) || substeps < 1 || ticks < 1 || (order != 4 && order != 5))
+            throw std::invalid_argument("rollout: rate > 0, substeps >= 1, ticks >= 1, order 4 or 5");
           gazectl::sim::PlantOptions po;
           po.gravity = gravity;
           po.joint_limits = joint_limits;
           po.substeps = substeps;
+          po.order = order;
           gazectl::sim::RigidBodyPlant<NM, 0> p(gazectl::sim::head_tree(h), po);
           p.reset(fixed<NM>(q0, "q0"), fixed<NM>(qd0, "qd0"));
           p.write(fixed<NM>(tau, "tau"));
@@ -427,7 +432,8 @@ void bind_dynamics(nb::module_& m) {
           }
           return nb::make_tuple(Q, QD);
         },
-        "head"_a, "q0"_a, "qd0"_a, "tau"_a, "rate"_a, "substeps"_a, "ticks"_a, "gravity"_a, "joint_limits"_a);
+        "head"_a, "q0"_a, "qd0"_a, "tau"_a, "rate"_a, "substeps"_a, "ticks"_a, "gravity"_a, "joint_limits"_a,
+        "order"_a = 4);
   // The tree the plants and the controller's model are built from.
   m.def("tree", [](const Head& h, bool torso) { return gazectl_py::tree_dict(gazectl_py::head_tree_of(h, torso)); },
         "head"_a, "torso"_a = false);

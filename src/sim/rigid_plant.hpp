@@ -102,8 +102,13 @@ class RigidBodyDynamics {
 struct PlantOptions {
   bool gravity = true;       // gravity (-9.81 m/s^2 along the tree's up)
   bool joint_limits = true;  // inelastic stops at the motors' position limits
-  int substeps = 2;          // RK4 steps per advance()
+  int substeps = 2;          // integrator steps per advance()
+  int order = 4;             // 4: classic RK4 (sim/rk4.hpp), 5: Butcher's six-stage 5th-order step
 };
+
+// Rows of a prescribed base's track per integrator step: RK4 samples it at the step's start,
+// middle and end (every half step), the 5th-order step at its quarters.
+inline long track_rows_per_step(int order) noexcept { return order == 5 ? 4L : 2L; }
 
 // The prescribed base of a plant with NB = 3: row j of the track is at t = j h / 2 with
 // h = dt / substeps (RK4 needs the start, the middle and the end of each substep).
@@ -120,6 +125,7 @@ class RigidBodyPlant {
   RigidBodyPlant(const Tree& t, const PlantOptions& o, const TorsoTrack* track = nullptr)
       : dyn_(t, o.gravity), opt_(o), track_(track) {
     if (o.substeps < 1) throw std::invalid_argument("substeps must be an integer >= 1, got " + std::to_string(o.substeps));
+    if (o.order != 4 && o.order != 5) throw std::invalid_argument("order must be 4 (RK4) or 5, got " + std::to_string(o.order));
     if (NB > 0 && track == nullptr) throw std::invalid_argument("a plant with a moving base needs its track");
     for (int i = 0; i < NM; ++i) {
       lower_[i] = t.joints[static_cast<std::size_t>(NB + i)].lower;
@@ -156,6 +162,21 @@ class RigidBodyPlant {
   // state from an identical model (saves the first evaluation), or nullptr.
   void advance(double dt, const MotorMatrix* M0 = nullptr, const MotorVector* b0 = nullptr) noexcept {
     const double h = dt / opt_.substeps;
+    if (opt_.order == 5) {
+      for (int n = 0; n < opt_.substeps; ++n) {
+        const long j = stride() * tick_ + 4L * n;
+        TorsoState at[5];
+        for (int k = 0; k < 5; ++k) at[k] = base_at(j + k);
+        const MotorVector a1 = (n == 0 && M0 && b0) ? solve_locked<NM>(*M0, tau_ - *b0, 0) : dyn_.forward(q_, qd_, at[0], tau_);
+        const auto accel = [&](int quarter, const MotorVector& q, const MotorVector& v, std::uint8_t locked) {
+          return dyn_.forward(q, v, at[quarter], tau_, locked);
+        };
+        rk5_substep_with_stops<NM>(&q_, &qd_, h, opt_.joint_limits, lower_, upper_, a1, accel);
+        if (opt_.joint_limits) coupled_stops();
+      }
+      ++tick_;
+      return;
+    }
     for (int n = 0; n < opt_.substeps; ++n) {
       const long j = stride() * tick_ + 2L * n;
       const TorsoState s0 = base_at(j), sm = base_at(j + 1), s1 = base_at(j + 2);
@@ -191,7 +212,7 @@ class RigidBodyPlant {
     }
   }
 
-  long stride() const noexcept { return 2L * opt_.substeps; }
+  long stride() const noexcept { return track_rows_per_step(opt_.order) * opt_.substeps; }
   TorsoState base_at(long j) const noexcept {
     if constexpr (NB == 0) {
       return TorsoState{};

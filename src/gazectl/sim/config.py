@@ -19,6 +19,11 @@ from ..heads.torso import TorsoMotion
 MAX_TICKS: int = 5_000_000
 
 
+#: The Pinocchio plant's integrators: name -> rows of a torso track per step (RK4: its half steps;
+#: rk5: its quarters).
+INTEGRATORS = {"rk4": 2, "rk5": 4}
+
+
 @dataclass
 class SimConfig:
     """The simulation.
@@ -26,7 +31,9 @@ class SimConfig:
     Attributes:
         duration: simulated time [s] (required); the run has N = round(duration * rate) + 1 ticks.
         rate: control rate [Hz].
-        substeps: RK4 steps of the Pinocchio plant per control tick. The default 2 (0.5 ms steps at
+        integrator: the Pinocchio plant's step: ``"rk4"`` (classic Runge-Kutta) or ``"rk5"``
+            (Butcher's six-stage 5th-order step: six evaluations where two RK4 steps take eight).
+        substeps: integrator steps of the Pinocchio plant per control tick. The default 2 (0.5 ms steps at
             1 kHz) agrees with a 32-substep run to 6e-13 rad on the paper's step scenario
             (benchmarks/bench_sim.py prints the comparison).
         q0: initial joint angles [rad] in the controller's coordinates ((5,) one eye, (6,) two eyes:
@@ -46,6 +53,7 @@ class SimConfig:
     duration: float
     rate: float = 1000.0
     substeps: int = 2
+    integrator: str = "rk4"
     q0: np.ndarray = field(default_factory=lambda: np.zeros(5))
     qd0: np.ndarray = field(default_factory=lambda: np.zeros(5))
     gravity: bool = True
@@ -60,7 +68,7 @@ class SimConfig:
             return NotImplemented
         return all(
             np.array_equal(np.asarray(getattr(self, f)), np.asarray(getattr(other, f)))
-            for f in ("duration", "rate", "substeps", "q0", "qd0", "gravity", "torque_limits")
+            for f in ("duration", "rate", "substeps", "integrator", "q0", "qd0", "gravity", "torque_limits")
         ) and (self.torso == other.torso) and all(
             getattr(self, f) == getattr(other, f) for f in ("level", "compensate", "base_dynamics")
         )
@@ -104,6 +112,10 @@ class SimConfig:
             raise TypeError(f"substeps must be an integer >= 1, got {type(self.substeps).__name__}")
         if self.substeps < 1:
             raise ValueError(f"substeps must be an integer >= 1, got {_fmt(self.substeps)}")
+        if not isinstance(self.integrator, str):
+            raise TypeError(f"integrator must be a str, got {type(self.integrator).__name__}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {', '.join(repr(k) for k in INTEGRATORS)}, got {self.integrator!r}")
         n = self.n_ticks
         if n > MAX_TICKS:
             raise ValueError(f"duration * rate gives {n} ticks, more than MAX_TICKS = {MAX_TICKS}; "
@@ -138,14 +150,15 @@ class SimConfig:
         _bool("base_dynamics", self.base_dynamics)
 
     def torso_times(self) -> np.ndarray:
-        """The times the plant needs the torso at: every half RK4 substep, j / (2 substeps rate),
-        j = 0 .. 2 substeps (N - 1) [s]."""
-        m = 2 * int(self.substeps)
+        """The times the plant needs the torso at: every half RK4 substep (every quarter of an rk5
+        step), j / (m rate), m = 2 substeps (4 substeps), j = 0 .. m (N - 1) [s]."""
+        m = INTEGRATORS[self.integrator] * int(self.substeps)
         return np.arange(m * (self.n_ticks - 1) + 1, dtype=np.float64) / (m * float(self.rate))
 
     def to_dict(self, torso: Any = None) -> dict:
         return {
             "duration": float(self.duration), "rate": float(self.rate), "substeps": int(self.substeps),
+            "integrator": self.integrator,
             "q0": [float(x) for x in np.asarray(self.q0, dtype=float)],
             "qd0": [float(x) for x in np.asarray(self.qd0, dtype=float)],
             "gravity": bool(self.gravity), "torque_limits": bool(self.torque_limits),

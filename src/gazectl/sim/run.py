@@ -235,13 +235,13 @@ def simulate(
         try:
             rec, events, timing = _sim.run_rigid(ctl._c, ph._core, targets, directions, q0m, qd0m,
                                                  bool(config.gravity), bool(plant.joint_limits), int(config.substeps),
-                                                 **kw, **hk)
+                                                 **kw, **hk, order=5 if config.integrator == "rk5" else 4)
         finally:
             if view is not None:
                 view._c = _Expired()
         plant_info = {"kind": "pinocchio", "head": ph.name,
                       "same_as_controller": kw["same_model"], "joint_limits": bool(plant.joint_limits),
-                      "substeps": int(config.substeps)}
+                      "substeps": int(config.substeps), "integrator": config.integrator}
     else:
         for attr in ("read", "write", "advance", "truth", "command_mode"):
             if not hasattr(plant, attr):
