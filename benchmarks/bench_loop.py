@@ -95,7 +95,8 @@ def _final_gaze_error(r: Any) -> float:
 def measure(repeats: int) -> Dict[str, Any]:
     import gazectl
 
-    out: Dict[str, Any] = {"gazectl": getattr(gazectl, "__version__", "?"), "python": sys.executable, "cases": {}}
+    out: Dict[str, Any] = {"gazectl": getattr(gazectl, "__version__", "?"), "python": platform.python_version(),
+                           "cases": {}}
     for name, run in _cases():
         run()  # warm-up
         res = [run() for _ in range(repeats)]
@@ -136,7 +137,8 @@ def main(argv: List[str] = None) -> int:
         "date": _dt.datetime.now().isoformat(timespec="seconds"),
         "machine": {"platform": platform.platform(), "processor": platform.processor()},
         "duration_s": DURATION_S, "rate_hz": RATE_HZ, "substeps": a.substeps, "integrator": a.integrator,
-        "command": "python benchmarks/bench_loop.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": "python benchmarks/bench_loop.py " + " ".join(Path(x).name if Path(x).is_absolute() else x
+                                                                  for x in (argv if argv is not None else sys.argv[1:])),
     }
     runs = {}
     if a.baseline_python:  # interleave: baseline, this, baseline again (drift on a shared machine shows)
