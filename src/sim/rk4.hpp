@@ -52,6 +52,26 @@ inline void inelastic_stop(double* q, double* v, double lower, double upper) noe
   }
 }
 
+// The joints a step holds: each resting on a limit and pushed outward by the unlocked
+// acceleration a1 at the step's start; their velocity is zeroed and a1 becomes the acceleration
+// with them held (accel at stage 0). Returns them as a bit mask.
+template <int N, typename Accel>
+std::uint8_t lock_at_stops(const SimVector<N>& q, SimVector<N>* v, const SimVector<N>& lower, const SimVector<N>& upper,
+                           SimVector<N>* a1, Accel& accel) noexcept {
+  std::uint8_t locked = 0;
+  for (int i = 0; i < N; ++i) {
+    const bool on_lower = q[i] <= lower[i] && (*v)[i] <= 0.0 && (*a1)[i] < 0.0;
+    const bool on_upper = q[i] >= upper[i] && (*v)[i] >= 0.0 && (*a1)[i] > 0.0;
+    if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
+  }
+  if (locked) {
+    for (int i = 0; i < N; ++i)
+      if (locked & (1u << i)) (*v)[i] = 0.0;
+    *a1 = accel(0, q, *v, locked);
+  }
+  return locked;
+}
+
 // One RK4 substep of length h. `a_start`: the unlocked acceleration at (q, v) (the caller may have
 // it already); `accel(stage, q, v, locked)` the acceleration at stage 0 (the substep's start),
 // 1 (its middle) or 2 (its end), which lets a plant with a prescribed, time-varying base sample it.
@@ -60,19 +80,7 @@ void rk4_substep_with_stops(SimVector<N>* qp, SimVector<N>* vp, double h, bool l
                             const SimVector<N>& upper, SimVector<N> a1, Accel&& accel) noexcept {
   SimVector<N>& q = *qp;
   SimVector<N>& v = *vp;
-  std::uint8_t locked = 0;
-  if (limits) {
-    for (int i = 0; i < N; ++i) {
-      const bool on_lower = q[i] <= lower[i] && v[i] <= 0.0 && a1[i] < 0.0;
-      const bool on_upper = q[i] >= upper[i] && v[i] >= 0.0 && a1[i] > 0.0;
-      if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
-    }
-    if (locked) {
-      for (int i = 0; i < N; ++i)
-        if (locked & (1u << i)) v[i] = 0.0;
-      a1 = accel(0, q, v, locked);
-    }
-  }
+  const std::uint8_t locked = limits ? lock_at_stops<N>(q, &v, lower, upper, &a1, accel) : 0;
   const double h2 = 0.5 * h;
   const SimVector<N> q2 = q + h2 * v, v2 = v + h2 * a1;
   const SimVector<N> a2 = accel(1, q2, v2, locked);
@@ -99,19 +107,7 @@ void rk5_substep_with_stops(SimVector<N>* qp, SimVector<N>* vp, double h, bool l
                             const SimVector<N>& upper, SimVector<N> a1, Accel&& accel) noexcept {
   SimVector<N>& q = *qp;
   SimVector<N>& v = *vp;
-  std::uint8_t locked = 0;
-  if (limits) {
-    for (int i = 0; i < N; ++i) {
-      const bool on_lower = q[i] <= lower[i] && v[i] <= 0.0 && a1[i] < 0.0;
-      const bool on_upper = q[i] >= upper[i] && v[i] >= 0.0 && a1[i] > 0.0;
-      if (on_lower || on_upper) locked |= static_cast<std::uint8_t>(1u << i);
-    }
-    if (locked) {
-      for (int i = 0; i < N; ++i)
-        if (locked & (1u << i)) v[i] = 0.0;
-      a1 = accel(0, q, v, locked);
-    }
-  }
+  const std::uint8_t locked = limits ? lock_at_stops<N>(q, &v, lower, upper, &a1, accel) : 0;
   // the state y = (q, v), y' = (v, a): stage i's increment is (V_i, A_i) = (v at stage i, a at stage i)
   const SimVector<N> v1 = v;
   const SimVector<N> q2 = q + (h / 4) * v1, v2 = v + (h / 4) * a1;
