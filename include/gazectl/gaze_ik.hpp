@@ -161,6 +161,27 @@ inline void sp1(const Vec3& w, const Vec3& p, const Vec3& c, double* co, double*
 
 inline double clamp(double x, double lo, double hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
 
+// cos and sin of angle = atan2(y, x) from (x, y) itself: (x, y) / |(x, y)|, without the library
+// calls (cos(atan2(y, x)) = x / hypot(x, y)); the same to rounding as std::cos/std::sin of the
+// returned angle. For |(x, y)| within 1e-8 of 1 (relative, in the square) one Newton step for
+// 1 / sqrt(n2), 1.5 - n2 / 2 (error 3/8 (n2 - 1)^2 < 4e-17), needs no square root; a square of
+// (x, y) outside [1e-200, 1e200] (or 0: atan2's (0, 0)) falls back to the library calls on the angle.
+GAZECTL_HOT_INLINE void cos_sin_of_atan2(double x, double y, double angle, double* c, double* s) noexcept {
+  const double n2 = x * x + y * y;
+  double r;
+  if (std::abs(n2 - 1.0) <= 1e-8)
+    r = 1.5 - 0.5 * n2;
+  else if (n2 >= 1e-200 && n2 <= 1e200)
+    r = std::sqrt(n2) * (1.0 / n2);  // 1 / sqrt(n2): the square root beside the division
+  else {
+    *c = std::cos(angle);
+    *s = std::sin(angle);
+    return;
+  }
+  *c = x * r;
+  *s = y * r;
+}
+
 // The point of [lo, hi] nearest to angle x on the circle.
 inline double clamp_circular(double x, double lo, double hi) noexcept {
   if (x >= lo && x <= hi) return x;
@@ -676,13 +697,18 @@ inline bool neck_later_passes(const HeadModel& m, const Vec3& up, const Vec3& ta
 
 // Neck_IK toward an aim (a point, or a direction: closed form, no passes: O's position does not
 // matter at infinity).
-GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt) noexcept {
+// With cn and sn (kNeckJoints each), also the cosines and sines of the returned angles: those of
+// the atan2 each angle is (cos_sin_of_atan2), or of the clamped angle, for the solve's forward
+// kinematics of its result (equal to neck_cos_sin(q) to rounding, without its three sincos).
+GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, const NeckOptions& opt,
+                                            double* cn = nullptr, double* sn = nullptr) noexcept {
   NeckSolution out;
   const IkGeometry& g = m.ik;
   // Without a solution: the zero pose clamped to the limits, and why.
   const auto held = [&](Status status) {
     for (int i = 0; i < kNeckJoints; ++i) out.q[i] = clamp(0.0, m.joints[i].lower, m.joints[i].upper);
     out.status = status;
+    if (cn) neck_cos_sin(out.q, cn, sn);
     return out;
   };
   Vec3 up = m.up;
@@ -770,9 +796,38 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
     face_yaw_pitched(g, rotate(g.w1, c1, -s1, aim.direction ? target : Vec3(target - neck_pivot(g, c1, s1))), c2, s2,
                      &x, &y);
   }
-  const double q3 = x * x + y * y == 0.0 ? 0.0 : std::atan2(y, x);  // undefined: no yaw (sp1's guard)
+  const bool no_yaw = x * x + y * y == 0.0;
+  const double q3 = no_yaw ? 0.0 : std::atan2(y, x);  // undefined: no yaw (sp1's guard)
   const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
   if (u3 != q3) out.limited |= 4u;
+  if (cn) {
+    // (c1, s1) and (c2, s2) are the clamped angles' cos and sin where clamped (above), else q1's and
+    // q2's atan2 arguments; the root's roll is (X, Y) / D (its atan2 arguments: sign(D) (X, Y)).
+    if (u1 != q1) {
+      cn[0] = c1;
+      sn[0] = s1;
+    } else {
+      cos_sin_of_atan2(c1, s1, q1, &cn[0], &sn[0]);
+    }
+    if (u2 != q2) {
+      cn[1] = c2;
+      sn[1] = s2;
+    } else if (closed) {
+      const double sD = root_D < 0.0 ? -1.0 : 1.0;
+      cos_sin_of_atan2(sD * root_X, sD * root_Y, q2, &cn[1], &sn[1]);
+    } else {
+      cos_sin_of_atan2(c2, s2, q2, &cn[1], &sn[1]);
+    }
+    if (u3 != q3) {
+      cn[2] = std::cos(u3);
+      sn[2] = std::sin(u3);
+    } else if (no_yaw) {
+      cn[2] = 1.0;
+      sn[2] = 0.0;
+    } else {
+      cos_sin_of_atan2(x, y, q3, &cn[2], &sn[2]);
+    }
+  }
   out.q << u1, u2, u3;
   out.status = out.limited ? Status::NeckLimited : Status::Ok;
   return out;
@@ -893,7 +948,9 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
     r.gaze_error = r.face_error = kUndefinedError;
     return r;
   }
-  const NeckSolution ns = neck_ik_aim(m, aim, opt);
+  // The cosines and sines of the Neck_IK angles, from Neck_IK (see neck_ik_aim).
+  double cq[kNeckJoints], sq[kNeckJoints];
+  const NeckSolution ns = neck_ik_aim(m, aim, opt, cq, sq);
   if (ns.status == Status::InvalidInput) {
     rest();
     r.status = Status::InvalidInput;
@@ -909,8 +966,10 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   const NeckVector neck_for_eye = measured_neck ? *measured_neck : ns.q;
   // FK of the returned (or measured) neck: the aim and the vertical in its neck-yaw link frame, shared
   // by the head check, Eye_IK and the face errors.
-  double cn[kNeckJoints], sn[kNeckJoints];
-  neck_cos_sin(neck_for_eye, cn, sn);
+  double cm[kNeckJoints], sm[kNeckJoints];
+  if (measured_neck) neck_cos_sin(*measured_neck, cm, sm);
+  const double* cn = measured_neck ? cm : cq;
+  const double* sn = measured_neck ? sm : sq;
   Vec3 t_yaw, up_yaw;
   to_neck_yaw(m, cn, sn, target, dir, up, &t_yaw, &up_yaw);
   if (too_close || (!dir && (t_yaw - m.ik.P_yaw).squaredNorm() < m.head_radius * m.head_radius)) {
@@ -931,9 +990,11 @@ GAZECTL_FLATTEN inline GazeResult solve_aim(const HeadModel& m, const Aim& aim, 
   r.q.tail<2>() = es.q;
   r.limited = static_cast<std::uint8_t>(ns.limited | es.limited);
   r.gaze_error = es.gaze_error;
-  if (measured_neck)
-    face_errors_at(m, target, ns.q, up, &r.face_error, &r.side_tilt, dir);
-  else
+  if (measured_neck) {  // the face errors of the Neck_IK angles (FK from their cosines and sines)
+    Vec3 tn_yaw, upn_yaw;
+    to_neck_yaw(m, cq, sq, target, dir, up, &tn_yaw, &upn_yaw);
+    face_errors_yaw(m, tn_yaw, upn_yaw, &r.face_error, &r.side_tilt, dir);
+  } else
     face_errors_yaw(m, t_yaw, up_yaw, &r.face_error, &r.side_tilt, dir);
   if (es.status == Status::GazeUnreachable)
     r.status = Status::GazeUnreachable;
