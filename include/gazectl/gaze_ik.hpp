@@ -168,18 +168,18 @@ inline double clamp(double x, double lo, double hi) noexcept { return x < lo ? l
 // (x, y) outside [1e-200, 1e200] (or 0: atan2's (0, 0)) falls back to the library calls on the angle.
 GAZECTL_HOT_INLINE void cos_sin_of_atan2(double x, double y, double angle, double* c, double* s) noexcept {
   const double n2 = x * x + y * y;
-  double r;
-  if (std::abs(n2 - 1.0) <= 1e-8)
-    r = 1.5 - 0.5 * n2;
-  else if (n2 >= 1e-200 && n2 <= 1e200)
-    r = std::sqrt(n2) * (1.0 / n2);  // 1 / sqrt(n2): the square root beside the division
-  else {
+  if (std::abs(n2 - 1.0) <= 1e-8) {
+    const double r = 1.5 - 0.5 * n2;
+    *c = x * r;
+    *s = y * r;
+  } else if (n2 >= 1e-200 && n2 <= 1e200) {
+    const double h = std::sqrt(n2);
+    *c = x / h;
+    *s = y / h;
+  } else {
     *c = std::cos(angle);
     *s = std::sin(angle);
-    return;
   }
-  *c = x * r;
-  *s = y * r;
 }
 
 // The point of [lo, hi] nearest to angle x on the circle.
@@ -836,34 +836,56 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
 // Eye_IK's angles toward the direction v (neck-yaw link frame, any non-zero length) in which the
 // eye must look: eqs. 12-19 in the virtual gaze frame (eye joints at zero), with the eye constants
 // already in the yaw link frame (IkGeometry::*_yaw), so no frame product is needed. Saturated: the
-// closest gaze within limits. Sets q, status and limited (not the gaze error: eye_gaze_error).
-GAZECTL_HOT_INLINE void eye_angles(const HeadModel& m, const Vec3& v, EyeSolution* out) noexcept {
+// closest gaze within limits. Sets q, status and limited (not the gaze error: eye_gaze_error), and
+// cs = {cos, sin} of the returned tilt, then of the returned pan: of the atan2 each angle is
+// (cos_sin_of_atan2's identity: no library call), or of the clamped angle.
+GAZECTL_HOT_INLINE void eye_angles(const HeadModel& m, const Vec3& v, EyeSolution* out, double* cs) noexcept {
   const IkGeometry& g = m.ik;
   const Joint& jt = m.joints[kEyeTilt];
   const Joint& jp = m.joints[kEyePan];
   const double su = g.sigma * v.dot(g.eu_yaw), vf = v.dot(g.ef_yaw), vw = v.dot(g.ew_yaw);
   // gaze(tilt, pan) = cos(pan) (cos(tilt) ef - sigma sin(tilt) ew) + sigma sin(pan) eu
+  const double n_t = vf * vf + vw * vw, n_p = n_t + su * su, rho = std::sqrt(n_t);
   double tilt = std::atan2(-g.sigma * vw, vf);
-  double pan = std::atan2(su, std::sqrt(vf * vf + vw * vw));
+  double pan = std::atan2(su, rho);
   if (tilt < jt.lower || tilt > jt.upper || pan < jp.lower || pan > jp.upper) {
     // Closest gaze within limits: for any pan in (-90, 90) deg the best tilt is the same.
     const double t = clamp_circular(tilt, jt.lower, jt.upper);
-    const double rho = vf * std::cos(t) - g.sigma * vw * std::sin(t);
-    const double p = clamp_circular(std::atan2(su, rho), jp.lower, jp.upper);
+    const double ct = std::cos(t), st = std::sin(t);
+    const double rho_t = vf * ct - g.sigma * vw * st;
+    const double p = clamp_circular(std::atan2(su, rho_t), jp.lower, jp.upper);
     if (t != tilt) out->limited |= 8u;
     if (p != pan) out->limited |= 16u;
     tilt = t;
     pan = p;
     out->status = Status::GazeUnreachable;
+    cs[0] = ct;
+    cs[1] = st;
+    cs[2] = std::cos(p);
+    cs[3] = std::sin(p);
+  } else if (GAZECTL_LIKELY(n_t >= 1e-200 && n_p <= 1e200)) {
+    // tilt = atan2(-sigma vw, vf): (vf, -sigma vw) / rho; pan = atan2(su, rho): (rho, su) / |(rho, su)|.
+    // (1 / rho as rho / n_t and 1 / |(rho, su)| as sqrt(n_p) / n_p: the square roots beside the divisions)
+    const double h = std::sqrt(n_p);
+    cs[0] = vf / rho;
+    cs[1] = -g.sigma * vw / rho;
+    cs[2] = rho / h;
+    cs[3] = su / h;
+  } else {  // v (nearly) along the tilt axis, or huge: the library calls on the angles
+    cs[0] = std::cos(tilt);
+    cs[1] = std::sin(tilt);
+    cs[2] = std::cos(pan);
+    cs[3] = std::sin(pan);
   }
   out->q << tilt, pan;
 }
 
-// The gaze error [rad] of eye angles q (tilt, pan) against the direction v (neck-yaw link frame):
-// the optical axis by forward kinematics of the angles (their cosines and sines).
-GAZECTL_HOT_INLINE double eye_gaze_error(const HeadModel& m, const EyeVector& q, const Vec3& v) noexcept {
+// The gaze error [rad] of eye angles (tilt, pan), given as cs = {cos tilt, sin tilt, cos pan,
+// sin pan}, against the direction v (neck-yaw link frame): the optical axis by forward kinematics
+// of the angles.
+GAZECTL_HOT_INLINE double eye_gaze_error(const HeadModel& m, const double* cs, const Vec3& v) noexcept {
   const IkGeometry& g = m.ik;
-  const double ct = std::cos(q[0]), st = std::sin(q[0]), cp = std::cos(q[1]), sp = std::sin(q[1]);
+  const double ct = cs[0], st = cs[1], cp = cs[2], sp = cs[3];
   const Vec3 gaze = cp * (ct * g.ef_yaw - g.sigma * st * g.ew_yaw) + g.sigma * sp * g.eu_yaw;
   return angle_between_small(gaze, v);
 }
@@ -894,8 +916,9 @@ GAZECTL_HOT_INLINE EyeSolution eye_ik_local(const HeadModel& m, const Vec3& t_ya
   EyeSolution out;
   Vec3 v;
   if (!eye_direction(m, t_yaw, direction, &v, &out)) return out;
-  eye_angles(m, v, &out);
-  out.gaze_error = eye_gaze_error(m, out.q, v);
+  double cs[4];
+  eye_angles(m, v, &out, cs);
+  out.gaze_error = eye_gaze_error(m, cs, v);
   return out;
 }
 
