@@ -168,14 +168,18 @@ inline double clamp(double x, double lo, double hi) noexcept { return x < lo ? l
 // (x, y) outside [1e-200, 1e200] (or 0: atan2's (0, 0)) falls back to the library calls on the angle.
 GAZECTL_HOT_INLINE void cos_sin_of_atan2(double x, double y, double angle, double* c, double* s) noexcept {
   const double n2 = x * x + y * y;
-  if (std::abs(n2 - 1.0) <= 1e-8) {
-    const double r = 1.5 - 0.5 * n2;
-    *c = x * r;
-    *s = y * r;
-  } else if (n2 >= 1e-200 && n2 <= 1e200) {
-    const double h = std::sqrt(n2);
-    *c = x / h;
-    *s = y / h;
+  // (the common cases first and marked likely: GCC otherwise lays the square root out of line, as a
+  // library call)
+  if (GAZECTL_LIKELY(n2 >= 1e-200 && n2 <= 1e200)) {
+    if (std::abs(n2 - 1.0) <= 1e-8) {
+      const double r = 1.5 - 0.5 * n2;
+      *c = x * r;
+      *s = y * r;
+    } else {
+      const double h = std::sqrt(n2);
+      *c = x / h;
+      *s = y / h;
+    }
   } else {
     *c = std::cos(angle);
     *s = std::sin(angle);

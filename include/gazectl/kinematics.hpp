@@ -89,8 +89,40 @@ inline Vec3 to_neck_yaw(const HeadModel& m, const double* c, const double* s, co
 }
 
 // The same for a point (or direction) p and a direction v at once (interleaved: the two chains overlap).
+// With GCC/Clang each coordinate of the two is carried as a pair (p's, v's) through the joints about
+// +z, so that each operation of undo_joint is done on both at once: the same operations in the same
+// order (v's translation a subtraction of zero), so the same results, in half the instructions.
 inline void to_neck_yaw(const HeadModel& m, const double* c, const double* s, const Vec3& p, bool direction,
                         const Vec3& v, Vec3* p_yaw, Vec3* v_yaw) noexcept {
+#if defined(__GNUC__)
+  typedef double Pair __attribute__((vector_size(16)));
+  Pair x = {p.x(), v.x()}, y = {p.y(), v.y()}, z = {p.z(), v.z()};
+  for (int i = 0; i < kNeckJoints; ++i) {
+    const Joint& j = m.joints[i];
+    if (!m.ik.neck_about_z[i]) {  // the general rotation: one vector at a time
+      const Vec3 a = undo_joint(j, false, c[i], s[i], Vec3(x[0], y[0], z[0]), direction);
+      const Vec3 b = undo_joint(j, false, c[i], s[i], Vec3(x[1], y[1], z[1]), true);
+      x = Pair{a.x(), b.x()};
+      y = Pair{a.y(), b.y()};
+      z = Pair{a.z(), b.z()};
+      continue;
+    }
+    if (!direction) {
+      x -= Pair{j.placement.p.x(), 0.0};
+      y -= Pair{j.placement.p.y(), 0.0};
+      z -= Pair{j.placement.p.z(), 0.0};
+    }
+    const Mat3& R = j.placement.R;  // a = R^T x, row by row as Eigen's product sums: (r0 x + r1 y) + r2 z
+    const Pair ax = (R(0, 0) * x + R(1, 0) * y) + R(2, 0) * z;
+    const Pair ay = (R(0, 1) * x + R(1, 1) * y) + R(2, 1) * z;
+    const Pair az = (R(0, 2) * x + R(1, 2) * y) + R(2, 2) * z;
+    x = c[i] * ax + s[i] * ay;
+    y = c[i] * ay - s[i] * ax;
+    z = az;
+  }
+  *p_yaw = Vec3(x[0], y[0], z[0]);
+  *v_yaw = Vec3(x[1], y[1], z[1]);
+#else
   Vec3 a = p, b = v;
   for (int i = 0; i < kNeckJoints; ++i) {
     a = undo_joint(m.joints[i], m.ik.neck_about_z[i], c[i], s[i], a, direction);
@@ -98,6 +130,7 @@ inline void to_neck_yaw(const HeadModel& m, const double* c, const double* s, co
   }
   *p_yaw = a;
   *v_yaw = b;
+#endif
 }
 
 inline Ray gaze_ray(const Frames& f) noexcept { return Ray{f.eye.p, f.eye.R.col(2)}; }
