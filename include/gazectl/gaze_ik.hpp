@@ -164,8 +164,9 @@ inline double clamp(double x, double lo, double hi) noexcept { return x < lo ? l
 // cos and sin of angle = atan2(y, x) from (x, y) itself: (x, y) / |(x, y)|, without the library
 // calls (cos(atan2(y, x)) = x / hypot(x, y)); the same to rounding as std::cos/std::sin of the
 // returned angle. For |(x, y)| within 1e-8 of 1 (relative, in the square) one Newton step for
-// 1 / sqrt(n2), 1.5 - n2 / 2 (error 3/8 (n2 - 1)^2 < 4e-17), needs no square root; a square of
-// (x, y) outside [1e-200, 1e200] (or 0: atan2's (0, 0)) falls back to the library calls on the angle.
+// 1 / sqrt(n2), 1.5 - n2 / 2 (error 3/8 (n2 - 1)^2 < 4e-17), needs no square root; else x and y are
+// divided by sqrt(n2); a square of (x, y) outside [1e-200, 1e200] (or 0: atan2's (0, 0)) falls back
+// to the library calls on the angle.
 GAZECTL_HOT_INLINE void cos_sin_of_atan2(double x, double y, double angle, double* c, double* s) noexcept {
   const double n2 = x * x + y * y;
   // (the common cases first and marked likely: GCC otherwise lays the square root out of line, as a
@@ -869,7 +870,7 @@ GAZECTL_HOT_INLINE void eye_angles(const HeadModel& m, const Vec3& v, EyeSolutio
     cs[3] = std::sin(p);
   } else if (GAZECTL_LIKELY(n_t >= 1e-200 && n_p <= 1e200)) {
     // tilt = atan2(-sigma vw, vf): (vf, -sigma vw) / rho; pan = atan2(su, rho): (rho, su) / |(rho, su)|.
-    // (1 / rho as rho / n_t and 1 / |(rho, su)| as sqrt(n_p) / n_p: the square roots beside the divisions)
+    // (divisions, not products with the reciprocals: measured more accurate, and no slower)
     const double h = std::sqrt(n_p);
     cs[0] = vf / rho;
     cs[1] = -g.sigma * vw / rho;
@@ -1075,7 +1076,9 @@ inline void face_errors(const HeadModel& m, const Vec3& target, const NeckVector
 // The full gaze IK for one target [m, base frame]. With `measured_neck` (the control loop's
 // feedback of the neck joints), Eye_IK uses it instead of the Neck_IK result; q[0..2] is always the
 // Neck_IK result and gaze_error is that of the eye on the neck Eye_IK was given. The residual
-// errors are evaluated by forward kinematics of the returned angles. A target farther than
+// errors are evaluated by forward kinematics of the returned angles (from the cos/sin of each
+// angle's atan2 arguments, equal to those of the returned angle to rounding; of the angle itself
+// where a limit clamped it, or for a measured neck). A target farther than
 // kFarTarget is solved as its direction (see solve_direction).
 inline GazeResult solve(const HeadModel& m, const Vec3& target, const NeckOptions& opt = {}) noexcept {
   return detail::solve_aim(m, detail::make_aim(target, false), nullptr, opt);
