@@ -21,6 +21,7 @@ Absolute times hold for this run's machine only; the ratios against the echo tra
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -58,6 +59,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     t0 = time.perf_counter()
+    load_start = os.getloadavg()[0]  # the figures hold for a quiet machine only: the load goes in the JSON
     runs: Dict[str, Any] = {}
     for name, req in (
         # the server told the robot's encoders (4096 counts per turn, its data sheet): servo_encoder
@@ -76,6 +78,7 @@ def main() -> int:
         print(f"bench_serve: {name} ...", file=sys.stderr, flush=True)
         runs[name] = run_isolated(dict(req, seed=a.seed), 900.0)
     out: Dict[str, Any] = {"command": COMMAND, "cpu": machine_info(), "private_network": bool(private_network()),
+                           "load_average_1min": {"start": load_start, "end": os.getloadavg()[0]},
                            "results": {}}
     res = out["results"]
     for tr in ("ros", "zenoh"):
