@@ -35,6 +35,27 @@ if(Python_Interpreter_FOUND)
 endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
+# MuJoCo's headers and library from the `mujoco` wheel on Python's sys.path (pip's isolated build
+# environment included; pyproject.toml's build requires bring it), without importing it: the C++
+# MuJoCo plant (src/sim/mujoco_plant.hpp) is built when they are found (GAZECTL_MUJOCO, ON by
+# default) and left out otherwise (gazectl._sim.MUJOCO_HEADER_VERSION is then None and the Python
+# plant serves). The module loads the library at run time (dlopen), so links nothing of it.
+option(GAZECTL_MUJOCO "Build the C++ MuJoCo plant when MuJoCo's headers are found" ON)
+set(GAZECTL_MUJOCO_DIR "")
+if(GAZECTL_MUJOCO AND Python_Interpreter_FOUND)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+            "import os, sys; print(next((os.path.join(p, 'mujoco') for p in sys.path if os.path.isfile(os.path.join(p, 'mujoco', 'include', 'mujoco', 'mujoco.h'))), ''))"
+    OUTPUT_VARIABLE GAZECTL_MUJOCO_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+if(GAZECTL_MUJOCO_DIR)
+  file(GLOB GAZECTL_MUJOCO_LIBRARY "${GAZECTL_MUJOCO_DIR}/libmujoco.so.*" "${GAZECTL_MUJOCO_DIR}/libmujoco.*.dylib")
+  file(STRINGS "${GAZECTL_MUJOCO_DIR}/include/mujoco/mujoco.h" GAZECTL_MUJOCO_VERSION REGEX "#define mjVERSION_HEADER")
+  message(STATUS "gazectl: the C++ MuJoCo plant, MuJoCo's headers from ${GAZECTL_MUJOCO_DIR}/include (${GAZECTL_MUJOCO_VERSION})")
+else()
+  message(STATUS "gazectl: MuJoCo's headers not found (or GAZECTL_MUJOCO off): no C++ MuJoCo plant")
+endif()
+
 # The core: header-only, C++17, no Python.
 add_library(gazectl INTERFACE)
 add_library(gazectl::gazectl ALIAS gazectl)
@@ -75,6 +96,11 @@ if(SKBUILD)
                                           BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
   if(NOT MSVC)
     target_compile_options(_sim PRIVATE -O3)
+  endif()
+  if(GAZECTL_MUJOCO_DIR)
+    target_compile_definitions(_sim PRIVATE GAZECTL_WITH_MUJOCO)
+    target_include_directories(_sim PRIVATE ${GAZECTL_MUJOCO_DIR}/include)
+    target_link_libraries(_sim PRIVATE ${CMAKE_DL_LIBS})
   endif()
   install(TARGETS _sim LIBRARY DESTINATION gazectl)
   if(TARGET nanobind-static)

@@ -5,6 +5,15 @@ foreach(t test_model test_ik test_alloc test_stereo test_control test_control6 t
   add_test(NAME ${t} COMMAND ${t})
 endforeach()
 find_package(Threads REQUIRED)
+
+# The C++ MuJoCo plant, MuJoCo linked (the wheel's library found by the top-level CMakeLists).
+if(GAZECTL_MUJOCO_DIR AND GAZECTL_MUJOCO_LIBRARY)
+  add_executable(test_mujoco_plant test_mujoco_plant.cpp)
+  target_link_libraries(test_mujoco_plant PRIVATE gazectl::gazectl ${GAZECTL_MUJOCO_LIBRARY})
+  target_include_directories(test_mujoco_plant PRIVATE ${PROJECT_SOURCE_DIR}/src ${GAZECTL_MUJOCO_DIR}/include)
+  target_compile_options(test_mujoco_plant PRIVATE -Wall -Wextra)
+  add_test(NAME test_mujoco_plant COMMAND test_mujoco_plant)
+endif()
 target_link_libraries(test_threads PRIVATE Threads::Threads)
 target_link_libraries(test_tick_loop PRIVATE Threads::Threads)
 
