@@ -29,6 +29,14 @@
 #include "sim/csv.hpp"
 #include "sim/loop.hpp"
 #include "sim/rigid_plant.hpp"
+#if defined(GAZECTL_WITH_MUJOCO)
+#include <nanobind/stl/vector.h>
+
+#include <algorithm>
+#include <mutex>
+
+#include "sim/mujoco_plant.hpp"
+#endif
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -338,6 +346,157 @@ nb::tuple run_python_impl(C& ctl_py, nb::object plant_obj, const InN3& targets, 
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
 
+
+#if defined(GAZECTL_WITH_MUJOCO)
+// ---- the C++ MuJoCo plant (sim/mujoco_plant.hpp) -------------------------------------------------
+// MuJoCo's functions come from the library the `mujoco` Python package ships, loaded at run time
+// (mujoco_load(path), once per process; gazectl.sim.mujoco_cpp does it after checking versions):
+// _sim links nothing of MuJoCo and imports without it.
+std::mutex g_mujoco_mutex;
+std::optional<gazectl::sim::MujocoApi> g_mujoco;
+
+const gazectl::sim::MujocoApi& mujoco_api() {
+  std::lock_guard<std::mutex> lock(g_mujoco_mutex);
+  if (!g_mujoco) throw std::runtime_error("MuJoCo's library is not loaded: call _sim.mujoco_load(path) first");
+  return *g_mujoco;
+}
+
+using SourceArray = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+// A noise stream refilled by a Python callable source(n) -> (n,) float64 (e.g. a numpy Generator's
+// standard_normal), called with the GIL (taken if the loop released it). None: no stream.
+gazectl::sim::NormalStream stream_of(const nb::object& source, int block) {
+  if (source.is_none()) return gazectl::sim::NormalStream();
+  if (!PyCallable_Check(source.ptr())) throw nb::type_error("a noise source must be a callable source(n) or None");
+  auto holder = std::make_shared<nb::object>(source);
+  return gazectl::sim::NormalStream(
+      [holder](double* out, int n) {
+        nb::gil_scoped_acquire acquire;
+        nb::object r = (*holder)(n);
+        SourceArray a = nb::cast<SourceArray>(r);
+        if (a.shape(0) != static_cast<size_t>(n))
+          throw std::runtime_error("a noise source returned " + std::to_string(a.shape(0)) + " draws, asked for " +
+                                   std::to_string(n));
+        std::copy(a.data(), a.data() + n, out);
+      },
+      block);
+}
+
+gazectl::sim::MujocoActuator actuator_of(const std::string& a) {
+  if (a == "torque") return gazectl::sim::MujocoActuator::Torque;
+  if (a == "position") return gazectl::sim::MujocoActuator::Position;
+  if (a == "velocity") return gazectl::sim::MujocoActuator::Velocity;
+  throw std::invalid_argument("actuator must be 'torque', 'position' or 'velocity', got '" + a + "'");
+}
+
+template <int NM>
+void bind_mujoco_plant(nb::module_& m, const char* name) {
+  using P = gazectl::sim::MujocoPlant<NM>;
+  using MV = Eigen::Matrix<double, NM, 1>;
+  nb::class_<P>(m, name)
+      .def("__init__",
+           [](P* self, const std::string& mjcf, const std::string& actuator, const nb::dict& imp, const Vec& kp,
+              const Vec& kv, const Vec& ki, const Vec& velocity_limit, double divergence_speed,
+              const std::vector<std::string>& joint_names, nb::object meas, nb::object torque, nb::object jitter,
+              int block) {
+             gazectl::sim::MujocoPlantConfig<NM> c;
+             c.mjcf = mjcf;
+             c.actuator = actuator_of(actuator);
+             auto num = [&](const char* key, double dflt) {
+               return imp.contains(key) ? nb::cast<double>(imp[key]) : dflt;
+             };
+             auto integer = [&](const char* key) { return imp.contains(key) ? nb::cast<long>(imp[key]) : 0L; };
+             c.imp.gear = num("gear", 1.0);
+             c.imp.encoder_counts = integer("encoder_counts");
+             c.imp.delay = num("delay", 0.0);
+             c.imp.delay_ticks = integer("delay_ticks");
+             c.imp.q_noise = num("q_noise", 0.0);
+             c.imp.qd_noise = num("qd_noise", 0.0);
+             c.imp.torque_noise = num("torque_noise", 0.0);
+             c.imp.jitter = num("jitter", 0.0);
+             c.imp.velocity_sensor = integer("velocity_sensor") != 0;
+             c.imp.servo_rate = num("servo_rate", 0.0);
+             c.imp.motor_speed = num("motor_speed", 0.0);
+             c.kp = fixed<NM>(kp, "kp");
+             c.kv = fixed<NM>(kv, "kv");
+             c.ki = fixed<NM>(ki, "ki");
+             c.velocity_limit = fixed<NM>(velocity_limit, "velocity_limit");
+             c.divergence_speed = divergence_speed;
+             c.joint_names = joint_names;
+             new (self) P(mujoco_api(), std::move(c), stream_of(meas, block), stream_of(torque, block),
+                          stream_of(jitter, block));
+           },
+           "mjcf"_a, "actuator"_a, "imperfections"_a, "kp"_a, "kv"_a, "ki"_a, "velocity_limit"_a, "divergence_speed"_a,
+           "joint_names"_a, "meas_source"_a = nb::none(), "torque_source"_a = nb::none(),
+           "jitter_source"_a = nb::none(), "block"_a = 4096)
+      .def("reset",
+           [](P& p, const Vec& q0, std::optional<Vec> qd0) {
+             p.reset(fixed<NM>(q0, "q0"), qd0 ? fixed<NM>(*qd0, "qd0") : MV::Zero().eval());
+           },
+           "q0"_a, "qd0"_a = nb::none())
+      .def("read",
+           [](const P& p) {
+             MV q, qd;
+             TorsoState b;
+             p.read(&q, &qd, &b);
+             return nb::make_tuple(Vec(q), Vec(qd));
+           })
+      .def("truth",
+           [](const P& p) {
+             MV q, qd;
+             TorsoState b;
+             p.truth(&q, &qd, &b);
+             return nb::make_tuple(Vec(q), Vec(qd));
+           })
+      .def("write_torque", [](P& p, const Vec& u) { p.write_torque(fixed<NM>(u, "u")); }, "u"_a)
+      .def("write_position",
+           [](P& p, const Vec& q_ref, std::optional<Vec> qd_ref) {
+             p.write_position(fixed<NM>(q_ref, "q_ref"), qd_ref ? fixed<NM>(*qd_ref, "qd_ref") : MV::Zero().eval());
+           },
+           "q_ref"_a, "qd_ref"_a = nb::none())
+      .def("write_velocity", [](P& p, const Vec& qd_ref) { p.write_velocity(fixed<NM>(qd_ref, "qd_ref")); }, "qd_ref"_a)
+      .def("advance", [](P& p, double dt) { p.advance(dt); }, "dt"_a)
+      .def("mass_diagonal", [](const P& p) { return Vec(p.mass_diagonal()); })
+      .def_prop_ro("time", &P::time)
+      .def_prop_ro("timestep", &P::timestep)
+      .def_prop_ro("steps_taken", &P::steps_taken)
+      .def_prop_ro("effort_limit", [](const P& p) { return Vec(p.effort_limit()); })
+      .def_prop_ro("lower", [](const P& p) { return Vec(p.lower()); })
+      .def_prop_ro("upper", [](const P& p) { return Vec(p.upper()); })
+      .def_prop_ro("divergence", [](const P& p) -> std::optional<std::string> {
+        if (!p.diverged()) return std::nullopt;
+        return p.divergence();
+      });
+}
+
+// The closed loop on the C++ MuJoCo plant: no Python between the ticks (the GIL released; taken
+// only for a hook and to refill a noise stream). The plant is used as it is (reset it first).
+template <class C>
+nb::tuple run_mujoco_impl(C& ctl_py, gazectl::sim::MujocoPlant<C::NM>& plant, const InN3& targets, bool directions,
+                          bool gravity, const nb::object& hook, bool scheduled) {
+  constexpr int NM = C::NM;
+  const size_t n = targets.shape(0);
+  if (n < 1) throw std::invalid_argument("targets must have at least one row");
+  Tree t_model = gazectl::sim::head_tree(ctl_py.head());
+  Eigen::Matrix<double, NM, 1> lower, upper;  // at_limit: the controller's limits, as for a Python plant
+  for (int i = 0; i < NM; ++i) {
+    lower[i] = t_model.joints[static_cast<size_t>(i)].lower;
+    upper[i] = t_model.joints[static_cast<size_t>(i)].upper;
+  }
+  plant.set_limit_band(lower, upper);
+  gazectl::sim::RigidBodyDynamics<NM, 0> model(t_model, gravity);
+  Rec<C> rec(n, false, true);
+  std::vector<gazectl::sim::Event> events;
+  gazectl::sim::Timing timing;
+  C ctl = ctl_py;
+  const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
+  const bool torques = plant.config().actuator == gazectl::sim::MujocoActuator::Torque;
+  run_loop(ctl, plant, model, s, rec.r, loop_options(torques, true, true, false), &events, &timing, hook, true);
+  ctl_py = ctl;
+  return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
+}
+#endif
+
 template <class C>
 void bind_runs(nb::module_& m) {
   m.def("run_rigid",
@@ -371,6 +530,18 @@ void bind_runs(nb::module_& m) {
         },
         "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
         "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+#if defined(GAZECTL_WITH_MUJOCO)
+  if constexpr (C::NM == 5 || C::NM == 6) {
+    m.def("run_mujoco",
+          [](C& ctl, gazectl::sim::MujocoPlant<C::NM>& plant, const InN3& targets, bool directions, bool gravity,
+             nb::object hook, bool scheduled) {
+            if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
+            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled);
+          },
+          "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
+          "scheduled"_a = true);
+  }
+#endif
 }
 
 // Dynamics of a head's tree (motor coordinates), with an optional torso state.
@@ -473,6 +644,27 @@ NB_MODULE(_sim, m) {
   m.doc() = "gazectl simulator (bindings only; use gazectl.sim)";
   m.attr("GRAVITY") = gazectl::sim::kGravity;
   nb::module_::import_("gazectl._core");  // the controller and head types
+#if defined(GAZECTL_WITH_MUJOCO)
+  // The MuJoCo version of the headers the C++ plant was compiled against ("4.2.0"); None: not built.
+  m.attr("MUJOCO_HEADER_VERSION") = gazectl::sim::mujoco_version_text(mjVERSION_HEADER);
+  bind_mujoco_plant<5>(m, "MujocoPlant5");
+  bind_mujoco_plant<6>(m, "MujocoPlant6");
+  m.def("mujoco_load",
+        [](const std::string& path) {
+          std::lock_guard<std::mutex> lock(g_mujoco_mutex);
+          if (!g_mujoco) g_mujoco = gazectl::sim::MujocoApi::open(path);
+          return gazectl::sim::mujoco_version_text(g_mujoco->version());
+        },
+        "path"_a,
+        "Loads MuJoCo's library (once per process; refused unless its version is MUJOCO_HEADER_VERSION); returns "
+        "its version.");
+  m.def("mujoco_loaded", []() {
+    std::lock_guard<std::mutex> lock(g_mujoco_mutex);
+    return g_mujoco.has_value();
+  });
+#else
+  m.attr("MUJOCO_HEADER_VERSION") = nb::none();
+#endif
   bind_runs<MonoGazeController>(m);
   bind_runs<StereoGazeController>(m);
   bind_runs<PanTiltGazeController>(m);
