@@ -73,12 +73,13 @@ from typing import Any, Deque, Optional, Tuple, Union
 
 import numpy as np
 
-from ..descriptions.mjcf_export import (ACTUATORS, DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, EYE_BANDWIDTH, NECK_BANDWIDTH, ServoGains,
+from ..descriptions.mjcf_export import (DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, EYE_BANDWIDTH, NECK_BANDWIDTH, ServoGains,
                     _import_mujoco, default_servo_gains, full_mass_matrix, physical_joint_names, to_mjcf)
 from ..heads.model import HeadModel
 from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
+from .mujoco_checks import check_arguments, check_firmware_rate, check_step, joint_vector
 from .mujoco_torso import N_TORSO, BaseState, TorsoDrive
 
 #: In closed loop, a joint faster than this many times its velocity limit ends the run as
@@ -125,24 +126,8 @@ class MujocoPlant:
                  torso: Union[bool, TorsoMotion] = False) -> None:
         mujoco = _import_mujoco()
         self._mj = mujoco
-        if actuator not in ACTUATORS:
-            raise ValueError(f"actuator must be one of {list(ACTUATORS)}, got {actuator!r}")
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-        imp = Imperfections() if imperfections is None else imperfections
-        if not isinstance(imp, Imperfections):
-            raise TypeError(f"imperfections must be an Imperfections, got {type(imp).__name__}")
-        if isinstance(divergence_speed, bool) or not isinstance(divergence_speed, (int, float)) \
-                or math.isnan(divergence_speed) or divergence_speed <= 1.0:
-            raise ValueError(f"divergence_speed must be a number > 1 (times the velocity limits; inf: off), "
-                             f"got {divergence_speed!r}")
-        if not isinstance(torso, (bool, TorsoMotion)):
-            raise TypeError(f"torso must be False (a fixed base), True (iCub's torso, its motion set by set_torso) or a "
-                            f"gazectl.heads.torso.TorsoMotion, got {type(torso).__name__}")
+        imp = check_arguments(head, actuator, imperfections, seed, divergence_speed, torso)
         moving = torso is not False
-        if moving and not isinstance(head, HeadModel):
-            raise ValueError("torso: the moving torso is modelled for the one-eye head only (a gazectl.HeadModel), "
-                             f"got a {type(head).__name__}")
         ts = DEFAULT_TIMESTEP if timestep is None else timestep
         if actuator != "torque" and gains is None:
             gains = default_servo_gains(head, actuator, imp)
@@ -195,9 +180,7 @@ class MujocoPlant:
         self._differenced = imp.differenced_velocity
         self._q_prev_sample: Optional[np.ndarray] = None
         self._servo_period = 1.0 / imp.servo_rate if self._firmware else 0.0
-        if self._firmware and self._servo_period < self.timestep * (1 - 1e-9):
-            raise ValueError(f"servo_rate {imp.servo_rate:g} Hz is faster than MuJoCo's step ({self.timestep:g} s): "
-                             f"use a timestep <= 1 / servo_rate")
+        check_firmware_rate(imp, self._firmware, self.timestep)
         self._w0 = imp.motor_speed * self.velocity_limit if imp.motor_speed else None
         ss = np.random.SeedSequence(int(seed)).spawn(3)
         self._rng_meas, self._rng_torque, self._rng_jitter = (np.random.default_rng(s) for s in ss)
@@ -215,21 +198,10 @@ class MujocoPlant:
         self._check_step(integrator)
 
     def _check_step(self, integrator: str) -> None:
-        """Refuse an explicit integrator too coarse for the damping the plant has (its viscous
-        damping plus the servo's kv), judged with each joint's own inertia J = M_ii at the zero
-        pose: RK4 is stable for h * c / J < 2.78, Euler for < 2 (semi-implicit: integrated
-        explicitly too); 2 is the bound used for both."""
-        if integrator in ("implicit", "implicitfast"):
-            return  # MuJoCo integrates the damping and kv implicitly
+        """Refuse an explicit integrator too coarse for the plant's damping (mujoco_checks.check_step)."""
         J = np.diag(full_mass_matrix(self.model, self.data))[self._nt:]
-        c = np.broadcast_to(self.imperfections.damping + (self._kv if self.command_mode != "torque" else 0.0), J.shape)
-        ratio = self.timestep * c / J
-        i = int(np.argmax(ratio))
-        if ratio[i] >= 2.0:
-            raise ValueError(
-                f"timestep {self.timestep:g} s is too long for joint {self.joint_names[i]}: damping + kv = {c[i]:.3g} "
-                f"N m s/rad on an inertia of {J[i]:.3g} kg m^2 needs timestep < {2.0 * J[i] / c[i]:.3g} s with "
-                f"{integrator} (or integrator='implicitfast')")
+        check_step(J, self.imperfections.damping, self._kv if self.command_mode != "torque" else 0.0, self.timestep,
+                   integrator, self.joint_names)
 
     # ---- state -------------------------------------------------------------------------------
     @property
@@ -242,17 +214,7 @@ class MujocoPlant:
             s = float(np.dot(x, x))  # NaN/inf propagate; a cheap test for the loop's hot path
             if s < math.inf:
                 return x
-        try:
-            a = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise TypeError(f"{name} must be {self.n_joints} numbers ({', '.join(self.joint_names)}), got {x!r}") from None
-        if a.shape != (self.n_joints,):
-            raise ValueError(f"{name} must have shape ({self.n_joints},) ({', '.join(self.joint_names)}), got {a.shape}")
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            i = int(bad[0])
-            raise ValueError(f"{name}[{i}] ({self.joint_names[i]}) must be finite, got {a[i]}")
-        return a
+        return joint_vector(x, name, self.joint_names)
 
     def reset(self, q0: Any, qd0: Any = None) -> None:
         """Put the plant at rest (or moving at ``qd0``) at ``q0`` [rad], clock 0, commands zeroed
