@@ -118,6 +118,16 @@ def _set_python_torso(plant: Any, config: SimConfig, no_torso_head: bool) -> boo
     return True
 
 
+def _check_cpp_plant(plant: Any, config: SimConfig, model: Any, motors: int) -> None:
+    """The C++ MuJoCo plant takes a fixed base and the controller's motors; else ValueError."""
+    if config.torso is not None:
+        raise ValueError("torso: the C++ MuJoCo plant has a fixed base; for a moving torso use "
+                         "MujocoPlant(head, ..., torso=True) (make_mujoco_plant(..., engine='python', torso=True))")
+    if plant.n_joints != motors:
+        raise ValueError(f"the plant has {plant.n_joints} joints ({', '.join(plant.joint_names)}), the controller's "
+                         f"head {model.name!r} {motors} motors")
+
+
 def simulate(
     model: Union[HeadModel, StereoHead, PanTiltHead, GazeController, None],
     target: TargetInput,
@@ -166,6 +176,7 @@ def simulate(
     """
     t_wall = time.perf_counter()
     from .. import _sim  # the simulator module (Pinocchio inside)
+    from .mujoco_cpp import CppMujocoPlant  # (imports _sim)
 
     ctl: Optional[GazeController] = controller if isinstance(controller, GazeController) else None
     if isinstance(model, GazeController):
@@ -247,13 +258,19 @@ def simulate(
             if not hasattr(plant, attr):
                 raise TypeError(f"plant must be a gazectl.sim.RigidPlant or have read/write/advance/truth and "
                                 f"command_mode (gazectl.sim.Plant); {type(plant).__name__} has no {attr!r}")
-        moving = _set_python_torso(plant, config, stereo or pan_tilt)
+        cpp = isinstance(plant, CppMujocoPlant)
+        if cpp:
+            _check_cpp_plant(plant, config, model, len(q0m))
+        moving = False if cpp else _set_python_torso(plant, config, stereo or pan_tilt)
         if hasattr(plant, "reset"):
             plant.reset(q0m, qd0m)
         try:
-            rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity), **hk,
-                                                  moving_base=moving, compensate=bool(config.compensate),
-                                                  base_dynamics=bool(config.base_dynamics))
+            if cpp:  # the C++ MuJoCo plant: the whole loop in C++
+                rec, events, timing = _sim.run_mujoco(ctl._c, plant._c, targets, directions, bool(config.gravity), **hk)
+            else:
+                rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity), **hk,
+                                                      moving_base=moving, compensate=bool(config.compensate),
+                                                      base_dynamics=bool(config.base_dynamics))
         finally:
             if view is not None:
                 view._c = _Expired()
