@@ -658,6 +658,9 @@ NB_MODULE(_sim, m) {
         "path"_a,
         "Loads MuJoCo's library (once per process; refused unless its version is MUJOCO_HEADER_VERSION); returns "
         "its version.");
+  m.def("mujoco_probe",
+        [](const std::string& path) { return gazectl::sim::mujoco_version_text(gazectl::sim::MujocoApi::open(path).version()); },
+        "path"_a, "Loads the library at path as mujoco_load would, without keeping it for the plants; returns its version.");
   m.def("mujoco_loaded", []() {
     std::lock_guard<std::mutex> lock(g_mujoco_mutex);
     return g_mujoco.has_value();
