@@ -34,13 +34,14 @@ MODES = ("minjerk-position", "servo-position", "servo-velocity", "observed")
 
 def _run(mode: str, seed: int, duration: float) -> Any:
     from gazectl.sim import SimConfig, simulate
-    from gazectl.sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant
+    from gazectl.sim.mujoco_cpp import make_mujoco_plant
+    from gazectl.sim.mujoco_plant import DIVERGENCE_SPEED
 
     head = gazectl.icub(rotors=True)
     imp = R.imperfections_of(R.REALISTIC)
     entry = R.CONTROLLERS[mode]
     sc = R.scenario_for(R.GAZE_SHIFT, head)
-    plant = MujocoPlant(head, entry.actuator, imp, seed=seed, divergence_speed=DIVERGENCE_SPEED)
+    plant = make_mujoco_plant(head, entry.actuator, imp, seed=seed, divergence_speed=DIVERGENCE_SPEED)
     return simulate(head, sc.target, entry.config(imp), SimConfig(duration=duration, q0=sc.q0.copy(),
                                                                  qd0=sc.qd0.copy()), plant=plant)
 

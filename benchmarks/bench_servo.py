@@ -105,7 +105,8 @@ def _saccade(head, config, imp_text: str, amplitude_deg: float, duration: float)
     from gazectl.control import GazeController
     from gazectl.experiments.sweep.targets import gaze_frame
     from gazectl.sim import SimConfig, simulate
-    from gazectl.sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant
+    from gazectl.sim.mujoco_cpp import make_mujoco_plant
+    from gazectl.sim.mujoco_plant import DIVERGENCE_SPEED
 
     imp = R.imperfections_of(imp_text)
     entry = R.CONTROLLERS[config]
@@ -113,7 +114,7 @@ def _saccade(head, config, imp_text: str, amplitude_deg: float, duration: float)
     for j in range(3):
         c.block_neck(j, 0.0)
     p = gaze_frame(head).point(math.radians(amplitude_deg), 0.0, 1.0)
-    plant = MujocoPlant(head, entry.actuator, imp, seed=0, divergence_speed=DIVERGENCE_SPEED)
+    plant = make_mujoco_plant(head, entry.actuator, imp, seed=0, divergence_speed=DIVERGENCE_SPEED)
     res = simulate(c, p, config=SimConfig(duration=duration, rate=1000.0), plant=plant)
     e = np.degrees(res.gaze_error)
     bad = np.flatnonzero(~(e <= 0.5))

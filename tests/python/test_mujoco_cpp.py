@@ -305,3 +305,20 @@ def test_bad_input_is_refused_like_the_python_plant():
         CppMujocoPlant(head, "position", Imperfections.parse("damping=0.1"), timestep=0.01, integrator="Euler")
     with pytest.raises(ValueError, match="faster than MuJoCo's step"):
         CppMujocoPlant(head, "position", Imperfections.parse("servo_rate=2000"))
+
+
+def test_cli_engine_option(tmp_path, capsys):
+    from gazectl.cli import main
+
+    csv = {}
+    for engine in ("cpp", "python"):
+        out = tmp_path / engine
+        assert main(["simulate", "paper-step", "--plant", "mujoco", "--engine", engine, "--duration", "0.3",
+                     "--imperfect", "mass=1.3,delay=5ms,encoder=4096,jitter=50us,q_noise=1e-4", "--no-figures",
+                     "--out", str(out)]) == 0
+        csv[engine] = (out / "timeseries.csv").read_bytes()
+    assert csv["cpp"] == csv["python"]  # the same rows, digit for digit
+    capsys.readouterr()
+    assert main(["simulate", "paper-step", "--engine", "cpp", "--duration", "0.1", "--no-figures",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "--engine applies to --plant mujoco only" in capsys.readouterr().err

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 PLANTS = ("pinocchio", "mujoco")
+ENGINES = ("auto", "cpp", "python")  # gazectl.sim.mujoco_cpp.ENGINES (MuJoCo imported only when used)
 ACTUATORS = ("torque", "position", "velocity")
 
 
@@ -27,6 +28,9 @@ def add_plant_arguments(sp: argparse.ArgumentParser) -> None:
                          "(keys: mass, inertia, com, friction, damping, armature, gear, encoder, delay, q_noise/noise, "
                          "qd_noise, torque_noise, jitter)")
     sp.add_argument("--plant-seed", type=int, default=0, help="--plant mujoco: seed of the noise and the jitter")
+    sp.add_argument("--engine", choices=ENGINES,
+                    help="--plant mujoco: the plant's implementation: auto (default: the C++ plant where it can serve, "
+                         "else the Python one), cpp, or python (the same trajectories, slower)")
 
 
 def plant_option(args: argparse.Namespace) -> Optional[Callable[[Any], Any]]:
@@ -38,7 +42,8 @@ def plant_option(args: argparse.Namespace) -> Optional[Callable[[Any], Any]]:
             (naming the parameter and its range), a negative seed.
     """
     if args.plant != "mujoco":
-        for opt, value in (("--actuator", args.actuator), ("--imperfect", args.imperfect)):
+        for opt, value in (("--actuator", args.actuator), ("--imperfect", args.imperfect),
+                           ("--engine", getattr(args, "engine", None))):
             if value is not None:
                 raise ValueError(f"{opt} applies to --plant mujoco only (got --plant {args.plant})")
         return None
@@ -49,10 +54,14 @@ def plant_option(args: argparse.Namespace) -> Optional[Callable[[Any], Any]]:
         raise ValueError(f"--plant-seed must be an integer >= 0, got {args.plant_seed}")
     actuator = args.actuator or "torque"
 
-    def make(head: Any) -> Any:
-        from ..sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant
+    engine = getattr(args, "engine", None) or "auto"
 
-        return MujocoPlant(head, actuator, imp, seed=args.plant_seed, divergence_speed=DIVERGENCE_SPEED)
+    def make(head: Any) -> Any:
+        from ..sim.mujoco_cpp import make_mujoco_plant
+        from ..sim.mujoco_plant import DIVERGENCE_SPEED
+
+        return make_mujoco_plant(head, actuator, imp, seed=args.plant_seed, divergence_speed=DIVERGENCE_SPEED,
+                                 engine=engine)
 
     return make
 

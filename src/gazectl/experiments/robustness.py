@@ -3,8 +3,9 @@ imperfections, each alone and all together, on the paper's step, its moving targ
 gaze shift.
 
 Every cell of the grid (scenario x imperfection x controller) is one closed-loop run of
-:func:`gazectl.sim.simulate` against a :class:`gazectl.sim.mujoco_plant.MujocoPlant` built with
-the imperfection (the controller's model never sees it; a joint beyond 10 times its velocity
+:func:`gazectl.sim.simulate` against the MuJoCo plant built with the imperfection (the C++ one,
+:func:`gazectl.sim.mujoco_cpp.make_mujoco_plant`, where it can serve; the Python plant otherwise: the
+same trajectories) (the controller's model never sees it; a joint beyond 10 times its velocity
 limit ends the run as diverged), measured as a sweep's run is
 (:func:`gazectl.experiments.sweep.runner.measure`: time to gaze within 0.5 deg for good, final gaze error,
 pursuit RMS over the moving phases after their transient, the torque's total variation per
@@ -341,7 +342,8 @@ def run_cell(run: RunSpec) -> RunRow:
 
 def _fill_cell(row: RunRow, run: RunSpec) -> None:
     from ..sim import SimConfig, simulate
-    from ..sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant
+    from ..sim.mujoco_cpp import make_mujoco_plant
+    from ..sim.mujoco_plant import DIVERGENCE_SPEED
     from .sweep.runner import _head
 
     head = _head(run.head)
@@ -352,7 +354,7 @@ def _fill_cell(row: RunRow, run: RunSpec) -> None:
     d = float(run.duration) if run.duration is not None else sc.duration
     config = SimConfig(duration=d, rate=run.rate, q0=sc.q0.copy(), qd0=sc.qd0.copy())
     describe(row, head, controller, config, sc.target(np.zeros(1))[0])
-    plant = MujocoPlant(head, entry.actuator, imp, seed=run.seed, divergence_speed=DIVERGENCE_SPEED)
+    plant = make_mujoco_plant(head, entry.actuator, imp, seed=run.seed, divergence_speed=DIVERGENCE_SPEED)
     result = simulate(head, sc.target, controller, config, plant=plant)
     measure(row, result, _phases(sc, d))
     if plant.divergence:
