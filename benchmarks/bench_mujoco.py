@@ -2,7 +2,7 @@
 convergence of the generated MJCF's time step.
 
 1. Cost. A 1 kHz loop driven from Python: each tick ``read()``, ``write(u)``, ``advance(1 ms)``
-   on the iCub head (one eye), for each actuator, ideal and with imperfections
+   on the iCub head (one eye), for each plant (Python, C++), each actuator, ideal and with imperfections
    (mass=1.3, friction=0.02, delay=5ms, encoder=4096, jitter=50us), at MuJoCo steps of 1 ms (the
    default) and 0.5 ms. Reported per tick [us] (p50, p99, max over the ticks of every repeat) and
    as the real-time factor (simulated s / wall s; median and worst repeat). Baselines in the
@@ -11,9 +11,13 @@ convergence of the generated MJCF's time step.
    simulator's default) called once per tick from Python the same way.
 2. Closed loop. The real-time factor of ``gazectl.sim.simulate`` at 1 kHz control (the tuned
    profile on the paper's step, 2 s) with the MuJoCo plant (torque motors; ideal, and with the
-   imperfections above) beside the same run on the Pinocchio plant (the C++ loop), in the same run
-   of this script; the loop's own split of the time (controller, dynamics, integration = the
-   plant's write + advance, other).
+   imperfections above), the Python plant (``MujocoPlant``, the loop calling it each tick) and the
+   C++ one (``CppMujocoPlant``, the whole loop in C++), beside the same run on the Pinocchio plant
+   and bare ``mj_step`` on the same model in the same run of this script: the closed loop's wall
+   time over ``mj_step``'s for as many 1 ms steps as the run has ticks (from mid-range, ctrl 0: the
+   physics alone), and over ``mj_step``'s for as many steps as the plant took (a jittered period is
+   a whole step and a short one, or one short step); the loop's own split of the time (controller,
+   dynamics, integration = the plant's write + advance, other).
 3. Python overhead per tick. Each of the adapter's calls (``read``, ``write``, ``advance``, two
    ``truth``) timed inside one loop against ``mj_step`` alone on the same states (the ctrl written
    directly): what the plant's Python adds to MuJoCo per control period.
@@ -47,6 +51,7 @@ import numpy as np
 import gazectl
 from gazectl import _sim
 from gazectl.sim.imperfections import Imperfections
+from gazectl.sim.mujoco_cpp import CppMujocoPlant, cpp_status
 from gazectl.sim.mujoco_plant import MujocoPlant
 
 IMPERFECT = "mass=1.3,friction=0.02,delay=5ms,encoder=4096,jitter=50us"
@@ -58,7 +63,10 @@ def _pct(x: List[float]) -> Dict[str, float]:
     return {"p50": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max()), "samples": int(a.size)}
 
 
-def _commands(head: gazectl.HeadModel, plant: MujocoPlant, ticks: int) -> np.ndarray:
+PLANTS = {"python": MujocoPlant, "cpp": CppMujocoPlant}
+
+
+def _commands(head: gazectl.HeadModel, plant: Any, ticks: int) -> np.ndarray:
     """Per-tick commands that keep the head moving inside its range: slow sinusoids about mid-range
     as q_ref (position), their rate (velocity), or the gravity hold plus a small sinusoid (torque)."""
     t = np.arange(ticks)[:, None] * DT
@@ -70,14 +78,17 @@ def _commands(head: gazectl.HeadModel, plant: MujocoPlant, ticks: int) -> np.nda
         return span * 2 * np.pi * 0.5 * np.cos(2 * np.pi * 0.5 * t + np.arange(5))
     import mujoco
 
-    plant.reset(mid)
-    mujoco.mj_forward(plant.model, plant.data)
-    return plant.data.qfrc_bias + 0.02 * head.effort_limit * np.sin(2 * np.pi * 0.5 * t + np.arange(5))
+    m = mujoco.MjModel.from_xml_string(plant.mjcf)
+    d = mujoco.MjData(m)
+    d.qpos[:] = mid
+    mujoco.mj_forward(m, d)
+    return d.qfrc_bias + 0.02 * head.effort_limit * np.sin(2 * np.pi * 0.5 * t + np.arange(5))
 
 
-def time_plant(head, actuator: str, imperfect: bool, timestep: float, repeats: int, ticks: int) -> Dict[str, Any]:
+def time_plant(head, actuator: str, imperfect: bool, timestep: float, repeats: int, ticks: int,
+               engine: str = "python") -> Dict[str, Any]:
     imp = Imperfections.parse(IMPERFECT) if imperfect else None
-    plant = MujocoPlant(head, actuator, imp, timestep=timestep)
+    plant = PLANTS[engine](head, actuator, imp, timestep=timestep)
     U = _commands(head, plant, ticks)
     mid = 0.5 * (head.lower + head.upper)
     per_tick: List[float] = []
@@ -95,7 +106,7 @@ def time_plant(head, actuator: str, imperfect: bool, timestep: float, repeats: i
             continue
         per_tick += list(np.diff(stamps) * 1e6)
         rtf.append(ticks * DT / (stamps[-1] - stamps[0]))
-    return {"actuator": actuator, "imperfections": IMPERFECT if imperfect else "ideal", "timestep_s": timestep,
+    return {"plant": engine, "actuator": actuator, "imperfections": IMPERFECT if imperfect else "ideal", "timestep_s": timestep,
             "per_tick_us": _pct(per_tick), "real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))}}
 
 
@@ -135,32 +146,73 @@ def time_pinocchio_plant(head, repeats: int, ticks: int, substeps: int = 2) -> D
             "real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))}}
 
 
+def _bare_mj_step(mjcf: str, steps: int, repeats: int, mid: np.ndarray) -> float:
+    """The median wall time [s] of ``steps`` bare mj_step calls (one C loop: mj_step(m, d, steps)) on
+    the model of ``mjcf`` from mid-range at rest, ctrl 0."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string(mjcf)
+    d = mujoco.MjData(m)
+    walls = []
+    for _ in range(repeats + 1):
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = mid
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, steps)
+        walls.append(time.perf_counter() - t0)
+    return float(np.median(walls[1:]))
+
+
 def time_closed_loop(head, repeats: int, duration: float = 2.0) -> Dict[str, Any]:
-    """simulate() at 1 kHz, tuned profile, paper step: MuJoCo (ideal, imperfect) and Pinocchio."""
+    """simulate() at 1 kHz, tuned profile, paper step: MuJoCo (ideal, imperfect; the Python and the
+    C++ plant) and Pinocchio; bare mj_step on each MuJoCo model in the same run."""
     from gazectl.control import ControllerConfig
     from gazectl.experiments.scenarios import get_scenario
     from gazectl.sim import SimConfig, simulate
 
     sc = get_scenario("paper-step", head)
     cfg = SimConfig(duration=duration)
-    out: Dict[str, Any] = {"scenario": "paper-step", "profile": "tuned", "duration_s": duration, "rate_hz": 1.0 / DT}
+    ticks = cfg.n_ticks
+    mid = 0.5 * (head.lower + head.upper)
+    out: Dict[str, Any] = {"scenario": "paper-step", "profile": "tuned", "duration_s": duration, "rate_hz": 1.0 / DT,
+                           "ticks": ticks}
+    imp = Imperfections.parse(IMPERFECT)
     cases = {"pinocchio": lambda: None, "mujoco_ideal": lambda: MujocoPlant(head),
-             "mujoco_imperfect": lambda: MujocoPlant(head, "torque", Imperfections.parse(IMPERFECT))}
+             "mujoco_imperfect": lambda: MujocoPlant(head, "torque", imp),
+             "mujoco_cpp_ideal": lambda: CppMujocoPlant(head), "mujoco_cpp_imperfect": lambda: CppMujocoPlant(head, "torque", imp)}
     for name, make in cases.items():
-        rtf, split = [], []
+        rtf, split, walls, loop = [], [], [], []
         for _ in range(repeats + 1):
             plant = make()
             t0 = time.perf_counter()
             res = simulate(head, sc.target, ControllerConfig.tuned(), cfg, plant=plant)
             wall = time.perf_counter() - t0
+            walls.append(wall)
+            loop.append(res.timing["total"])
             rtf.append(duration / wall)
             split.append({k: v / res.timing["total"] for k, v in res.timing.items() if k != "total"})
-        rtf, split = rtf[1:], split[1:]  # the first is a warm-up
-        out[name] = {"real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))},
-                     "per_tick_us_median": 1e6 * DT / float(np.median(rtf)),
-                     "time_split": {k: float(np.median([s[k] for s in split])) for k in split[0]}}
+        rtf, split, walls, loop = rtf[1:], split[1:], walls[1:], loop[1:]  # the first is a warm-up
+        row: Dict[str, Any] = {"real_time_factor": {"median": float(np.median(rtf)), "worst": float(min(rtf))},
+                               "per_tick_us_median": 1e6 * DT / float(np.median(rtf)),
+                               "wall_s_median": float(np.median(walls)), "loop_s_median": float(np.median(loop)),
+                               "time_split": {k: float(np.median([s[k] for s in split])) for k in split[0]}}
+        if plant is not None:
+            # bare mj_step on this very model, in this run: as many 1 ms steps as ticks, and as many
+            # steps as the plant took (the C++ plant counts them; the Python plant takes the same)
+            bare = _bare_mj_step(plant.mjcf, ticks - 1, repeats, mid)
+            row["mj_step_per_tick_s"] = bare
+            row["closed_loop_over_mj_step"] = row["wall_s_median"] / bare
+            row["loop_over_mj_step"] = row["loop_s_median"] / bare
+            if isinstance(plant, CppMujocoPlant):
+                taken = int(plant._c.steps_taken)
+                row["steps_taken"] = taken
+                bare_taken = _bare_mj_step(plant.mjcf, taken, repeats, mid)
+                row["mj_step_same_steps_s"] = bare_taken
+                row["closed_loop_over_mj_step_same_steps"] = row["wall_s_median"] / bare_taken
+        out[name] = row
     base = out["pinocchio"]["real_time_factor"]["median"]
-    for name in ("mujoco_ideal", "mujoco_imperfect"):
+    for name in ("mujoco_ideal", "mujoco_imperfect", "mujoco_cpp_ideal", "mujoco_cpp_imperfect"):
         out[name]["rtf_ratio_to_pinocchio"] = out[name]["real_time_factor"]["median"] / base
     return out
 
@@ -220,7 +272,7 @@ def time_grid(which: str) -> List[Dict[str, Any]]:
         rep = run_robustness(grid, workers=workers)
         wall = time.perf_counter() - t0
         simulated = sum(r.duration_s or 0.0 for r in rep.rows)
-        rows.append({"grid": name, "workers": workers, "runs": len(rep.rows), "simulated_s": simulated,
+        rows.append({"grid": name, "workers": workers, "plant": "cpp" if cpp_status()[0] else "python", "runs": len(rep.rows), "simulated_s": simulated,
                      "wall_time_s": wall, "simulated_s_per_wall_s": simulated / wall,
                      "statuses": {s: sum(r.status == s for r in rep.rows) for s in ("reached", "not_reached", "diverged", "error")}})
     return rows
@@ -288,10 +340,12 @@ def run(repeats: int, ticks: int, grid: str = "quick") -> Dict[str, Any]:
         "date": _dt.datetime.now().isoformat(timespec="seconds"),
         "plant": [],
     }
-    for timestep in (1e-3, 5e-4):
-        for actuator in ("torque", "position", "velocity"):
-            for imperfect in (False, True):
-                out["plant"].append(time_plant(head, actuator, imperfect, timestep, repeats, ticks))
+    out["machine"]["cpp_plant"] = list(cpp_status())
+    for engine in PLANTS:
+        for timestep in (1e-3, 5e-4):
+            for actuator in ("torque", "position", "velocity"):
+                for imperfect in (False, True):
+                    out["plant"].append(time_plant(head, actuator, imperfect, timestep, repeats, ticks, engine))
     out["mj_step_alone"] = [time_mj_step(head, ts, repeats, ticks) for ts in (1e-3, 5e-4)]
     out["pinocchio_plant"] = time_pinocchio_plant(head, repeats, ticks)
     base = out["pinocchio_plant"]["real_time_factor"]["median"]
@@ -317,9 +371,9 @@ def main() -> int:
     ap.add_argument("--out", help="write the results as JSON")
     args = ap.parse_args()
     res = run(args.repeats, args.ticks, args.grid)
-    print(f"{'timestep':>9} {'actuator':>9} {'imperfections':>14} {'p50 us':>8} {'p99 us':>8} {'RTF':>7} {'x pin':>6}")
+    print(f"{'plant':>6} {'timestep':>9} {'actuator':>9} {'imperfections':>14} {'p50 us':>8} {'p99 us':>8} {'RTF':>7} {'x pin':>6}")
     for r in res["plant"]:
-        print(f"{r['timestep_s'] * 1e3:7.2f}ms {r['actuator']:>9} {('imperfect' if r['imperfections'] != 'ideal' else 'ideal'):>14} "
+        print(f"{r['plant']:>6} {r['timestep_s'] * 1e3:7.2f}ms {r['actuator']:>9} {('imperfect' if r['imperfections'] != 'ideal' else 'ideal'):>14} "
               f"{r['per_tick_us']['p50']:8.1f} {r['per_tick_us']['p99']:8.1f} {r['real_time_factor']['median']:7.1f} "
               f"{r['rtf_ratio_to_pinocchio_plant']:6.2f}")
     for r in res["mj_step_alone"]:
@@ -330,12 +384,17 @@ def main() -> int:
           f"RTF {p['real_time_factor']['median']:.1f}")
     cl = res["closed_loop"]
     print(f"closed loop (simulate, tuned, paper step {cl['duration_s']:g} s at 1 kHz), real-time factor (median / worst):")
-    for name in ("pinocchio", "mujoco_ideal", "mujoco_imperfect"):
+    for name in ("pinocchio", "mujoco_ideal", "mujoco_imperfect", "mujoco_cpp_ideal", "mujoco_cpp_imperfect"):
         r = cl[name]
         ratio = f", x{r['rtf_ratio_to_pinocchio']:.2f} of Pinocchio's" if "rtf_ratio_to_pinocchio" in r else ""
         split = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["time_split"].items())
-        print(f"  {name:>17}: {r['real_time_factor']['median']:7.1f} / {r['real_time_factor']['worst']:7.1f}"
+        print(f"  {name:>20}: {r['real_time_factor']['median']:7.1f} / {r['real_time_factor']['worst']:7.1f}"
               f" ({r['per_tick_us_median']:.1f} us per tick{ratio}; {split})")
+        if "closed_loop_over_mj_step" in r:
+            same = (f"; over mj_step for the {r['steps_taken']} steps taken: {r['closed_loop_over_mj_step_same_steps']:.2f}"
+                    if "steps_taken" in r else "")
+            print(f"  {'':>20}  closed loop over bare mj_step (1 step per tick, same model): "
+                  f"{r['closed_loop_over_mj_step']:.2f} (the loop alone {r['loop_over_mj_step']:.2f}){same}")
     for r in res["python_overhead"]:
         m = r["per_call_us_median"]
         print(f"per tick [us, median], {r['imperfections']}: read {m['read']:.2f}, write {m['write']:.2f}, advance "

@@ -210,6 +210,7 @@ class MujocoPlant {
     divergence_.clear();
     fifo_clear();
     have_prev_sample_ = false;
+    steps_taken_ = 0;
     sample(0.0);
   }
 
@@ -336,7 +337,7 @@ class MujocoPlant {
   // ---- queries -----------------------------------------------------------------------------
   double time() const noexcept { return data_->time; }
   double timestep() const noexcept { return timestep_; }
-  long steps_taken() const noexcept { return steps_taken_; }
+  long steps_taken() const noexcept { return steps_taken_; }  // mj_step calls since the last reset
   const MotorVector& effort_limit() const noexcept { return effort_; }
   const MotorVector& lower() const noexcept { return lower_; }
   const MotorVector& upper() const noexcept { return upper_; }
