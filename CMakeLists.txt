@@ -42,7 +42,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # plant serves). The module loads the library at run time (dlopen), so links nothing of it.
 option(GAZECTL_MUJOCO "Build the C++ MuJoCo plant when MuJoCo's headers are found" ON)
 set(GAZECTL_MUJOCO_DIR "")
-if(GAZECTL_MUJOCO AND Python_Interpreter_FOUND)
+if(GAZECTL_MUJOCO AND Python_Interpreter_FOUND AND NOT WIN32)  # the library is loaded with dlopen
   execute_process(
     COMMAND "${Python_EXECUTABLE}" -c
             "import os, sys; print(next((os.path.join(p, 'mujoco') for p in sys.path if os.path.isfile(os.path.join(p, 'mujoco', 'include', 'mujoco', 'mujoco.h'))), ''))"

@@ -11,6 +11,7 @@ Python plant). Also: the version check's refusal and the auto / cpp / python sel
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 
 import numpy as np
@@ -25,6 +26,9 @@ from gazectl.sim.mujoco_cpp import CppMujocoPlant, cpp_status, make_mujoco_plant
 from gazectl.sim.mujoco_plant import DIVERGENCE_SPEED, MujocoPlant
 
 mujoco = pytest.importorskip("mujoco")
+if sys.version_info < (3, 11) or sys.platform == "win32":  # pyproject.toml: no mujoco-core wheel, no C++ plant
+    pytest.skip("the build requires bring MuJoCo's headers on CPython >= 3.11 (not Windows) only",
+                allow_module_level=True)
 
 TOL = 1e-12
 SEEDS = (0, 1, 2, 3)

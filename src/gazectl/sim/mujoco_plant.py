@@ -62,6 +62,11 @@ and acts on the head's dynamics; ``read_base()`` gives the torso state the contr
 sampled and delayed with the joints, ``truth_base()`` the true one (see
 :mod:`gazectl.sim.mujoco_torso` for how and why).
 
+The same plant in C++ (the closed loop without Python between the ticks; the same trajectories):
+:class:`gazectl.sim.mujoco_cpp.CppMujocoPlant`; :func:`gazectl.sim.mujoco_cpp.make_mujoco_plant`
+picks it where it can serve. This one stays for what only a Python plant has (``model`` / ``data``,
+the moving torso) and as the reference the C++ one is tested against.
+
 Needs the ``mujoco`` extra: ``pip install gazectl[mujoco]``.
 """
 
