@@ -346,7 +346,6 @@ nb::tuple run_python_impl(C& ctl_py, nb::object plant_obj, const InN3& targets, 
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
 
-
 #if defined(GAZECTL_WITH_MUJOCO)
 // ---- the C++ MuJoCo plant (sim/mujoco_plant.hpp) -------------------------------------------------
 // MuJoCo's functions come from the library the `mujoco` Python package ships, loaded at run time

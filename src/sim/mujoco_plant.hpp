@@ -140,7 +140,8 @@ class MujocoPlant {
     if (!(cfg_.divergence_speed > 1.0))
       throw std::invalid_argument("divergence_speed must be a number > 1 (times the velocity limits; inf: off)");
     speed_bound_ = cfg_.divergence_speed * cfg_.velocity_limit;
-    check_speed_ = std::isfinite(cfg_.divergence_speed);
+    const double slowest = speed_bound_.minCoeff();
+    check_speed_ = std::isfinite(slowest * slowest);  // as the Python plant decides it
     torque_noise_ = imp.torque_noise;
     inv_gear_ = 1.0 / imp.gear;
     constexpr double pi = 3.141592653589793;  // Python's math.pi, the same double

@@ -326,3 +326,21 @@ def test_cli_engine_option(tmp_path, capsys):
     assert main(["simulate", "paper-step", "--engine", "cpp", "--duration", "0.1", "--no-figures",
                  "--out", str(tmp_path / "x")]) == 2
     assert "--engine applies to --plant mujoco only" in capsys.readouterr().err
+
+
+def test_a_hook_commands_the_loop_on_either_plant():
+    """With a per-tick hook (the GIL taken for it while the C++ loop runs) the runs agree too."""
+    from gazectl.control import ControllerConfig
+
+    head = gazectl.icub()
+    imp = Imperfections.parse("q_noise=1e-4,jitter=100us,delay=2ms")
+
+    def hook(k, t, ctl):
+        if k == 150:
+            ctl.look_at_point(np.array([1.0, -0.3, 0.2]))
+
+    runs = [simulate(head, None, ControllerConfig.tuned(), SimConfig(duration=0.3), plant=cls(head, "torque", imp, seed=4),
+                     hook=hook) for cls in (MujocoPlant, CppMujocoPlant)]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    np.testing.assert_array_equal(runs[0].q_meas, runs[1].q_meas)
+    assert np.nanmax(np.abs(runs[1].q_motor[-1] - runs[1].q_motor[140])) > 0.05  # the hook's target moved the head
