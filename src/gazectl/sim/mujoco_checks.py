@@ -1,21 +1,23 @@
 """What both MuJoCo plants (the Python :class:`gazectl.sim.mujoco_plant.MujocoPlant` and the C++
-:class:`gazectl.sim.mujoco_cpp.CppMujocoPlant`) refuse before they are built: the same arguments,
-the same errors. The plants themselves (stepping, sensing, servos, noise) are written once in each
-language and compared in ``tests/python/test_mujoco_cpp.py``."""
+:class:`gazectl.sim.mujoco_cpp.CppMujocoPlant`) refuse before they are built (the same arguments,
+the same errors) and the description they are built from (:func:`describe`). The plants themselves
+(stepping, sensing, servos, noise) are written once in each language and compared in
+``tests/python/test_mujoco_cpp.py``."""
 
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence, Union
+from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ..descriptions.mjcf_export import ACTUATORS
+from ..descriptions.mjcf_export import ACTUATORS, DEFAULT_TIMESTEP, ServoGains, default_servo_gains, physical_joint_names, to_mjcf
 from ..heads.model import HeadModel
+from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
 
-__all__ = ["check_arguments", "check_step", "joint_vector"]
+__all__ = ["check_arguments", "check_step", "describe", "joint_vector"]
 
 
 def check_arguments(head: Any, actuator: str, imperfections: Any, seed: Any, divergence_speed: Any,
@@ -39,6 +41,35 @@ def check_arguments(head: Any, actuator: str, imperfections: Any, seed: Any, div
         raise ValueError("torso: the moving torso is modelled for the one-eye head only (a gazectl.HeadModel), "
                          f"got a {type(head).__name__}")
     return imp
+
+
+def describe(plant: Any, head: Any, actuator: str, imp: Imperfections, gains: Optional[ServoGains],
+             timestep: Optional[float], integrator: str, seed: int, divergence_speed: float,
+             torso: bool = False) -> Tuple[Optional[ServoGains], bool]:
+    """Set what both plants publish of themselves (head, imperfections, command_mode, joint_names,
+    n_joints, gains, mjcf, velocity_limit, divergence_speed) on ``plant``. Servos get
+    :func:`default_servo_gains` unless given; with firmware servos (``imp.servo_rate``) the MJCF has
+    torque motors and the plant runs the servos' PID itself. Returns (the servo gains or None for
+    torque motors, whether firmware servos run)."""
+    ts = DEFAULT_TIMESTEP if timestep is None else timestep
+    if actuator != "torque" and gains is None:
+        gains = default_servo_gains(head, actuator, imp)
+    firmware = actuator != "torque" and imp.servo_rate > 0
+    plant.head = head
+    plant.imperfections = imp
+    plant.command_mode = actuator
+    plant.joint_names = physical_joint_names(head)
+    plant.n_joints = len(plant.joint_names)
+    plant.gains = gains if actuator != "torque" else None
+    plant.mjcf = to_mjcf(head, "torque" if firmware else actuator, imp, gains=None if firmware else gains,
+                         timestep=ts, integrator=integrator, seed=int(seed), torso=torso)
+    if isinstance(head, StereoHead):  # the physical joints: the right eye's chain and the left pan
+        vl = np.append(head.right.velocity_limit, head.left.velocity_limit[4])
+    else:
+        vl = head.velocity_limit
+    plant.velocity_limit = np.array(vl, dtype=np.float64)
+    plant.divergence_speed = float(divergence_speed)
+    return plant.gains, firmware
 
 
 def check_firmware_rate(imp: Imperfections, firmware: bool, timestep: float) -> None:

@@ -35,13 +35,12 @@ from typing import Any, Optional, Tuple, Union
 import numpy as np
 
 from .. import _sim
-from ..descriptions.mjcf_export import (DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, ServoGains, default_servo_gains,
-                                        physical_joint_names, to_mjcf)
+from ..descriptions.mjcf_export import DEFAULT_INTEGRATOR, ServoGains
 from ..heads.model import HeadModel
 from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
-from .mujoco_checks import check_arguments, check_firmware_rate, check_step, joint_vector
+from .mujoco_checks import check_arguments, check_firmware_rate, check_step, describe, joint_vector
 from .mujoco_plant import MujocoPlant
 
 __all__ = ["CppMujocoPlant", "cpp_status", "make_mujoco_plant", "ENGINES"]
@@ -132,24 +131,7 @@ class CppMujocoPlant:
                              "(MujocoPlant(head, ..., torso=True), or make_mujoco_plant(..., engine='python'))")
         if not isinstance(head, (HeadModel, StereoHead)):
             raise TypeError(f"head must be a gazectl.HeadModel or gazectl.StereoHead, got {type(head).__name__}")
-        ts = DEFAULT_TIMESTEP if timestep is None else timestep
-        if actuator != "torque" and gains is None:
-            gains = default_servo_gains(head, actuator, imp)
-        firmware = actuator != "torque" and imp.servo_rate > 0
-        self.head = head
-        self.imperfections = imp
-        self.command_mode: str = actuator
-        self.joint_names: Tuple[str, ...] = physical_joint_names(head)
-        self.n_joints: int = len(self.joint_names)
-        self.gains: Optional[ServoGains] = gains if actuator != "torque" else None
-        self.mjcf: str = to_mjcf(head, "torque" if firmware else actuator, imp, gains=None if firmware else gains,
-                                 timestep=ts, integrator=integrator, seed=int(seed))
-        if isinstance(head, StereoHead):
-            vl = np.append(head.right.velocity_limit, head.left.velocity_limit[4])
-        else:
-            vl = np.asarray(head.velocity_limit, dtype=np.float64)
-        self.velocity_limit: np.ndarray = np.array(vl, dtype=np.float64)
-        self.divergence_speed: float = float(divergence_speed)
+        gains, firmware = describe(self, head, actuator, imp, gains, timestep, integrator, seed, divergence_speed)
         kp, kv, ki = ((np.asarray(g, dtype=np.float64) for g in (gains.kp, gains.kv, gains.ki)) if gains is not None
                       else (np.zeros(self.n_joints),) * 3)
         if gains is not None and len(kp) != self.n_joints:

@@ -78,13 +78,13 @@ from typing import Any, Deque, Optional, Tuple, Union
 
 import numpy as np
 
-from ..descriptions.mjcf_export import (DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, EYE_BANDWIDTH, NECK_BANDWIDTH, ServoGains,
-                    _import_mujoco, default_servo_gains, full_mass_matrix, physical_joint_names, to_mjcf)
+from ..descriptions.mjcf_export import (DEFAULT_INTEGRATOR, EYE_BANDWIDTH, NECK_BANDWIDTH, ServoGains, _import_mujoco,
+                    default_servo_gains, full_mass_matrix)
 from ..heads.model import HeadModel
 from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
-from .mujoco_checks import check_arguments, check_firmware_rate, check_step, joint_vector
+from .mujoco_checks import check_arguments, check_firmware_rate, check_step, describe, joint_vector
 from .mujoco_torso import N_TORSO, BaseState, TorsoDrive
 
 #: In closed loop, a joint faster than this many times its velocity limit ends the run as
@@ -133,18 +133,8 @@ class MujocoPlant:
         self._mj = mujoco
         imp = check_arguments(head, actuator, imperfections, seed, divergence_speed, torso)
         moving = torso is not False
-        ts = DEFAULT_TIMESTEP if timestep is None else timestep
-        if actuator != "torque" and gains is None:
-            gains = default_servo_gains(head, actuator, imp)
-        self.head = head
-        self.imperfections = imp
-        self.command_mode: str = actuator
-        self.joint_names: Tuple[str, ...] = physical_joint_names(head)
-        self.n_joints: int = len(self.joint_names)
-        self.gains: Optional[ServoGains] = gains if actuator != "torque" else None
-        self._firmware = actuator != "torque" and imp.servo_rate > 0
-        self.mjcf: str = to_mjcf(head, "torque" if self._firmware else actuator, imp, gains=None if self._firmware else gains,
-                                 timestep=ts, integrator=integrator, seed=int(seed), torso=moving)
+        gains, self._firmware = describe(self, head, actuator, imp, gains, timestep, integrator, seed, divergence_speed,
+                                         torso=moving)
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         self.data = mujoco.MjData(self.model)
         nt = N_TORSO if moving else 0
@@ -160,12 +150,6 @@ class MujocoPlant:
         self._lower = self.model.jnt_range[nt:, 0].copy()
         self._upper = self.model.jnt_range[nt:, 1].copy()
         self.effort_limit: np.ndarray = np.abs(self.model.actuator_forcerange[:, 1]) * self.model.actuator_gear[:, 0]
-        if isinstance(head, StereoHead):
-            vl = np.append(head.right.velocity_limit, head.left.velocity_limit[4])
-        else:
-            vl = np.asarray(head.velocity_limit, dtype=np.float64)
-        self.velocity_limit: np.ndarray = np.array(vl, dtype=np.float64)
-        self.divergence_speed: float = float(divergence_speed)
         self._speed_bound = self.divergence_speed * self.velocity_limit
         self._speed_min2 = float(np.min(self._speed_bound)) ** 2
         self._check_speed = math.isfinite(self._speed_min2)
