@@ -56,6 +56,7 @@ from ..control import ControllerConfig, GazeController, SafetyConfig
 from ..control.config import _finite_positive, _number
 from .frames import FrameError, HeadFrames
 from .loop import exclusive, tick_loop
+from .stereo_servo import StereoPixelServo
 from .tick import run_ticks
 from .types import Command, Event, InputRejected, ServeError, ServeState
 
@@ -162,6 +163,7 @@ class GazeServer:
         self._looks_seen = 0
         self._base_R = np.eye(3)
         self._blocked_vergence: Optional[float] = None
+        self._stereo_servo = StereoPixelServo()  # look_at_stereo_pixels' PID between the calls of a stream
         #: (stamp, measured motor angles) of the last joint states, for the poses at a past time
         self._history: Deque[Tuple[float, np.ndarray]] = deque(maxlen=4096)
         self._neck_held = False

@@ -21,7 +21,7 @@ from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from .core import GazeServer
-from .stereo_servo import StereoPixelServo, vergence_error
+from .stereo_servo import vergence_error
 from .types import InputRejected
 
 __all__ = ["METHODS", "IGAZECONTROL", "call", "triangulate", "point_on_plane"]
@@ -147,14 +147,6 @@ def _mono_pixel_vergence(s: GazeServer, eye: str, u: float, v: float, vergence: 
     return _look_point(s, _on_ray_with_vergence(s, *_ray(s, eye, u, v), vergence, clamp=False))
 
 
-def _stereo_servo(s: GazeServer) -> StereoPixelServo:
-    with s._lock:
-        sv = s.__dict__.get("_stereo_servo")
-        if sv is None:
-            sv = s.__dict__["_stereo_servo"] = StereoPixelServo()
-        return sv
-
-
 def _look_stereo(s: GazeServer, ur: float, vr: float, ul: float, vl: float) -> Any:
     """lookAtStereoPixels, streamed (gazectl.serve.stereo_servo): along the dominant eye's pixel ray,
     at the vergence the PID on the pixels' disparity asks for."""
@@ -162,7 +154,7 @@ def _look_stereo(s: GazeServer, ur: float, vr: float, ul: float, vl: float) -> A
     q = _q(s)
     c = s.controller
     e = vergence_error(float(ul), float(ur), c.intrinsics("left"), c.intrinsics("right"))
-    sv = _stereo_servo(s)
+    sv = s._stereo_servo
     ver = min(max(c.angles(q)[2] + sv.vergence_step(e), 1e-3), math.pi - 1e-3)
     eye = sv.options.dominant_eye
     u, v = (ul, vl) if eye == "left" else (ur, vr)
@@ -248,8 +240,8 @@ METHODS: Dict[str, Tuple[Callable[..., Any], str]] = {
     "look_at_mono_pixel_with_vergence": (lambda s, eye, u, v, vergence: _mono_pixel_vergence(s, eye, u, v, vergence),
                                          "lookAtMonoPixelWithVergence"),
     "look_at_stereo_pixels": (_look_stereo, "lookAtStereoPixels (streamed: a PID on the disparity)"),
-    "set_stereo_options": (lambda s, **options: _stereo_servo(s).set_options(**options), "setStereoOptions"),
-    "get_stereo_options": (lambda s: dataclasses.asdict(_stereo_servo(s).options), "getStereoOptions"),
+    "set_stereo_options": (lambda s, **options: s._stereo_servo.set_options(**options), "setStereoOptions"),
+    "get_stereo_options": (lambda s: dataclasses.asdict(s._stereo_servo.options), "getStereoOptions"),
     "get_3d_point": (lambda s, eye, u, v, depth: _arr(s.controller.pixel_point(eye, u, v, depth, _q(s))), "get3DPoint"),
     "get_3d_point_on_plane": (lambda s, eye, u, v, plane: _arr(point_on_plane(*_ray(s, eye, u, v), plane)),
                               "get3DPointOnPlane"),

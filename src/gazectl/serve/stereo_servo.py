@@ -29,7 +29,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Optional
 
-__all__ = ["StereoOptions", "StereoPixelServo"]
+__all__ = ["StereoOptions", "StereoPixelServo", "vergence_error"]
 
 EYES = ("left", "right")
 
