@@ -127,10 +127,9 @@ register("minjerk-position", lambda imp: ControllerConfig.minimum_jerk(), "posit
 def _servo(imp: Imperfections) -> ControllerConfig:
     """ControllerConfig.servo() with ``servo_lead`` = the plant's known delay (as tuned+delay-compensation
     knows it): the eyes' goal for the target of that long ago, led along its rate; and with
-    ``servo_encoder`` = the encoders' count (2 pi / ``encoder_counts``, a robot's data sheet gives it):
+    ``servo_encoder`` = the encoders' count (``Imperfections.quantum``, a robot's data sheet gives it):
     the eyes' goal on the neck's references within the measured counts."""
-    enc = 2.0 * math.pi / imp.encoder_counts if imp.encoder_counts > 0 else 0.0
-    return dataclasses.replace(ControllerConfig.servo(), servo_lead=float(imp.delay), servo_encoder=enc)
+    return dataclasses.replace(ControllerConfig.servo(), servo_lead=float(imp.delay), servo_encoder=float(imp.quantum))
 
 
 register("servo-position", _servo, "position",
