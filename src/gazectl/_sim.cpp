@@ -581,8 +581,8 @@ void bind_dynamics(nb::module_& m) {
   m.def("rollout",
         [](const Head& h, const Vec& q0, const Vec& qd0, const Vec& tau, double rate, int substeps, long ticks,
            bool gravity, bool joint_limits, int order) {
-          if (!(rate > 0.0) || substeps < 1 || ticks < 1 || (order != 4 && order != 5))
-            throw std::invalid_argument("rollout: rate > 0, substeps >= 1, ticks >= 1, order 4 or 5");
+          if (!(rate > 0.0) || substeps < 1 || ticks < 1)
+            throw std::invalid_argument("rollout: rate > 0, substeps >= 1, ticks >= 1");  // (the plant checks the order)
           gazectl::sim::PlantOptions po;
           po.gravity = gravity;
           po.joint_limits = joint_limits;
