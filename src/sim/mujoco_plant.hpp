@@ -16,8 +16,9 @@
 //     * actuators: torque motors (the command / gear, torque noise per write), ideal position /
 //       velocity servos (MuJoCo's affine actuator; the integral term once per period, clamped so it
 //       alone never asks for more than the effort limit; torque noise at the joints per period), or
-//       firmware servos at servo_rate (the PID on the servo's own quantised encoder, the torque
-//       clamped at the effort limit and held per servo period; torque noise per servo period);
+//       firmware servos at servo_rate (the PID on the servo's own quantised encoder at the ticks of
+//       the board's own clock, whatever the host's periods; the torque clamped at the effort limit
+//       and held per servo period; torque noise per servo period);
 //       motor_speed: the torque-speed line;
 //     * divergence: MuJoCo's bad-state warnings, or a joint beyond divergence_speed x its velocity
 //       limit, stop the plant (read / truth NaN; `divergence()` says why).
@@ -207,6 +208,7 @@ class MujocoPlant {
     x_ref_ = q0;
     integral_.setZero();
     have_fw_prev_ = false;
+    fw_ticks_ = 0;
     diverged_ = false;
     divergence_.clear();
     fifo_clear();
@@ -425,43 +427,50 @@ class MujocoPlant {
            data_->warning[mjWARN_BADQACC].number;
   }
 
+  // The board keeps its own clock: a PID at each whole servo period from the reset, on the
+  // reference written last before it (MujocoPlant's module docstring, "Firmware servos").
   void advance_firmware(double dt) {
     double real = dt;
     if (jitter_ != 0.0) real = std::min(std::max(real + jitter_ * rng_jitter_.next(), 0.0), 2.0 * real);
-    const double ts = timestep_;
+    const double ts = timestep_, period = servo_period_;
     t_goal_ += real;
     const bool pos = cfg_.actuator == MujocoActuator::Position;
     while (t_goal_ - data_->time > 1e-9 * ts) {
-      const double h = std::min(servo_period_, t_goal_ - data_->time);
-      MotorVector q, qd, tau;
-      for (int i = 0; i < NM; ++i) q[i] = data_->qpos[i];
-      if (quantum_ != 0.0) quantise(&q);
-      if (differenced_) {
-        for (int i = 0; i < NM; ++i) qd[i] = have_fw_prev_ ? (q[i] - fw_q_prev_[i]) / servo_period_ : 0.0;
-        fw_q_prev_ = q;
-        have_fw_prev_ = true;
-      } else {
-        for (int i = 0; i < NM; ++i) qd[i] = data_->qvel[i];
-      }
-      for (int i = 0; i < NM; ++i) {
-        if (pos) {
-          integral_[i] += (q_ref_[i] - q[i]) * h;
-          integral_[i] = clip(integral_[i], -i_max_[i], i_max_[i]);
-          tau[i] = cfg_.kp[i] * (q_ref_[i] - q[i]) + cfg_.kv[i] * (qd_ref_[i] - qd[i]) + cfg_.ki[i] * integral_[i];
+      double tick = static_cast<double>(fw_ticks_) * period;  // the board's next tick
+      if (data_->time >= tick - 1e-9 * ts) {                  // due: the PID
+        ++fw_ticks_;
+        tick = static_cast<double>(fw_ticks_) * period;
+        MotorVector q, qd, tau;
+        for (int i = 0; i < NM; ++i) q[i] = data_->qpos[i];
+        if (quantum_ != 0.0) quantise(&q);
+        if (differenced_) {
+          for (int i = 0; i < NM; ++i) qd[i] = have_fw_prev_ ? (q[i] - fw_q_prev_[i]) / period : 0.0;
+          fw_q_prev_ = q;
+          have_fw_prev_ = true;
         } else {
-          x_ref_[i] += qd_ref_[i] * h;
-          x_ref_[i] = clip(x_ref_[i], q[i] - i_max_[i], q[i] + i_max_[i]);
-          tau[i] = cfg_.kv[i] * (qd_ref_[i] - qd[i]) + cfg_.ki[i] * (x_ref_[i] - q[i]);
+          for (int i = 0; i < NM; ++i) qd[i] = data_->qvel[i];
         }
+        for (int i = 0; i < NM; ++i) {
+          if (pos) {
+            integral_[i] += (q_ref_[i] - q[i]) * period;
+            integral_[i] = clip(integral_[i], -i_max_[i], i_max_[i]);
+            tau[i] = cfg_.kp[i] * (q_ref_[i] - q[i]) + cfg_.kv[i] * (qd_ref_[i] - qd[i]) + cfg_.ki[i] * integral_[i];
+          } else {
+            x_ref_[i] += qd_ref_[i] * period;
+            x_ref_[i] = clip(x_ref_[i], q[i] - i_max_[i], q[i] + i_max_[i]);
+            tau[i] = cfg_.kv[i] * (qd_ref_[i] - qd[i]) + cfg_.ki[i] * (x_ref_[i] - q[i]);
+          }
+        }
+        clip_effort(&tau);
+        if (speed_line_) apply_speed_line(&tau);
+        if (torque_noise_ != 0.0)  // the motor's torque ripple, drawn per servo period
+          for (int i = 0; i < NM; ++i) tau[i] = tau[i] + torque_noise_ * rng_torque_.next();
+        for (int i = 0; i < NM; ++i) data_->ctrl[i] = tau[i] * inv_gear_;
       }
-      clip_effort(&tau);
-      if (speed_line_) apply_speed_line(&tau);
-      if (torque_noise_ != 0.0)  // the motor's torque ripple, drawn per servo period
-        for (int i = 0; i < NM; ++i) tau[i] = tau[i] + torque_noise_ * rng_torque_.next();
-      for (int i = 0; i < NM; ++i) data_->ctrl[i] = tau[i] * inv_gear_;
-      const long n = static_cast<long>(h / ts + 1e-9);
+      const double end = std::min(tick, t_goal_);  // the torque held to the next tick or the period's end
+      const long n = static_cast<long>((end - data_->time) / ts + 1e-9);
       if (n > 0) steps(n);
-      const double rest = std::min(h - static_cast<double>(n) * ts, t_goal_ - data_->time);
+      const double rest = end - data_->time;
       if (rest > 1e-9 * ts) short_step(rest);
       if (bad_state()) {
         diverge();
@@ -593,6 +602,7 @@ class MujocoPlant {
   MotorVector i_max_ = MotorVector::Constant(std::numeric_limits<double>::infinity());
   // the command and the servos' state
   double t_goal_ = 0.0;
+  long fw_ticks_ = 0;  // the firmware board's ticks since reset (its clock)
   MotorVector q_ref_ = MotorVector::Zero(), qd_ref_ = MotorVector::Zero(), x_ref_ = MotorVector::Zero();
   MotorVector integral_ = MotorVector::Zero(), fw_q_prev_ = MotorVector::Zero(), q_prev_sample_ = MotorVector::Zero();
   bool have_fw_prev_ = false, have_prev_sample_ = false;

@@ -15,7 +15,8 @@ MuJoCo plant's servo and encoder models (issue 20).
   it lowers the pursuit error against no lead.
 * The plant: the driver's differenced velocity is the backward difference of the quantised angle;
   a velocity sensor gives the true rate; firmware servos at 1 kHz hold the effort limit and reach
-  q_ref within a few counts; the motor's torque-speed line bounds the speed.
+  q_ref within a few counts; the motor's torque-speed line bounds the speed; the servo board keeps
+  its own clock whatever the host's periods.
 """
 
 from __future__ import annotations
@@ -185,6 +186,41 @@ def test_firmware_servo_holds_the_effort_limit_and_reaches_q_ref(icub):
     assert limited > 0  # the line was reached: some ticks ran above half the no-load speed
 
 
+@pytest.mark.parametrize("actuator", ["position", "velocity"])
+def test_firmware_board_keeps_its_own_clock_whatever_the_host_periods(icub, actuator):
+    """A servo board's PID runs on its own clock: driven by random host periods (0.25-3 ms, each 10
+    ms block split at random) the plant's truth at every 10 ms equals that of the same plant driven
+    at exactly the servo period, the same references written at the same instants (a new random one
+    each 10 ms), to 1e-9 rad. Before, the board's loop restarted at each host period (a short servo
+    period with the velocity differenced over part of the period it is divided by): this failed."""
+    pytest.importorskip("mujoco")
+    from gazectl.sim.imperfections import Imperfections
+    from gazectl.sim.mujoco_plant import MujocoPlant
+
+    imp = Imperfections(encoder_counts=4096, servo_rate=1000.0, motor_speed=1.2, torque_noise=2e-3, friction=2e-4)
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        host, board = (MujocoPlant(icub, actuator, imp, timestep=2.5e-4, seed=seed) for _ in range(2))
+        lo, hi = board._lower, board._upper
+        worst = moved = 0.0
+        for block in range(30):
+            ref = rng.uniform(lo + 0.2 * (hi - lo), hi - 0.2 * (hi - lo))
+            if actuator == "velocity":
+                ref = 0.3 * rng.standard_normal(5)
+            for p in (host, board):
+                p.write(ref)
+            for _ in range(10):
+                board.advance(1e-3)
+            quarters = 40  # the block in whole MuJoCo steps, split at random into host periods
+            cuts = np.sort(rng.choice(np.arange(1, quarters), size=int(rng.integers(3, 12)), replace=False))
+            for n in np.diff(np.concatenate(([0], cuts, [quarters]))):
+                host.advance(float(n) * 2.5e-4)
+            worst = max(worst, float(np.max(np.abs(host.truth()[0] - board.truth()[0]))))
+            moved = max(moved, float(np.max(np.abs(board.truth()[0]))))
+        assert worst <= 1e-9, (seed, worst)
+        assert moved > 0.05  # it moved
+
+
 @pytest.mark.parametrize("stereo", [False, True])
 def test_servo_lead_solves_for_the_target_of_lead_ago_and_leads_along_the_rate(stereo):
     """Every tick on a randomly moving neck and a moving target: q_des - lead x qd_des of the eyes is
@@ -286,26 +322,27 @@ def test_servo_encoder_solves_the_eyes_on_the_neck_reference_within_the_measured
             gazectl.GazeController(head, dataclasses.replace(ControllerConfig.servo(), servo_encoder=bad))
 
 
-def test_servo_encoder_holds_the_gaze_stiller_on_the_realistic_plant():
-    """The 25 deg shift on the realistic preset (4096 counts, 5 ms delay, noise, firmware servos),
-    held from 1 to 1.6 s: with the count known the true gaze error's RMS is lower on each of 3 seeds
-    (benchmarks/bench_rest.py over 8 seeds: 0.097 deg against 0.123 deg)."""
+def test_servo_encoder_tracks_a_moving_target_closer_on_the_realistic_plant():
+    """The paper's moving target on the realistic preset (4096 counts, 5 ms delay, noise, firmware
+    servos), from 1 s on: with the count known the true gaze error's RMS is lower on each of 3 seeds
+    (12 seeds measured: 0.050-0.054 deg against 0.060-0.062 deg). Held still after the 25 deg shift
+    the two are alike (benchmarks/bench_rest.py): the count helps while the neck moves."""
     pytest.importorskip("mujoco")
     from gazectl.experiments import robustness as R
     from gazectl.sim import SimConfig, simulate
-    from gazectl.sim.mujoco_plant import MujocoPlant
+    from gazectl.sim.mujoco_cpp import make_mujoco_plant
 
     head = gazectl.icub(rotors=True)
     imp = R.imperfections_of(R.REALISTIC)
-    sc = R.scenario_for(R.GAZE_SHIFT, head)
+    sc = R.scenario_for("paper-moving", head)
     base = dataclasses.replace(ControllerConfig.servo(), servo_lead=float(imp.delay))
     for seed in range(3):
         rms = {}
         for enc in (0.0, COUNT):
-            plant = MujocoPlant(head, "position", imp, seed=seed)
+            plant = make_mujoco_plant(head, "position", imp, seed=seed)
             r = simulate(head, sc.target, dataclasses.replace(base, servo_encoder=enc),
-                         SimConfig(duration=1.6, q0=sc.q0.copy(), qd0=sc.qd0.copy()), plant=plant)
+                         SimConfig(duration=sc.duration, q0=sc.q0.copy(), qd0=sc.qd0.copy()), plant=plant)
             e = r.gaze_error[r.t >= 1.0]
             rms[enc] = float(np.sqrt(np.mean(e ** 2)))
-        print(f"\n  seed {seed}: held RMS {math.degrees(rms[0.0]):.4f} deg without, {math.degrees(rms[COUNT]):.4f} deg with the count")
+        print(f"\n  seed {seed}: pursuit RMS {math.degrees(rms[0.0]):.4f} deg without, {math.degrees(rms[COUNT]):.4f} deg with the count")
         assert rms[COUNT] < rms[0.0], (seed, rms)

@@ -42,7 +42,13 @@ Firmware servos (``servo_rate`` > 0, e.g. 1000 Hz): the same PID laws computed b
 at that rate from its own encoder (quantised with ``encoder_counts``, the velocity differenced over
 one servo period unless ``velocity_sensor``), not delayed, the torque clamped at the effort limit
 (the current limit) and held over the servo period on torque motors; the integral is updated per
-servo period. With ``motor_speed`` (any actuator) the torque in the direction of motion is
+servo period. The board keeps its own clock: its ticks fall at whole servo periods from the
+reset, whatever the host's periods, and each uses the reference written last before it. A host
+period that is jittered, or not a whole number of servo periods, moves only when a new reference
+is taken up, never the board's period. (Until the issue "on the robot's network" the board's
+loop restarted at each host period, so a jittered period made a short servo period with a
+velocity differenced over a fraction of the period it is divided by: with 100 us of jitter at 1
+kHz, each joint of a held iCub head wandered ~0.06 deg instead of ~0.03 deg.) With ``motor_speed`` (any actuator) the torque in the direction of motion is
 limited to ``effort (1 - |qd| / (motor_speed * velocity_limit))`` (a DC motor's torque-speed line).
 
 Divergence. MuJoCo does not return NaN when its state blows up: when ``qpos``, ``qvel`` or
@@ -229,6 +235,7 @@ class MujocoPlant:
         self._x_ref = q.copy()  # the velocity servo's integrated reference
         self._integral = np.zeros(self.n_joints)
         self._fw_q_prev: Optional[np.ndarray] = None
+        self._fw_ticks = 0  # the firmware board's ticks since reset (its clock)
         self.divergence = None
         self._fifo.clear()
         self._q_prev_sample = None
@@ -433,40 +440,46 @@ class MujocoPlant:
         self._sample(dt)
 
     def _advance_firmware(self, dt: float) -> None:
-        """``advance`` with firmware servos: a discrete PID each servo period (module docstring)."""
+        """``advance`` with firmware servos: a discrete PID at each tick of the board's own clock
+        (module docstring)."""
         real = dt
         if self._jitter:
             real = min(max(real + self._jitter * self._rng_jitter.standard_normal(), 0.0), 2.0 * real)
         d, ts, bad = self.data, self.timestep, self._bad_state
         self._t_goal += real
         imp = self.imperfections
+        period = self._servo_period
         while self._t_goal - d.time > 1e-9 * ts:
-            h = min(self._servo_period, self._t_goal - d.time)
-            q = self._qpos.copy()
-            if imp.encoder_counts:
-                q = (q / self._quantum).round() * self._quantum
-            if self._differenced:
-                qd = np.zeros(self.n_joints) if self._fw_q_prev is None else (q - self._fw_q_prev) / self._servo_period
-                self._fw_q_prev = q
-            else:
-                qd = self._qvel.copy()
-            if self.command_mode == "position":
-                self._integral += (self._q_ref - q) * h
-                np.clip(self._integral, -self._i_max, self._i_max, out=self._integral)
-                tau = self._kp * (self._q_ref - q) + self._kv * (self._qd_ref - qd) + self._ki * self._integral
-            else:
-                self._x_ref += self._qd_ref * h
-                np.clip(self._x_ref, q - self._i_max, q + self._i_max, out=self._x_ref)
-                tau = self._kv * (self._qd_ref - qd) + self._ki * (self._x_ref - q)
-            tau = self._speed_line(np.clip(tau, -self.effort_limit, self.effort_limit))
-            if self._torque_noise:  # the motor's torque ripple, drawn per servo period
-                tau = tau + self._torque_noise * self._rng_torque.standard_normal(self.n_joints)
-            np.multiply(tau, self._inv_gear, out=self._ctrl)
-            n = int(h / ts + 1e-9)
+            tick = self._fw_ticks * period  # the board's next tick (its clock: k periods from reset)
+            if d.time >= tick - 1e-9 * ts:  # due: the PID on the reference written last
+                self._fw_ticks += 1
+                tick = self._fw_ticks * period
+                q = self._qpos.copy()
+                if imp.encoder_counts:
+                    q = (q / self._quantum).round() * self._quantum
+                if self._differenced:
+                    qd = np.zeros(self.n_joints) if self._fw_q_prev is None else (q - self._fw_q_prev) / period
+                    self._fw_q_prev = q
+                else:
+                    qd = self._qvel.copy()
+                if self.command_mode == "position":
+                    self._integral += (self._q_ref - q) * period
+                    np.clip(self._integral, -self._i_max, self._i_max, out=self._integral)
+                    tau = self._kp * (self._q_ref - q) + self._kv * (self._qd_ref - qd) + self._ki * self._integral
+                else:
+                    self._x_ref += self._qd_ref * period
+                    np.clip(self._x_ref, q - self._i_max, q + self._i_max, out=self._x_ref)
+                    tau = self._kv * (self._qd_ref - qd) + self._ki * (self._x_ref - q)
+                tau = self._speed_line(np.clip(tau, -self.effort_limit, self.effort_limit))
+                if self._torque_noise:  # the motor's torque ripple, drawn per servo period
+                    tau = tau + self._torque_noise * self._rng_torque.standard_normal(self.n_joints)
+                np.multiply(tau, self._inv_gear, out=self._ctrl)
+            end = min(tick, self._t_goal)  # the torque held to the next tick or the period's end
+            n = int((end - d.time) / ts + 1e-9)
             if n > 0:
                 self._steps(n)
-            rest = min(h - n * ts, self._t_goal - d.time)  # the part of the servo period left: one short step
-            if rest > 1e-9 * ts:
+            rest = end - d.time
+            if rest > 1e-9 * ts:  # not a whole number of steps: one short step
                 self._short_step(rest)
             if bad[0].number or bad[1].number or bad[2].number:
                 self._diverged()
