@@ -6,8 +6,9 @@ and restarted elsewhere, malformed input. As root, where ``unshare -n`` works, t
 private network namespace with only loopback.
 
 The bounds are the realistic plant's: 4,096-count encoders (0.088 deg per count), 5 ms of delay and
-the noise keep the eyes within about 0.1 deg, not on the dot (the controller alone, in-process:
-0.09-0.13 deg); ``benchmarks/bench_serve.py`` measures 100 goals, on this plant and on the ideal one.
+the noise keep the eyes within a few hundredths of a degree, not on the dot (the controller alone,
+in-process, held still: 0.044 deg RMS, benchmarks/bench_rest.py); ``benchmarks/bench_serve.py``
+measures 100 goals (each within 0.1 deg on a quiet machine), on this plant and on the ideal one.
 """
 
 from __future__ import annotations
@@ -32,9 +33,10 @@ def _check(d: dict, comm_timeout: float) -> None:
     assert goals and all(g["accepted"] and g["status"] == SUCCEEDED for g in goals), goals
     means = sorted(g["mean_deg"] for g in goals)
     # on target by the plant's ground truth (mean over 100 ms after the result): the median within
-    # 0.15 deg, every goal within 0.3 deg. The controller in-process on the same plant holds 0.09-0.13
-    # deg (bench_servo's realistic final errors): the servers and the transport add no error beyond it
-    assert means[len(means) // 2] <= 0.15 and means[-1] <= 0.3, means
+    # the target's 0.1 deg, every goal within 0.2 deg (a test machine may be loaded: bench_serve's 100
+    # quiet goals all end within 0.1 deg, median 0.035-0.043). The controller in-process on the same
+    # plant holds 0.044 deg RMS at rest: the servers and the transport add little beyond it
+    assert means[len(means) // 2] <= 0.1 and means[-1] <= 0.2, means
     assert d["pursuit"]["samples"] > 20 and d["pursuit"]["rms_deg"] < 1.0, d["pursuit"]
     st = d["stall"]
     assert st["comm_timeout_after_s"] is not None and st["comm_timeout_after_s"] <= comm_timeout + 0.06, st
