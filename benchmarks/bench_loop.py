@@ -1,7 +1,9 @@
 """Benchmark of the one control loop: real-time factor of the one-eye, stereo and moving-torso runs.
 
-Each run is 4 s at 1 kHz with the tuned controller on the Pinocchio plant (2 RK4 substeps, or
-``--integrator rk5 --substeps 1``: one 5th-order step per tick):
+Each run is 4 s at 1 kHz with the tuned controller on the Pinocchio plant, on the simulator's
+default integrator (``auto`` with 2 substeps: one 5th-order step per tick where no joint stop acts,
+two RK4 substeps where one does), or ``--integrator rk4`` (2 RK4 substeps) or ``--integrator rk5
+--substeps 1`` (one 5th-order step per tick, stops or not):
   one-eye:  gazectl.icub(), the paper's step scenario (two targets, 2 s each);
   stereo:   gazectl.icub_stereo(), the first 4 s of the stereo-depths scenario (2 m, then 0.5 m);
   torso:    gazectl.icub() on iCub's torso swaying in yaw (+-10 deg, 1 Hz) under a fixed world target.
@@ -39,7 +41,7 @@ import numpy as np
 DURATION_S = 4.0
 RATE_HZ = 1000.0
 SUBSTEPS = 2  # integrator steps per control period (the simulator's default; --substeps)
-INTEGRATOR = "rk4"  # the Pinocchio plant's step (--integrator; rk5: Butcher's six-stage 5th-order step)
+INTEGRATOR = "auto"  # the Pinocchio plant's step (--integrator; the simulator's default: rk5 where no stop acts, else RK4)
 REFERENCE_SUBSTEPS = 64  # the accuracy reference: RK4 at 64 substeps per period
 
 
@@ -64,8 +66,13 @@ def _cases(integrator=None, substeps=None):
     depths = scenarios.stereo_scenario("stereo-depths", stereo)
     ahead = scenarios.torso_scenario("torso-sway-yaw", mono).scenario.target(np.zeros(1))[0]
     tuned = ControllerConfig.tuned()
-    # an earlier gazectl has RK4 only (no SimConfig.integrator)
-    ik = {} if integrator == "rk4" else {"integrator": integrator}
+    # an earlier gazectl has RK4 only (no SimConfig.integrator); a later one's default is auto
+    import dataclasses
+
+    has = any(f.name == "integrator" for f in dataclasses.fields(SimConfig))
+    if not has and integrator != "rk4":
+        raise SystemExit(f"this gazectl has RK4 only: --integrator {integrator} cannot be measured")
+    ik = {"integrator": integrator} if has else {}
     cfg = SimConfig(duration=DURATION_S, rate=RATE_HZ, q0=step.q0.copy(), substeps=substeps, **ik)
     return [
         ("one-eye", lambda: simulate(mono, step.target, tuned, cfg)),
@@ -122,8 +129,9 @@ def main(argv: List[str] = None) -> int:
     ap.add_argument("--repeats", type=int, default=7, help="runs per case (default 7)")
     ap.add_argument("--baseline-python", help="another environment's python to measure in the same run")
     ap.add_argument("--substeps", type=int, default=SUBSTEPS, help="integrator steps per period (default 2)")
-    ap.add_argument("--integrator", choices=["rk4", "rk5"], default=INTEGRATOR,
-                    help="the plant's step (default rk4; rk5: Butcher's six-stage 5th-order step)")
+    ap.add_argument("--integrator", choices=["rk4", "rk5", "auto"], default=INTEGRATOR,
+                    help="the plant's step (default auto: rk5 where no stop acts, else RK4; rk4; rk5: Butcher's "
+                         "six-stage 5th-order step)")
     ap.add_argument("--out", type=Path, default=Path("bench_loop.json"), help="JSON output (default bench_loop.json)")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)  # the child process
     a = ap.parse_args(argv)

@@ -6,7 +6,9 @@ geometry like the paper's: [-1.7, 0.1, 1.55] m then [-1.1, 1.0, 0.95] m. For eac
 profile and substep count it runs the scenario `--repeats` times and reports the real-time factor
 (simulated s / wall s: median, p99 and worst over the repeats), the C++ timing breakdown of the
 median run per control tick [us] (IK, M and bias for the law, the plant's RK4, the rest), and the
-largest joint-angle difference from a 32-substep run (how converged the integration is).
+largest joint-angle difference from a 32-substep run (how converged the integration is). The
+substep counts are RK4's (``integrator="rk4"``; the simulator's default ``auto`` and ``rk5`` are
+measured by benchmarks/bench_loop.py).
 
     python benchmarks/bench_sim.py [--repeats 7] [--out bench_sim.json]
 
@@ -64,9 +66,9 @@ def run(repeats: int = 7, substeps=(2, 4, 1), rate: float = 1000.0) -> Dict[str,
     except ImportError:  # pragma: no cover
         pass
     for pname, ctrl in profiles.items():
-        ref = simulate(model, targets, ctrl, SimConfig(duration=DURATION_S, rate=rate, substeps=32))
+        ref = simulate(model, targets, ctrl, SimConfig(duration=DURATION_S, rate=rate, substeps=32, integrator="rk4"))
         for sub in substeps:
-            cfg = SimConfig(duration=DURATION_S, rate=rate, substeps=sub)
+            cfg = SimConfig(duration=DURATION_S, rate=rate, substeps=sub, integrator="rk4")
             simulate(model, targets, ctrl, cfg)  # warm-up
             results = [simulate(model, targets, ctrl, cfg) for _ in range(repeats)]
             rtf = [r.real_time_factor for r in results]
@@ -109,7 +111,7 @@ def format_table(res: Dict[str, Any]) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=7, help="runs per configuration (default 7)")
-    ap.add_argument("--substeps", type=int, nargs="+", default=[2, 4, 1], help="substep counts (default 2 4 1; 2 is the simulator default)")
+    ap.add_argument("--substeps", type=int, nargs="+", default=[2, 4, 1], help="RK4 substep counts (default 2 4 1)")
     ap.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     ap.add_argument("--out", type=Path, default=Path("bench_sim.json"), help="JSON output (default bench_sim.json)")
     a = ap.parse_args(argv)

@@ -505,8 +505,7 @@ void bind_runs(nb::module_& m) {
            bool scheduled, int order) {
           if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
           if (substeps < 1) throw std::invalid_argument("substeps must be an integer >= 1, got " + std::to_string(substeps));
-          if (order != 4 && order != 5) throw std::invalid_argument("order must be 4 (RK4) or 5, got " + std::to_string(order));
-          if (tq) {
+          if (tq) {  // (the plant checks the order)
             if (!tv || !ta) throw std::invalid_argument("torso needs q, v and a");
             const Track track(*tq, *tv, *ta);
             return run_rigid_impl<C, 3>(ctl, plant_head, targets, directions, q0, qd0, gravity, joint_limits, substeps,

@@ -103,11 +103,14 @@ struct PlantOptions {
   bool gravity = true;       // gravity (-9.81 m/s^2 along the tree's up)
   bool joint_limits = true;  // inelastic stops at the motors' position limits
   int substeps = 2;          // integrator steps per advance()
-  int order = 4;             // 4: classic RK4 (sim/rk4.hpp), 5: Butcher's six-stage 5th-order step
+  int order = 4;             // 4: classic RK4 (sim/rk4.hpp), 5: Butcher's six-stage 5th-order step,
+                             // 0: auto (substeps even): substeps / 2 5th-order steps in a period where no
+                             // stop acts, `substeps` RK4 substeps in one where a stop does
 };
 
 // Rows of a prescribed base's track per integrator step: RK4 samples it at the step's start,
-// middle and end (every half step), the 5th-order step at its quarters.
+// middle and end (every half step), the 5th-order step at its quarters; auto counts RK4 substeps
+// (its 5th-order steps span two of them, their quarters the same rows).
 inline long track_rows_per_step(int order) noexcept { return order == 5 ? 4L : 2L; }
 
 // The prescribed base of a plant with NB = 3: row j of the track is at t = j h / 2 with
@@ -125,7 +128,11 @@ class RigidBodyPlant {
   RigidBodyPlant(const Tree& t, const PlantOptions& o, const TorsoTrack* track = nullptr)
       : dyn_(t, o.gravity), opt_(o), track_(track) {
     if (o.substeps < 1) throw std::invalid_argument("substeps must be an integer >= 1, got " + std::to_string(o.substeps));
-    if (o.order != 4 && o.order != 5) throw std::invalid_argument("order must be 4 (RK4) or 5, got " + std::to_string(o.order));
+    if (o.order != 4 && o.order != 5 && o.order != 0)
+      throw std::invalid_argument("order must be 4 (RK4), 5 or 0 (auto), got " + std::to_string(o.order));
+    if (o.order == 0 && o.substeps % 2 != 0)
+      throw std::invalid_argument("the auto integrator needs an even number of substeps (2 RK4 substeps per "
+                                  "5th-order step), got " + std::to_string(o.substeps));
     if (NB > 0 && track == nullptr) throw std::invalid_argument("a plant with a moving base needs its track");
     for (int i = 0; i < NM; ++i) {
       lower_[i] = t.joints[static_cast<std::size_t>(NB + i)].lower;
@@ -162,6 +169,31 @@ class RigidBodyPlant {
   // state from an identical model (saves the first evaluation), or nullptr.
   void advance(double dt, const MotorMatrix* M0 = nullptr, const MotorVector* b0 = nullptr) noexcept {
     const double h = dt / opt_.substeps;
+    if (opt_.order == 0) {  // auto: the 5th-order steps, unless a stop acts in the period
+      if (!(opt_.joint_limits && on_a_stop())) {
+        const MotorVector q0 = q_, qd0 = qd_;
+        bool stopped = false;
+        for (int n = 0; n < opt_.substeps / 2 && !stopped; ++n) {
+          const long j = stride() * tick_ + 4L * n;
+          TorsoState at[5];
+          for (int k = 0; k < 5; ++k) at[k] = base_at(j + k);
+          const MotorVector a1 = (n == 0 && M0 && b0) ? solve_locked<NM>(*M0, tau_ - *b0, 0) : dyn_.forward(q_, qd_, at[0], tau_);
+          rk5_substep_with_stops<NM>(&q_, &qd_, 2.0 * h, opt_.joint_limits, lower_, upper_, a1,
+                                     [&](int quarter, const MotorVector& q, const MotorVector& v, std::uint8_t locked) {
+                                       return dyn_.forward(q, v, at[quarter], tau_, locked);
+                                     });
+          stopped = opt_.joint_limits && (coupled_stops() || on_a_stop());
+        }
+        if (!stopped) {
+          ++tick_;
+          return;
+        }
+        q_ = q0;  // a stop acted: the period again on RK4 substeps, the stops' timing theirs
+        qd_ = qd0;
+      }
+      rk4_period(h, M0, b0);
+      return;
+    }
     if (opt_.order == 5) {
       for (int n = 0; n < opt_.substeps; ++n) {
         const long j = stride() * tick_ + 4L * n;
@@ -177,6 +209,15 @@ class RigidBodyPlant {
       ++tick_;
       return;
     }
+    rk4_period(h, M0, b0);
+  }
+
+  // Bit mask of the motors on a position limit.
+  std::uint8_t at_limit(const MotorVector& q) const noexcept { return joints_at_limit<NM>(q, lower_, upper_); }
+
+ private:
+  // One period of `substeps` RK4 substeps of length h.
+  void rk4_period(double h, const MotorMatrix* M0, const MotorVector* b0) noexcept {
     for (int n = 0; n < opt_.substeps; ++n) {
       const long j = stride() * tick_ + 2L * n;
       const TorsoState s0 = base_at(j), sm = base_at(j + 1), s1 = base_at(j + 2);
@@ -191,17 +232,26 @@ class RigidBodyPlant {
     ++tick_;
   }
 
-  // Bit mask of the motors on a position limit.
-  std::uint8_t at_limit(const MotorVector& q) const noexcept { return joints_at_limit<NM>(q, lower_, upper_); }
+  // A motor on (or past) a limit, or a coupled difference on one: where a stop may act.
+  bool on_a_stop() const noexcept {
+    if (joints_at_limit<NM>(q_, lower_, upper_)) return true;
+    for (int n = 0; n < n_coupled_; ++n) {
+      const Coupled& c = coupled_[n];
+      const double g = q_[c.b] - q_[c.a];
+      if (!(g > c.lower && g < c.upper)) return true;
+    }
+    return false;
+  }
 
- private:
-  // The coupled (difference) stops, inelastic; then the motors' own stops again.
-  void coupled_stops() noexcept {
+  // The coupled (difference) stops, inelastic; then the motors' own stops again. True if one acted.
+  bool coupled_stops() noexcept {
+    bool acted = false;
     for (int n = 0; n < n_coupled_; ++n) {
       const Coupled& c = coupled_[n];
       const double g = q_[c.b] - q_[c.a], gd = qd_[c.b] - qd_[c.a];
       const double over = g > c.upper ? g - c.upper : (g < c.lower ? g - c.lower : 0.0);
       if (over == 0.0) continue;
+      acted = true;
       q_[c.a] += 0.5 * over;
       q_[c.b] -= 0.5 * over;
       if ((over > 0.0 && gd > 0.0) || (over < 0.0 && gd < 0.0)) {
@@ -210,6 +260,7 @@ class RigidBodyPlant {
       }
       for (int i : {c.a, c.b}) inelastic_stop(&q_[i], &qd_[i], lower_[i], upper_[i]);
     }
+    return acted;
   }
 
   long stride() const noexcept { return track_rows_per_step(opt_.order) * opt_.substeps; }

@@ -144,7 +144,8 @@ def test_joint_limits_are_inelastic_stops(icub):
 # ---------------------------------------------------------------------------------------------
 def reference_loop(model, targets, c: ControllerConfig, cfg: SimConfig):
     """The loop of src/sim/closed_loop.hpp re-written in Python: Dynamics (pin) for M and b,
-    pin.aba for the plant, numpy RK4, the law through gazectl.control.smc_law, the IK through
+    pin.aba for the plant, numpy RK4 (the cases pin ``integrator="rk4"``; the default ``auto`` is
+    checked against RK4 and rk5 step by step in test_rk5.py), the law through gazectl.control.smc_law, the IK through
     model.solve, the feedforward differences and the limit stops written out here."""
     dyn = PinocchioDynamics(model)
     if not cfg.gravity:
@@ -249,14 +250,14 @@ def _cross_check_cases(model):
     inside = step.copy()
     inside[150:160] = model.fk(np.zeros(5))["head_center"][:3, 3]  # inside the head: IK holds q_des
     return [
-        ("paper, step + NaN", model, step, ControllerConfig.paper(), SimConfig(duration=0.2)),
+        ("paper, step + NaN", model, step, ControllerConfig.paper(), SimConfig(duration=0.2, integrator="rk4")),
         ("paper gains + feedforward, moving, weak neck on its limit", weak, moving, ControllerConfig(feedforward=True),
-         SimConfig(duration=0.2, q0=q0, qd0=qd0)),
-        ("tuned, moving", model, moving, ControllerConfig.tuned(), SimConfig(duration=0.2)),
+         SimConfig(duration=0.2, q0=q0, qd0=qd0, integrator="rk4")),
+        ("tuned, moving", model, moving, ControllerConfig.tuned(), SimConfig(duration=0.2, integrator="rk4")),
         ("eq. 33 + fixed roll, no gravity, 2 substeps, no torque limits", model, step,
-         ControllerConfig(switch="paper", rule="fixed_roll", roll=0.1), SimConfig(duration=0.2, substeps=2,
+         ControllerConfig(switch="paper", rule="fixed_roll", roll=0.1), SimConfig(duration=0.2, substeps=2, integrator="rk4",
                                                                               gravity=False, torque_limits=False)),
-        ("sign, target inside the head", model, inside, ControllerConfig(switch="sign"), SimConfig(duration=0.2)),
+        ("sign, target inside the head", model, inside, ControllerConfig(switch="sign"), SimConfig(duration=0.2, integrator="rk4")),
     ]
 
 

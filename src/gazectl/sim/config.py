@@ -19,9 +19,12 @@ from ..heads.torso import TorsoMotion
 MAX_TICKS: int = 5_000_000
 
 
-#: The Pinocchio plant's integrators: name -> rows of a torso track per step (RK4: its half steps;
-#: rk5: its quarters).
-INTEGRATORS = {"rk4": 2, "rk5": 4}
+#: The Pinocchio plant's integrators: name -> rows of a torso track per substep (RK4: its half steps;
+#: rk5: its quarters; auto: as RK4, its 5th-order steps spanning two substeps).
+INTEGRATORS = {"rk4": 2, "rk5": 4, "auto": 2}
+
+#: ... and the order the C++ plant takes for each (sim/rigid_plant.hpp, PlantOptions::order).
+ORDERS = {"rk4": 4, "rk5": 5, "auto": 0}
 
 
 @dataclass
@@ -31,11 +34,17 @@ class SimConfig:
     Attributes:
         duration: simulated time [s] (required); the run has N = round(duration * rate) + 1 ticks.
         rate: control rate [Hz].
-        integrator: the Pinocchio plant's step: ``"rk4"`` (classic Runge-Kutta) or ``"rk5"``
-            (Butcher's six-stage 5th-order step: six evaluations where two RK4 steps take eight).
-        substeps: integrator steps of the Pinocchio plant per control tick. The default 2 (0.5 ms steps at
-            1 kHz) agrees with a 32-substep run to 6e-13 rad on the paper's step scenario
-            (benchmarks/bench_sim.py prints the comparison).
+        integrator: the Pinocchio plant's step: ``"rk4"`` (classic Runge-Kutta), ``"rk5"``
+            (Butcher's six-stage 5th-order step: six evaluations where two RK4 steps take eight) or
+            ``"auto"`` (an even ``substeps``): ``substeps / 2`` 5th-order steps in a period where no
+            joint stop acts, and the period again on ``substeps`` RK4 substeps where one does (a
+            joint on a limit at its start, or reaching one during it): the stops keep RK4's timing,
+            the free motion gets the 5th-order step (benchmarks/bench_loop.py measures the three).
+        substeps: integrator steps of the Pinocchio plant per control tick (``auto``: RK4 substeps, its
+            5th-order steps spanning two). Two RK4 substeps (0.5 ms at 1 kHz) agree with a 32-substep
+            run to 6e-13 rad on the paper's step scenario (benchmarks/bench_sim.py prints the
+            comparison); the default ``auto`` with 2 is as close to RK4 at 64 substeps as two RK4
+            substeps, or closer (benchmarks/bench_loop.py).
         q0: initial joint angles [rad] in the controller's coordinates ((5,) one eye, (6,) two eyes:
             version and vergence, (2,) a pan-tilt head; the default zeros fits all), within the limits.
         qd0: initial joint velocities [rad/s], the same shape.
@@ -53,7 +62,7 @@ class SimConfig:
     duration: float
     rate: float = 1000.0
     substeps: int = 2
-    integrator: str = "rk4"
+    integrator: str = "auto"
     q0: np.ndarray = field(default_factory=lambda: np.zeros(5))
     qd0: np.ndarray = field(default_factory=lambda: np.zeros(5))
     gravity: bool = True
@@ -116,6 +125,9 @@ class SimConfig:
             raise TypeError(f"integrator must be a str, got {type(self.integrator).__name__}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {', '.join(repr(k) for k in INTEGRATORS)}, got {self.integrator!r}")
+        if self.integrator == "auto" and self.substeps % 2:
+            raise ValueError(f"integrator 'auto' needs an even number of substeps (two RK4 substeps per 5th-order "
+                             f"step), got substeps={_fmt(self.substeps)}")
         n = self.n_ticks
         if n > MAX_TICKS:
             raise ValueError(f"duration * rate gives {n} ticks, more than MAX_TICKS = {MAX_TICKS}; "

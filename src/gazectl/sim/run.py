@@ -15,7 +15,7 @@ from ..heads.base import Head
 from ..heads.model import HeadModel
 from ..heads.pan_tilt import PanTiltHead
 from ..heads.stereo import StereoHead
-from .config import SimConfig
+from .config import ORDERS, SimConfig
 from .plants import Plant, RigidPlant
 from .results import SimResult
 
@@ -246,7 +246,7 @@ def simulate(
         try:
             rec, events, timing = _sim.run_rigid(ctl._c, ph._core, targets, directions, q0m, qd0m,
                                                  bool(config.gravity), bool(plant.joint_limits), int(config.substeps),
-                                                 **kw, **hk, order=5 if config.integrator == "rk5" else 4)
+                                                 **kw, **hk, order=ORDERS[config.integrator])
         finally:
             if view is not None:
                 view._c = _Expired()
