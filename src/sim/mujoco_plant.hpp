@@ -115,6 +115,7 @@ class MujocoPlant {
   static constexpr int kMotors = NM;
   static constexpr int kBaseJoints = 0;
   static constexpr bool kExactSensing = false;
+  static constexpr double kStretch = 1.25;  // the longest step, in time steps (mujoco_checks.STRETCH)
 
   // Compiles the MJCF and puts the plant at rest at the zero pose clipped into the limits (which,
   // as in the Python plant, takes the first sample: measurement noise is drawn here already).
@@ -310,22 +311,10 @@ class MujocoPlant {
     if (cfg_.actuator != MujocoActuator::Torque && torque_noise_ != 0.0)  // the servo motor's ripple, per period
       for (int i = 0; i < NM; ++i) data_->qfrc_applied[i] = torque_noise_ * rng_torque_.next();
     t_goal_ += real;
-    const double ts = timestep_;
-    const long n = static_cast<long>((t_goal_ - data_->time) / ts + 1e-9);
-    if (n > 0) {
-      steps(n);
-      if (bad_state()) {
-        diverge();
-        return;
-      }
-    }
-    const double rest = t_goal_ - data_->time;
-    if (rest > 1e-9 * ts) {  // the period is not a whole number of steps: one short step
-      short_step(rest);
-      if (bad_state()) {
-        diverge();
-        return;
-      }
+    step_to(t_goal_);
+    if (bad_state()) {
+      diverge();
+      return;
     }
     end_of_period(dt);
   }
@@ -416,11 +405,22 @@ class MujocoPlant {
     for (long k = 0; k < n; ++k) api_.step(model_, data_);
     steps_taken_ += n;
   }
-  void short_step(double h) {
-    model_->opt.timestep = h;
-    api_.step(model_, data_);
-    model_->opt.timestep = timestep_;
-    ++steps_taken_;
+  // MuJoCo from its clock to `end` [s]: a whole number of time steps as such; otherwise n equal
+  // steps, n the whole steps that fit (at least 1), or one more if those would be longer than
+  // kStretch time steps (MujocoPlant's module docstring, "Timing"; mujoco_checks.STRETCH).
+  void step_to(double end) {
+    const double ts = timestep_;
+    const double span = end - data_->time;
+    if (!(span > 1e-9 * ts)) return;
+    long n = std::max(1L, static_cast<long>(span / ts + 1e-9));
+    if (std::abs(span - static_cast<double>(n) * ts) <= 1e-9 * ts) {  // whole steps
+      steps(n);
+      return;
+    }
+    if (span > static_cast<double>(n) * kStretch * ts) ++n;
+    model_->opt.timestep = span / static_cast<double>(n);
+    steps(n);
+    model_->opt.timestep = ts;
   }
   bool bad_state() const noexcept {
     return data_->warning[mjWARN_BADQPOS].number || data_->warning[mjWARN_BADQVEL].number ||
@@ -467,11 +467,7 @@ class MujocoPlant {
           for (int i = 0; i < NM; ++i) tau[i] = tau[i] + torque_noise_ * rng_torque_.next();
         for (int i = 0; i < NM; ++i) data_->ctrl[i] = tau[i] * inv_gear_;
       }
-      const double end = std::min(tick, t_goal_);  // the torque held to the next tick or the period's end
-      const long n = static_cast<long>((end - data_->time) / ts + 1e-9);
-      if (n > 0) steps(n);
-      const double rest = end - data_->time;
-      if (rest > 1e-9 * ts) short_step(rest);
+      step_to(std::min(tick, t_goal_));  // the torque held to the next tick or the period's end
       if (bad_state()) {
         diverge();
         return;

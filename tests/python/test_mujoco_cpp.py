@@ -344,3 +344,44 @@ def test_a_hook_commands_the_loop_on_either_plant():
     np.testing.assert_array_equal(runs[0].q, runs[1].q)
     np.testing.assert_array_equal(runs[0].q_meas, runs[1].q_meas)
     assert np.nanmax(np.abs(runs[1].q_motor[-1] - runs[1].q_motor[140])) > 0.05  # the hook's target moved the head
+
+
+@pytest.mark.parametrize("text,dt", [("jitter=50us", 1e-3), ("jitter=300us", 1e-3), ("", 0.7e-3), ("jitter=100us", 4e-3),
+                                     ("jitter=100us,servo_rate=1000", 1e-3)])
+def test_a_stretch_is_stepped_in_equal_steps_of_at_most_the_stretch(text, dt):
+    """Each period's MuJoCo steps (time step 1 ms): a whole number of time steps as such; otherwise
+    the whole steps that fit (at least one), or one more if those would be longer than STRETCH
+    (1.25) time steps, all of equal length; the clock is the sum of the real periods. With firmware
+    servos each stretch between the board's ticks and the period's end alike. A 1 ms period
+    jittered by 50 us is one step: the C++ plant takes one MuJoCo step per tick (it took ~1.5)."""
+    from gazectl.sim.mujoco_checks import STRETCH
+
+    head = gazectl.icub()
+    imp = Imperfections.parse(text) if text else None
+    p = CppMujocoPlant(head, "position", imp, seed=3)
+    ts = p.timestep
+    p.write(np.full(5, 0.1))
+    periods = 400
+
+    def expected(span: float) -> int:
+        n = max(1, int(span / ts + 1e-9))
+        if abs(span - n * ts) <= 1e-9 * ts:
+            return n
+        return n + 1 if span > n * STRETCH * ts else n
+
+    t, steps, total, longest = p.time, int(p._c.steps_taken), 0, 0.0
+    for _ in range(periods):
+        p.advance(dt)
+        t1, s1 = p.time, int(p._c.steps_taken)
+        if "servo_rate" in text:  # the stretches between the board's ticks (every 1 ms from 0)
+            cuts = [t] + [k * 1e-3 for k in range(int(t / 1e-3 + 1e-9) + 1, int(t1 / 1e-3 - 1e-9) + 1)] + [t1]
+            want = sum(expected(b - a) for a, b in zip(cuts, cuts[1:]) if b - a > 1e-9 * ts)
+        else:
+            want = expected(t1 - t)
+            longest = max(longest, (t1 - t) / want)
+        assert s1 - steps == want, (t, t1, s1 - steps, want)
+        total += s1 - steps
+        t, steps = t1, s1
+    assert longest <= STRETCH * ts * (1 + 1e-12)
+    if text == "jitter=50us":
+        assert total <= periods + 2, total  # a period beyond 1.25 ms is a 5-sigma draw

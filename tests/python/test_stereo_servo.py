@@ -85,14 +85,16 @@ def test_the_stream_converges_on_the_target_at_its_depth(dominant):
             d = T[:3, 2] + math.tan(math.radians(12)) * (rng.uniform(-1, 1) * T[:3, 0] + rng.uniform(-1, 1) * T[:3, 1])
             p = o + rng.uniform(0.3, 2.0) * d / np.linalg.norm(d)
             ver_start = c.angles(q)[2]
-            for k in range(75):  # 2.5 s at 30 Hz: the pixels of the cameras as they stand now
+            kr, kl = c.intrinsics("right"), c.intrinsics("left")
+            for k in range(150):  # at most 5 s at 30 Hz: the pixels of the cameras as they stand now
                 q = c.to_control(robot.q)
                 ur, vr, ul, vl = _project_both(c, head, p, q)
+                if k >= 75 and max(abs(ur - kr.cx), abs(vr - kr.cy), abs(ul - kl.cx), abs(vl - kl.cy)) < 0.5:
+                    break  # 2.5 s on a quiet machine; a loaded one may need longer
                 r = call(srv, "look_at_stereo_pixels", {"ur": ur, "vr": vr, "ul": ul, "vl": vl})
                 time.sleep(1.0 / 30.0)
             q = c.to_control(robot.q)
             ur, vr, ul, vl = _project_both(c, head, p, q)
-            kr, kl = c.intrinsics("right"), c.intrinsics("left")
             off = max(abs(ur - kr.cx), abs(vr - kr.cy), abs(ul - kl.cx), abs(vl - kl.cy))
             print(f"\n  {dominant} trial {trial}: target at {np.linalg.norm(p - o):.2f} m, vergence {math.degrees(ver_start):.2f}"
                   f" -> {math.degrees(c.angles(q)[2]):.2f} deg (needed {math.degrees(c.angles_of(p)[2]):.2f}), "

@@ -17,7 +17,7 @@ from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
 
-__all__ = ["check_arguments", "check_step", "describe", "joint_vector"]
+__all__ = ["STRETCH", "check_arguments", "check_step", "describe", "joint_vector"]
 
 
 def check_arguments(head: Any, actuator: str, imperfections: Any, seed: Any, divergence_speed: Any,
@@ -79,22 +79,32 @@ def check_firmware_rate(imp: Imperfections, firmware: bool, timestep: float) -> 
                          f"use a timestep <= 1 / servo_rate")
 
 
+#: The longest step the MuJoCo plants take, in time steps: a stretch of time that is not a whole
+#: number of time steps (a jittered period) is stepped in equal steps of at most this many
+#: (MujocoPlant's module docstring, "Timing"); check_step judges this longest step.
+STRETCH: float = 1.25
+
+
 def check_step(J: np.ndarray, damping: float, kv: Any, timestep: float, integrator: str,
                joint_names: Sequence[str]) -> None:
     """Refuse an explicit integrator too coarse for the damping the plant has (its viscous damping
     plus the servo's kv; ``kv`` 0 for torque motors), judged with each joint's own inertia J = M_ii at
     the zero pose: RK4 is stable for h * c / J < 2.78, Euler for < 2 (semi-implicit: integrated
-    explicitly too); 2 is the bound used for both."""
+    explicitly too). The time step must keep h * c / J below 2 with either (a margin for RK4), and
+    the longest step the plant takes (``STRETCH`` time steps, on a jittered period) below the
+    integrator's own bound."""
     if integrator in ("implicit", "implicitfast"):
         return  # MuJoCo integrates the damping and kv implicitly
     c = np.broadcast_to(damping + np.asarray(kv, dtype=np.float64), J.shape)
     ratio = timestep * c / J
+    bound = min(2.0, (2.78 if integrator == "RK4" else 2.0) / STRETCH)
     i = int(np.argmax(ratio))
-    if ratio[i] >= 2.0:
+    if ratio[i] >= bound:
         raise ValueError(
             f"timestep {timestep:g} s is too long for joint {joint_names[i]}: damping + kv = {c[i]:.3g} "
-            f"N m s/rad on an inertia of {J[i]:.3g} kg m^2 needs timestep < {2.0 * J[i] / c[i]:.3g} s with "
-            f"{integrator} (or integrator='implicitfast')")
+            f"N m s/rad on an inertia of {J[i]:.3g} kg m^2 needs timestep < {bound * J[i] / c[i]:.3g} s with "
+            f"{integrator} (a jittered period is stepped in steps of up to {STRETCH:g} time steps; or "
+            f"integrator='implicitfast')")
 
 
 def joint_vector(x: Any, name: str, joint_names: Sequence[str]) -> np.ndarray:

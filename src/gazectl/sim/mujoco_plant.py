@@ -10,10 +10,13 @@ Joints are the head's physical joints: :data:`gazectl.JOINT_NAMES` for one eye,
 :data:`gazectl.descriptions.mjcf_export.STEREO_PHYSICAL_JOINTS` for both (each eye's pan, not version/vergence).
 
 Timing. ``advance(dt)`` draws the real period ``dt + jitter * N(0, 1)`` (clipped to [0, 2 dt]) and
-steps MuJoCo by it exactly: as many whole time steps as fit, then, if the period is not a whole
-number of steps (a dt that is not a multiple of the time step, or a jittered period), one
-shorter step for the remainder. No rounding: the plant's clock is the sum of the real periods
-(to ~1e-9 of a step).
+steps MuJoCo by it exactly (with firmware servos, each stretch between the board's ticks and the
+period's end alike). Stepping: a whole number of time steps as such; otherwise (a dt that is not
+a multiple of the time step, or a jittered period) n equal steps of the stretch / n, n the whole
+time steps that fit (at least one) or one more if those would be longer than ``STRETCH`` (1.25)
+time steps, so a 1 ms period jittered to 1.05 ms is one step of 1.05 ms. (Until issue 22's last
+session: the whole steps, then one short step for the remainder, ~1.5 MuJoCo steps per jittered
+tick.) No rounding: the plant's clock is the sum of the real periods (to ~1e-9 of a step).
 
 Measurement. After each advance the encoders take a sample: ``q`` rounded to the nearest count
 (``2 pi / encoder_counts``) plus white noise (``q_noise``); ``qd``, as a real driver computes it,
@@ -90,7 +93,7 @@ from ..heads.model import HeadModel
 from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
-from .mujoco_checks import check_arguments, check_firmware_rate, check_step, describe, joint_vector
+from .mujoco_checks import STRETCH, check_arguments, check_firmware_rate, check_step, describe, joint_vector
 from .mujoco_torso import N_TORSO, BaseState, TorsoDrive
 
 #: In closed loop, a joint faster than this many times its velocity limit ends the run as
@@ -297,14 +300,31 @@ class MujocoPlant:
             pin(float(d.time), ts)
             step(m, d)
 
-    def _short_step(self, h: float) -> None:
-        """One step of h [s] (< the time step)."""
+    def _step_to(self, end: float) -> None:
+        """Step MuJoCo from its clock to ``end`` [s] (module docstring, "Stepping"): a whole number
+        of time steps as such; otherwise n steps of (end - now) / n, n the whole steps that fit (at
+        least 1), or one more if those would be longer than STRETCH time steps."""
+        ts = self.timestep
+        span = end - float(self.data.time)
+        if not span > 1e-9 * ts:
+            return
+        n = max(1, int(span / ts + 1e-9))
+        if abs(span - n * ts) <= 1e-9 * ts:  # whole steps
+            self._steps(n)
+            return
+        if span > n * STRETCH * ts:
+            n += 1
+        h = span / n
         opt = self._opt  # cached: model.opt builds a new wrapper on every access
         opt.timestep = h
-        if self._torso is not None:
-            self._torso.pin(float(self.data.time), h)
-        self._step(self.model, self.data)
-        opt.timestep = self.timestep
+        if self._torso is None:
+            self._step(self.model, self.data, n)
+        else:
+            d, pin, step, m = self.data, self._torso.pin, self._step, self.model
+            for _ in range(n):
+                pin(float(d.time), h)
+                step(m, d)
+        opt.timestep = ts
 
     # ---- measurement -------------------------------------------------------------------------
     def _sample(self, dt: float = 0.0) -> None:
@@ -405,20 +425,11 @@ class MujocoPlant:
         if self.command_mode != "torque" and self._torque_noise:  # the servo motor's torque ripple, per period
             self._qfrc[:] = self._torque_noise * self._rng_torque.standard_normal(self.n_joints)
         self._t_goal += real
-        ts = self.timestep
-        n = int((self._t_goal - d.time) / ts + 1e-9)
         bad = self._bad_state
-        if n > 0:
-            self._steps(n)
-            if bad[0].number or bad[1].number or bad[2].number:  # MuJoCo reset its data: a bad state
-                self._diverged()
-                return
-        rest = self._t_goal - d.time
-        if rest > 1e-9 * ts:  # the period is not a whole number of steps: one short step
-            self._short_step(rest)
-            if bad[0].number or bad[1].number or bad[2].number:
-                self._diverged()
-                return
+        self._step_to(self._t_goal)
+        if bad[0].number or bad[1].number or bad[2].number:  # MuJoCo reset its data: a bad state
+            self._diverged()
+            return
         self._end_of_period(float(dt))
 
     def _speed_line(self, tau: np.ndarray) -> np.ndarray:
@@ -474,13 +485,7 @@ class MujocoPlant:
                 if self._torque_noise:  # the motor's torque ripple, drawn per servo period
                     tau = tau + self._torque_noise * self._rng_torque.standard_normal(self.n_joints)
                 np.multiply(tau, self._inv_gear, out=self._ctrl)
-            end = min(tick, self._t_goal)  # the torque held to the next tick or the period's end
-            n = int((end - d.time) / ts + 1e-9)
-            if n > 0:
-                self._steps(n)
-            rest = end - d.time
-            if rest > 1e-9 * ts:  # not a whole number of steps: one short step
-                self._short_step(rest)
+            self._step_to(min(tick, self._t_goal))  # the torque held to the next tick or the period's end
             if bad[0].number or bad[1].number or bad[2].number:
                 self._diverged()
                 return
