@@ -64,7 +64,8 @@ def cmd_sim_robot(args: argparse.Namespace) -> int:
 
     def stats() -> Dict[str, Any]:
         return {"steps": robot.steps, "late": robot.late, "commands": robot.commands, "dropped": robot.dropped,
-                "latency": robot.latency_stats(), "flaws": robot.flaws}
+                "latency": robot.latency_stats(), "flaws": robot.flaws,
+                "plant": type(robot.plant).__name__}
 
     return _run_until_stopped(args.duration, stats, args.stats, [robot.stop, front.close])
 

@@ -5,13 +5,17 @@ joint states and taking commands over the same transport a real robot would use.
 
 Every ``1 / rate`` seconds of wall time it writes the newest command to the plant, advances the
 plant by the measured wall period (MuJoCo's own steps inside; the plant's firmware servo loop at its
-``servo_rate``), reads its encoders and publishes the joint state (stamped with the wall time). It
+``servo_rate``, on the board's own clock), reads its encoders and publishes the joint state (stamped with the wall time). It
 also publishes the ground truth (the true joint angles, not quantised, delayed nor noisy) under a
 separate name, for tests and benchmarks to judge the gaze by, and records each command's latency:
 the time from the state a command was computed from (its ``stamp``) to the command's arrival.
 
 A command names the joints (Zenoh) or comes in the robot's joint order (ROS 2's forward command
 controller); a command whose names or length do not match is dropped and counted.
+
+The plant is :func:`gazectl.sim.mujoco_cpp.make_mujoco_plant`'s (``engine="auto"``): the C++ plant
+where it is built and MuJoCo's library matches (the same trajectories as the Python plant, draw for
+draw, at a fraction of the CPU a real-time 1 kHz robot costs), else the Python plant.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 
 from ..sim.imperfections import Imperfections
-from ..sim.mujoco_plant import MujocoPlant
+from ..sim.mujoco_cpp import make_mujoco_plant
 
 __all__ = ["SimRobot"]
 
@@ -52,7 +56,7 @@ class SimRobot:
                  seed: int = 0, q0: Optional[Sequence[float]] = None, joint_names: Optional[Sequence[str]] = None) -> None:
         text = _realistic() if flaws == "realistic" else ("" if flaws == "ideal" else flaws)
         self.flaws = text
-        self.plant = MujocoPlant(head, actuator, Imperfections.parse(text) if text else None, seed=seed)
+        self.plant = make_mujoco_plant(head, actuator, Imperfections.parse(text) if text else None, seed=seed)
         n = self.plant.n_joints
         motors = head.motor_names if head.shape.name == "stereo" else head.joint_names
         self.joint_names = tuple(motors if joint_names is None else joint_names)
