@@ -301,7 +301,7 @@ class MujocoPlant:
             step(m, d)
 
     def _step_to(self, end: float) -> None:
-        """Step MuJoCo from its clock to ``end`` [s] (module docstring, "Stepping"): a whole number
+        """Step MuJoCo from its clock to ``end`` [s] (module docstring, "Timing"): a whole number
         of time steps as such; otherwise n steps of (end - now) / n, n the whole steps that fit (at
         least 1), or one more if those would be longer than STRETCH time steps."""
         ts = self.timestep
