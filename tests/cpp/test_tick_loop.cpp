@@ -266,7 +266,11 @@ static void stress(double seconds) {
     }
     const std::size_t k = loop.take(buf.data(), buf.size(), stopped ? 0.0 : 0.01);
     if (stopped && k == 0) break;
-    if (++batches % 100 == 0) sleep_s(0.1);  // a slow consumer: the ring (64) overflows
+    if (++batches % 100 == 1 && !stopped) {  // a slow consumer: the ring (64) overflows, on any machine's speed
+      const std::uint64_t t0 = loop.ticks();
+      const double give_up = Loop::now() + 2.0;
+      while (loop.ticks() < t0 + 2 * 64 && Loop::now() < give_up) sleep_s(0.005);
+    }
     for (std::size_t i = 0; i < k; ++i) {
       const Out& x = buf[i];
       ++outputs;

@@ -335,7 +335,8 @@ def test_comm_timeout_hold_and_recovery_from_another_posture(cases_scale):
             ev = next(e for e in srv.events[n_ev:] if e.kind == "comm-timeout")
             # the server's own measure (the last arrival to the tick that saw the silence): within a few
             # ticks of comm_timeout; by the wall clock from the last stamp, with slack for a loaded machine
-            assert comm_timeout <= ev.data["age"] <= comm_timeout + 0.005, ev.data
+            # (a tick woken 8 ms late on a machine at load 5-8 has been seen: 20 ms of slack)
+            assert comm_timeout <= ev.data["age"] <= comm_timeout + 0.02, ev.data
             # (a loaded 2-core machine stalled a thread for 0.65 s once: the wall clock gets a second)
             assert comm_timeout <= ev.time - last_stamp <= comm_timeout + 1.0, ev.time - last_stamp
             assert wait_for(lambda: srv.controller.state == "inactive")

@@ -112,7 +112,7 @@ def test_a_blocking_front_callback_does_not_stop_the_ticks():
 
 
 def test_a_late_state_in_a_fast_motion_is_no_jump():
-    srv = GazeServer(gazectl.icub(), rate=1000.0, comm_timeout=0.1)
+    srv = GazeServer(gazectl.icub(), rate=1000.0, comm_timeout=0.5)  # (a comm-timeout is not what this tests: a stalled test thread must not make one)
     pan, v, gap = srv.joint_names.index("eye_pan"), 6.0, 0.025  # rad/s (the limit 10.5), s
     n = len(srv.joint_names)
 
