@@ -71,7 +71,7 @@ def _project_both(c, head, p, q):
 @pytest.mark.parametrize("dominant", ["left", "right"])
 def test_the_stream_converges_on_the_target_at_its_depth(dominant):
     head = gazectl.icub_stereo()
-    srv = GazeServer(head, rate=1000.0, comm_timeout=0.5)
+    srv = GazeServer(head, rate=1000.0, comm_timeout=2.0)  # (not what this tests: a stall of the test process must not end it)
     rng = np.random.default_rng(61 if dominant == "left" else 62)
     with srv, ServoRobot(srv, np.zeros(6), names=srv.joint_names) as robot:
         wait_ticks(srv, 25)
@@ -109,7 +109,7 @@ def test_without_gains_the_depth_does_not_move():
     """kp = ki = kd = 0: every call keeps the measured vergence (the direction still follows the
     dominant eye's pixel): the depth comes from the PID and nothing else."""
     head = gazectl.icub_stereo()
-    srv = GazeServer(head, rate=1000.0, comm_timeout=0.5)
+    srv = GazeServer(head, rate=1000.0, comm_timeout=2.0)  # (not what this tests: a stall of the test process must not end it)
     with srv, ServoRobot(srv, np.zeros(6), names=srv.joint_names) as robot:
         wait_ticks(srv, 25)
         c = srv.controller

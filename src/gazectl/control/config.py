@@ -147,7 +147,9 @@ class ControllerConfig:
             most 3 bandwidth^2 h). Implies the clamps.
         servo_neck_kp, servo_eye_kp: the velocity command's position gains [1/s]: ``qd_cmd = qd_ref
             + kp (q_ref - q)`` (the tick's ``qd_cmd``, what a velocity servo is given). Defaults 10
-            and 40 1/s: below the velocity servos' own bandwidths (30 and 100 rad/s by default).
+            and 40 1/s: below the velocity servos' own bandwidths (30 and 100 rad/s by default);
+            :meth:`servo` uses 40 and 80 1/s (on the realistic preset's firmware velocity servos,
+            32 seeds: the 25 deg shift in 159 ms against 210 ms at 10 and 40, no final error lost).
         servo_track: a new target's jump of the goal is played out by a tracker instead of handed to
             the servo as a step: an offset takes the jump and returns to 0 critically damped (double
             pole ``servo_neck_bandwidth`` / ``servo_eye_bandwidth`` [rad/s]) within the velocity and
@@ -237,10 +239,11 @@ class ControllerConfig:
         """The tuned profile's references for a position / velocity servo: the IK's goal each
         tick (``reference="direct"``: the servo plays out a new target itself), within the
         limits, with the feedforward from the low-pass differentiator (``servo_filter``) and the
-        velocity command ``qd_cmd`` for velocity servos (see the attributes). Needs a control rate
+        velocity command ``qd_cmd`` for velocity servos (kp 40 1/s neck, 80 1/s eyes; see the
+        attributes). Needs a control rate
         of at least 300 Hz (the bandwidths are at most half the rate) or lower bandwidths."""
         return dataclasses.replace(cls.tuned(), reference="direct", servo_limits=True, servo_filter=True,
-                                   servo_track=True)
+                                   servo_track=True, servo_neck_kp=40.0, servo_eye_kp=80.0)
 
     @classmethod
     def observed(cls, delay: float = 0.0, observer_bandwidth: float = 100.0) -> "ControllerConfig":

@@ -140,7 +140,7 @@ register("servo-position", _servo, "position",
 
 register("servo-velocity", _servo, "velocity",
          "the same references as servo-position, the velocity servos given qd_cmd = qd_ref + kp (q_ref - q) "
-         "(kp 10 1/s neck, 40 1/s eyes); velocity servos (default gains)")
+         "(kp 40 1/s neck, 80 1/s eyes); velocity servos (default gains)")
 
 
 @dataclass(frozen=True)
