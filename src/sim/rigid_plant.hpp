@@ -6,8 +6,10 @@
 //     forward dynamics M^-1 (tau - b) with some joints locked. The controller side of a loop uses
 //     it as its model; the plant uses its own instance (which may differ: another head's masses).
 //   RigidBodyPlant<NM, NB>: the plant behind the loop's plant interface (read / write / advance /
-//     truth, sim/loop.hpp): torque in, classic RK4 on the forward dynamics with the torque held
-//     over the control period, `substeps` steps per period, exact sensing.
+//     truth, sim/loop.hpp): torque in, the forward dynamics integrated with the torque held over
+//     the control period (PlantOptions::order: classic RK4 at `substeps` steps per period, the
+//     5th-order step, or auto: the 5th-order step where no stop acts, RK4 where one does), exact
+//     sensing.
 //
 // Forward dynamics: M by CRBA, b by nonLinearEffects (RNEA at zero acceleration) and an NM x NM
 // Cholesky; for these trees the same function as ABA and measured faster here (0.85 us against
