@@ -69,8 +69,9 @@ def test_fifth_order_against_an_independent_integrator():
 
 
 def test_torso_track_at_the_quarters():
-    """A swaying torso: rk5 at 1 and 2 steps per tick against RK4 at 64 substeps (the track is sampled
-    at each step's quarters, where its stages need the torso)."""
+    """A swaying torso: rk5 at 1 and 2 steps per tick, and auto at 2 and 4 substeps (1 and 2 rk5 steps
+    on the RK4 track's rows), against RK4 at 64 substeps (the track is sampled at each step's
+    quarters, where its stages need the torso)."""
     from gazectl.experiments import scenarios
     from gazectl.heads.torso import TorsoMotion
 
@@ -84,9 +85,9 @@ def test_torso_track_at_the_quarters():
                                                               torso=torso)).q)
 
     ref = run("rk4", 64)
-    for sub in (1, 2):
-        e = float(np.max(np.abs(run("rk5", sub) - ref)))
-        print(f"\n  torso sway, rk5 x{sub} vs RK4 x64: {e:.2g} rad")
+    for integrator, sub in (("rk5", 1), ("rk5", 2), ("auto", 2), ("auto", 4)):
+        e = float(np.max(np.abs(run(integrator, sub) - ref)))
+        print(f"\n  torso sway, {integrator} x{sub} vs RK4 x64: {e:.2g} rad")
         assert e < 1e-11, e
     assert SimConfig(duration=1.0, substeps=2, integrator="rk5").torso_times()[1] == pytest.approx(1.0 / 8000.0)
 
