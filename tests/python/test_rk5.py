@@ -150,8 +150,9 @@ def test_auto_is_as_close_to_a_fine_reference_as_rk4_where_joints_hit_their_limi
     cfg = ControllerConfig.tuned()
     for case in range(6):
         az, el = rng.uniform(-1.2, 1.2), rng.uniform(-1.0, 1.0)
+        # around the root's +x (behind the face: out of reach, so joints go to their limits and leave them)
         target = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]) * rng.uniform(0.5, 2.0)
-        target = target[[0, 1, 2]] + np.array([0.0, 0.0, 0.1])
+        target += np.array([0.0, 0.0, 0.1])
 
         def run(integrator, substeps):
             r = simulate(head, target, cfg, SimConfig(duration=0.6, substeps=substeps, integrator=integrator))
