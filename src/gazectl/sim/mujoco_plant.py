@@ -14,9 +14,8 @@ steps MuJoCo by it exactly (with firmware servos, each stretch between the board
 period's end alike). Stepping: a whole number of time steps as such; otherwise (a dt that is not
 a multiple of the time step, or a jittered period) n equal steps of the stretch / n, n the whole
 time steps that fit (at least one) or one more if those would be longer than ``STRETCH`` (1.25)
-time steps, so a 1 ms period jittered to 1.05 ms is one step of 1.05 ms. (Until issue 22's last
-session: the whole steps, then one short step for the remainder, ~1.5 MuJoCo steps per jittered
-tick.) No rounding: the plant's clock is the sum of the real periods (to ~1e-9 of a step).
+time steps, so a 1 ms period jittered to 1.05 ms is one step of 1.05 ms. (Earlier versions took
+the whole steps, then one short step for the remainder: ~1.5 MuJoCo steps per jittered tick.) No rounding: the plant's clock is the sum of the real periods (to ~1e-9 of a step).
 
 Measurement. After each advance the encoders take a sample: ``q`` rounded to the nearest count
 (``2 pi / encoder_counts``) plus white noise (``q_noise``); ``qd``, as a real driver computes it,
@@ -48,11 +47,12 @@ one servo period unless ``velocity_sensor``), not delayed, the torque clamped at
 servo period. The board keeps its own clock: its ticks fall at whole servo periods from the
 reset, whatever the host's periods, and each uses the reference written last before it. A host
 period that is jittered, or not a whole number of servo periods, moves only when a new reference
-is taken up, never the board's period. (Until the issue "on the robot's network" the board's
-loop restarted at each host period, so a jittered period made a short servo period with a
-velocity differenced over a fraction of the period it is divided by: with 100 us of jitter at 1
-kHz, each joint of a held iCub head wandered ~0.06 deg instead of ~0.03 deg.) With ``motor_speed`` (any actuator) the torque in the direction of motion is
-limited to ``effort (1 - |qd| / (motor_speed * velocity_limit))`` (a DC motor's torque-speed line).
+is taken up, never the board's period. (In earlier versions the board's loop restarted at each
+host period, so a jittered period made a short servo period with a velocity differenced over a
+fraction of the period it is divided by: with 100 us of jitter at 1 kHz, each joint of a held iCub
+head wandered ~0.06 deg instead of ~0.03 deg.) With ``motor_speed`` (any actuator) the torque in
+the direction of motion is limited to ``effort (1 - |qd| / (motor_speed * velocity_limit))`` (a
+DC motor's torque-speed line).
 
 Divergence. MuJoCo does not return NaN when its state blows up: when ``qpos``, ``qvel`` or
 ``qacc`` holds a NaN or a magnitude beyond ``mjMAXVAL`` (1e10) it counts a warning
