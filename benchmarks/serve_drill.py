@@ -320,13 +320,9 @@ def run(req: Dict[str, Any]) -> Dict[str, Any]:
             t1 = time.time()
             robot = start_robot(",".join(map(str, q0)))
             back = client.wait_event("comm-restored", t1, 10.0)
-            first = None
-            end = time.time() + 3.0
-            while time.time() < end and first is None:  # the first state after the robot came back
-                st = client.latest.get("state")
-                if st and st.get("comm_ok") and st.get("stamp", 0) > t1:
-                    first = st
-                time.sleep(0.002)
+            # the first state after the robot came back, as the server published it (the client's log:
+            # polling the newest state on a loaded machine can miss the first ones)
+            first = client.first_state(t1, 3.0, lambda st: bool(st.get("comm_ok")))
             time.sleep(1.5)
             # the references' travel from q0 in the time since the robot came back, over what the velocity
             # limits allow in that time (plus one 4 ms period): <= 1 is no spring to the old posture

@@ -5,12 +5,14 @@ IGazeControl calls as methods, the state and the events as they arrive.
 * :class:`RosClient` — an rclpy node with a ``control_msgs/action/PointHead`` client, the streamed
   target, the JSON RPC topics and the events; what an unchanged ROS program would use.
 
-Both keep the newest message of every topic they listen to (``latest``) and every event
-(``events``); ``truth`` is the simulated robot's ground truth when one publishes it.
+Both keep the newest message of every topic they listen to (``latest``), every event
+(``events``) and the last states as they arrived (``states``: (arrival time, state), the newest
+``STATE_LOG`` of them); ``truth`` is the simulated robot's ground truth when one publishes it.
 """
 
 from __future__ import annotations
 
+import collections
 import itertools
 import json
 import math
@@ -20,7 +22,10 @@ from typing import Any, Dict, List, Optional, Sequence
 
 from .zenoh_front import DEFAULT_LISTEN, DEFAULT_PREFIX, dumps, open_session
 
-__all__ = ["ZenohClient", "RosClient", "CallFailed"]
+__all__ = ["ZenohClient", "RosClient", "CallFailed", "STATE_LOG"]
+
+#: How many of the newest states a client keeps in ``states``.
+STATE_LOG: int = 4096
 
 
 class CallFailed(RuntimeError):
@@ -38,6 +43,7 @@ class _Listener:
         self.latest: Dict[str, Any] = {}
         self.events: List[Dict[str, Any]] = []
         self.truth_log: List[tuple] = []
+        self.states: collections.deque = collections.deque(maxlen=STATE_LOG)
 
     def _keep(self, what: str, value: Any) -> None:
         with self.lock:
@@ -46,6 +52,21 @@ class _Listener:
                 self.events.append(value)
             elif what == "truth":
                 self.truth_log.append((time.time(), value))
+            elif what == "state":
+                self.states.append((time.time(), value))
+
+    def first_state(self, since: float, timeout: float, condition: Any = None) -> Optional[Dict[str, Any]]:
+        """The first state kept whose measurement ``stamp`` is after ``since`` [s, wall] (and for which
+        ``condition(state)`` holds), waiting up to ``timeout`` [s] for one; None if none came."""
+        end = time.time() + timeout
+        while True:
+            with self.lock:
+                for _, st in self.states:
+                    if st.get("stamp", 0.0) > since and (condition is None or condition(st)):
+                        return st
+            if time.time() >= end:
+                return None
+            time.sleep(0.005)
 
     def event_kinds(self, since: float = 0.0) -> List[str]:
         with self.lock:
