@@ -176,15 +176,8 @@ class RigidBodyPlant {
         const MotorVector q0 = q_, qd0 = qd_;
         bool stopped = false;
         for (int n = 0; n < opt_.substeps / 2 && !stopped; ++n) {
-          const long j = stride() * tick_ + 4L * n;
-          TorsoState at[5];
-          for (int k = 0; k < 5; ++k) at[k] = base_at(j + k);
-          const MotorVector a1 = (n == 0 && M0 && b0) ? solve_locked<NM>(*M0, tau_ - *b0, 0) : dyn_.forward(q_, qd_, at[0], tau_);
-          rk5_substep_with_stops<NM>(&q_, &qd_, 2.0 * h, opt_.joint_limits, lower_, upper_, a1,
-                                     [&](int quarter, const MotorVector& q, const MotorVector& v, std::uint8_t locked) {
-                                       return dyn_.forward(q, v, at[quarter], tau_, locked);
-                                     });
-          stopped = opt_.joint_limits && (coupled_stops() || on_a_stop());
+          const bool coupled = rk5_step(n, 2.0 * h, M0, b0);
+          stopped = opt_.joint_limits && (coupled || on_a_stop());
         }
         if (!stopped) {
           ++tick_;
@@ -197,17 +190,7 @@ class RigidBodyPlant {
       return;
     }
     if (opt_.order == 5) {
-      for (int n = 0; n < opt_.substeps; ++n) {
-        const long j = stride() * tick_ + 4L * n;
-        TorsoState at[5];
-        for (int k = 0; k < 5; ++k) at[k] = base_at(j + k);
-        const MotorVector a1 = (n == 0 && M0 && b0) ? solve_locked<NM>(*M0, tau_ - *b0, 0) : dyn_.forward(q_, qd_, at[0], tau_);
-        const auto accel = [&](int quarter, const MotorVector& q, const MotorVector& v, std::uint8_t locked) {
-          return dyn_.forward(q, v, at[quarter], tau_, locked);
-        };
-        rk5_substep_with_stops<NM>(&q_, &qd_, h, opt_.joint_limits, lower_, upper_, a1, accel);
-        if (opt_.joint_limits) coupled_stops();
-      }
+      for (int n = 0; n < opt_.substeps; ++n) rk5_step(n, h, M0, b0);
       ++tick_;
       return;
     }
@@ -218,6 +201,20 @@ class RigidBodyPlant {
   std::uint8_t at_limit(const MotorVector& q) const noexcept { return joints_at_limit<NM>(q, lower_, upper_); }
 
  private:
+  // The period's n-th 5th-order step, of length h (the track's rows from this tick's first + 4 n);
+  // M0, b0 as in advance, for n = 0. True if a coupled stop acted after it.
+  bool rk5_step(int n, double h, const MotorMatrix* M0, const MotorVector* b0) noexcept {
+    const long j = stride() * tick_ + 4L * n;
+    TorsoState at[5];
+    for (int k = 0; k < 5; ++k) at[k] = base_at(j + k);
+    const MotorVector a1 = (n == 0 && M0 && b0) ? solve_locked<NM>(*M0, tau_ - *b0, 0) : dyn_.forward(q_, qd_, at[0], tau_);
+    rk5_substep_with_stops<NM>(&q_, &qd_, h, opt_.joint_limits, lower_, upper_, a1,
+                               [&](int quarter, const MotorVector& q, const MotorVector& v, std::uint8_t locked) {
+                                 return dyn_.forward(q, v, at[quarter], tau_, locked);
+                               });
+    return opt_.joint_limits && coupled_stops();
+  }
+
   // One period of `substeps` RK4 substeps of length h.
   void rk4_period(double h, const MotorMatrix* M0, const MotorVector* b0) noexcept {
     for (int n = 0; n < opt_.substeps; ++n) {
