@@ -83,14 +83,17 @@ nb::dict timing_out(const gazectl::sim::Timing& t) {
   return d;
 }
 
-// Runs the loop with the Python hook if there is one (`gil`: take the GIL for each call, the loop
-// running without it), else the plain loop. `ctl` is the loop's copy of the controller.
-template <class C, class Plant, class Model>
+// Runs the loop with the Python hook if there is one (`Gil`: take the GIL for each call, the loop
+// running without it), else the plain loop. `ctl` is the loop's copy of the controller. `Gil` is a
+// template argument, fixed by each caller (the Pinocchio and MuJoCo plants run without the GIL, a
+// Python plant needs it held), so that each (controller, plant) pair compiles the loop twice (no
+// hook, a hook), not four times: the loop is the largest function in the module.
+template <bool Gil, class C, class Plant, class Model>
 void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& s, const gazectl::sim::Recording& r,
               const gazectl::sim::LoopOptions& opt, std::vector<gazectl::sim::Event>* events,
-              gazectl::sim::Timing* timing, const nb::object& hook, bool gil) {
+              gazectl::sim::Timing* timing, const nb::object& hook) {
   if (hook.is_none()) {
-    if (gil) {
+    if constexpr (Gil) {
       nb::gil_scoped_release release;
       gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing);
     } else {
@@ -99,7 +102,7 @@ void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& 
     return;
   }
   nb::object ref = nb::cast(&ctl, nb::rv_policy::reference);
-  if (gil) {
+  if constexpr (Gil) {
     auto call = [&](long k, double t, C&) {
       nb::gil_scoped_acquire acquire;
       hook(k, t, ref);
@@ -256,7 +259,7 @@ nb::tuple run_rigid_impl(C& ctl_py, const typename C::Head& plant_head, const In
   }
   const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
   const auto opt = loop_options(true, compensate, base_dynamics, same_model);
-  run_loop(ctl, plant, model, s, rec.r, opt, &events, &timing, hook, true);
+  run_loop<true>(ctl, plant, model, s, rec.r, opt, &events, &timing, hook);
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
@@ -340,8 +343,8 @@ nb::tuple run_python_impl(C& ctl_py, nb::object plant_obj, const InN3& targets, 
   gazectl::sim::Timing timing;
   C ctl = ctl_py;
   const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
-  run_loop(ctl, plant, model, s, rec.r, loop_options(plant.mode == "torque", compensate, base_dynamics, false), &events,
-           &timing, hook, false);
+  run_loop<false>(ctl, plant, model, s, rec.r, loop_options(plant.mode == "torque", compensate, base_dynamics, false),
+                  &events, &timing, hook);
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
@@ -490,7 +493,7 @@ nb::tuple run_mujoco_impl(C& ctl_py, gazectl::sim::MujocoPlant<C::NM>& plant, co
   C ctl = ctl_py;
   const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
   const bool torques = plant.config().actuator == gazectl::sim::MujocoActuator::Torque;
-  run_loop(ctl, plant, model, s, rec.r, loop_options(torques, true, true, false), &events, &timing, hook, true);
+  run_loop<true>(ctl, plant, model, s, rec.r, loop_options(torques, true, true, false), &events, &timing, hook);
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
