@@ -35,6 +35,7 @@
 #include <algorithm>
 #include <mutex>
 
+#include "sim/mujoco_pan_tilt.hpp"
 #include "sim/mujoco_plant.hpp"
 #endif
 
@@ -388,17 +389,42 @@ gazectl::sim::MujocoActuator actuator_of(const std::string& a) {
   throw std::invalid_argument("actuator must be 'torque', 'position' or 'velocity', got '" + a + "'");
 }
 
-template <int NM>
+using Array1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+nb::tuple torso_out(const TorsoState& s) { return nb::make_tuple(Vec(s.q), Vec(s.v), Vec(s.a)); }
+
+// The prescribed torso motion (gazectl.heads.torso.TorsoMotion) as the C++ plant evaluates it:
+// the sways as (joint, amplitude [rad], frequency [Hz], phase [rad], offset [rad]) and the recorded
+// part's cubic spline, its breakpoints x (N) and coefficients c (4, N - 1, 3), flattened (SciPy's
+// CubicSpline .x and .c), `end` the recording's last time [s]; x, c None: no recording.
+gazectl::sim::TorsoPath torso_path_of(const std::vector<std::tuple<int, double, double, double, double>>& sways,
+                                      std::optional<Array1> x, std::optional<Array1> c, double end) {
+  gazectl::sim::TorsoPath path;
+  for (const auto& [joint, amplitude, frequency, phase, offset] : sways)
+    path.sways.push_back(gazectl::sim::TorsoSway{joint, amplitude, frequency, phase, offset});
+  if (x.has_value() != c.has_value()) throw std::invalid_argument("torso path: give both the spline's x and c, or neither");
+  if (x) {
+    path.x.assign(x->data(), x->data() + x->shape(0));
+    path.c.assign(c->data(), c->data() + c->shape(0));
+    path.end = end;
+  }
+  path.check();
+  return path;
+}
+
+template <int NM, int NB>
 void bind_mujoco_plant(nb::module_& m, const char* name) {
-  using P = gazectl::sim::MujocoPlant<NM>;
+  using P = gazectl::sim::MujocoPlant<NM, NB>;
   using MV = Eigen::Matrix<double, NM, 1>;
-  nb::class_<P>(m, name)
-      .def("__init__",
+  nb::class_<P> cls(m, name);
+  cls.def("__init__",
            [](P* self, const std::string& mjcf, const std::string& actuator, const nb::dict& imp, const Vec& kp,
               const Vec& kv, const Vec& ki, const Vec& velocity_limit, double divergence_speed,
               const std::vector<std::string>& joint_names, nb::object meas, nb::object torque, nb::object jitter,
-              int block) {
+              int block, double torso_armature, std::optional<gazectl::sim::TorsoPath> torso) {
              gazectl::sim::MujocoPlantConfig<NM> c;
+             c.torso_armature = torso_armature;
+             c.torso = torso;
              c.mjcf = mjcf;
              c.actuator = actuator_of(actuator);
              auto num = [&](const char* key, double dflt) {
@@ -427,7 +453,8 @@ void bind_mujoco_plant(nb::module_& m, const char* name) {
            },
            "mjcf"_a, "actuator"_a, "imperfections"_a, "kp"_a, "kv"_a, "ki"_a, "velocity_limit"_a, "divergence_speed"_a,
            "joint_names"_a, "meas_source"_a = nb::none(), "torque_source"_a = nb::none(),
-           "jitter_source"_a = nb::none(), "block"_a = 4096)
+           "jitter_source"_a = nb::none(), "block"_a = 4096, "torso_armature"_a = 0.0,
+           "torso"_a = nb::none())
       .def("reset",
            [](P& p, const Vec& q0, std::optional<Vec> qd0) {
              p.reset(fixed<NM>(q0, "q0"), qd0 ? fixed<NM>(*qd0, "qd0") : MV::Zero().eval());
@@ -466,14 +493,120 @@ void bind_mujoco_plant(nb::module_& m, const char* name) {
         if (!p.diverged()) return std::nullopt;
         return p.divergence();
       });
+  if constexpr (NB > 0) {
+    cls.def("set_torso", &P::set_torso, "path"_a)
+        .def("clear_torso", &P::clear_torso)
+        .def("read_base",
+             [](const P& p) {
+               MV q, qd;
+               TorsoState b;
+               p.read(&q, &qd, &b);
+               return torso_out(b);
+             })
+        .def("truth_base",
+             [](const P& p) {
+               MV q, qd;
+               TorsoState b;
+               p.truth(&q, &qd, &b);
+               return torso_out(b);
+             })
+        .def("torso_state", [](const P& p, double t) { return torso_out(p.torso_state(t)); }, "t"_a);
+  }
 }
 
+// The pan-tilt head's MuJoCo plant (sim/mujoco_pan_tilt.hpp); gazectl.sim.mujoco_cpp wraps it.
+void bind_pan_tilt_plant(nb::module_& m) {
+  using P = gazectl::sim::PanTiltMujocoPlant;
+  using MV = P::MotorVector;
+  nb::class_<P>(m, "PanTiltMujocoPlant")
+      .def("__init__",
+           [](P* self, const std::string& mjcf, const std::string& actuator, const Vec& effort_limit,
+              const Vec& velocity_limit, double divergence_speed, const std::vector<std::string>& joint_names) {
+             gazectl::sim::PanTiltMujocoConfig c;
+             c.mjcf = mjcf;
+             c.actuator = actuator_of(actuator);
+             c.effort_limit = fixed<2>(effort_limit, "effort_limit");
+             c.velocity_limit = fixed<2>(velocity_limit, "velocity_limit");
+             c.divergence_speed = divergence_speed;
+             if (joint_names.size() != 2) throw std::invalid_argument("PanTiltMujocoPlant: 2 joint names needed");
+             c.joint_names = {joint_names[0], joint_names[1]};
+             new (self) P(mujoco_api(), std::move(c));
+           },
+           "mjcf"_a, "actuator"_a, "effort_limit"_a, "velocity_limit"_a, "divergence_speed"_a, "joint_names"_a)
+      .def("set_gains",
+           [](P& p, const Vec& kp, const Vec& kv, const Vec& ki) {
+             p.set_gains(fixed<2>(kp, "kp"), fixed<2>(kv, "kv"), fixed<2>(ki, "ki"));
+           },
+           "kp"_a, "kv"_a, "ki"_a)
+      .def("reset", [](P& p, const Vec& q0, const Vec& qd0) { p.reset(fixed<2>(q0, "q0"), fixed<2>(qd0, "qd0")); },
+           "q0"_a, "qd0"_a)
+      .def("truth",
+           [](const P& p) {
+             MV q, qd;
+             TorsoState b;
+             p.truth(&q, &qd, &b);
+             return nb::make_tuple(Vec(q), Vec(qd));
+           })
+      .def("write_torque", [](P& p, const Vec& u) { p.write_torque(fixed<2>(u, "u")); }, "u"_a)
+      .def("write_position",
+           [](P& p, const Vec& q_ref, const Vec& qd_ref) { p.write_position(fixed<2>(q_ref, "q_ref"), fixed<2>(qd_ref, "qd_ref")); },
+           "q_ref"_a, "qd_ref"_a)
+      .def("write_velocity", [](P& p, const Vec& qd_ref) { p.write_velocity(fixed<2>(qd_ref, "qd_ref")); }, "qd_ref"_a)
+      .def("advance", [](P& p, double dt) { p.advance(dt); }, "dt"_a)
+      .def("mass_diagonal", [](const P& p) { return Vec(p.mass_diagonal()); })
+      .def_prop_ro("time", &P::time)
+      .def_prop_ro("timestep", &P::timestep)
+      .def_prop_ro("steps_taken", &P::steps_taken)
+      .def_prop_ro("lower", [](const P& p) { return Vec(p.lower()); })
+      .def_prop_ro("upper", [](const P& p) { return Vec(p.upper()); })
+      .def_prop_ro("divergence", [](const P& p) -> std::optional<std::string> {
+        if (!p.diverged()) return std::nullopt;
+        return p.divergence();
+      });
+}
+
+// A plant on iCub's torso that the loop sees on a fixed base (a run without a torso motion, the
+// torso held at zero: the loop of a Python plant does not ask such a plant for its base either).
+template <class P>
+struct FixedBaseView {
+  static constexpr int kMotors = P::kMotors;
+  static constexpr int kBaseJoints = 0;
+  static constexpr bool kExactSensing = P::kExactSensing;
+  using MV = typename P::MotorVector;
+  using MM = typename P::MotorMatrix;
+  P& p;
+  void read(MV* q, MV* qd, TorsoState* base) {
+    p.read(q, qd, base);
+    *base = TorsoState{};
+  }
+  void truth(MV* q, MV* qd, TorsoState* base) {
+    p.truth(q, qd, base);
+    *base = TorsoState{};
+  }
+  void write(const gazectl::sim::PlantCommand<kMotors>& u) { p.write(u); }
+  void advance(double dt, const MM* M, const MV* b) { p.advance(dt, M, b); }
+  std::uint8_t at_limit(const MV& q) const noexcept { return p.at_limit(q); }
+  void set_limit_band(const MV& lower, const MV& upper) noexcept { p.set_limit_band(lower, upper); }
+  const auto& config() const noexcept { return p.config(); }
+};
+
 // The closed loop on the C++ MuJoCo plant: no Python between the ticks (the GIL released; taken
-// only for a hook and to refill a noise stream). The plant is used as it is (reset it first).
-template <class C>
-nb::tuple run_mujoco_impl(C& ctl_py, gazectl::sim::MujocoPlant<C::NM>& plant, const InN3& targets, bool directions,
-                          bool gravity, const nb::object& hook, bool scheduled) {
+// only for a hook and to refill a noise stream). The plant is used as it is (reset it first). On
+// iCub's torso with `moving`: the controller gets the base the plant measures (compensate,
+// base_dynamics as SimConfig's), its model has the torso; without: a fixed base (FixedBaseView).
+template <class C, class P>
+nb::tuple run_mujoco_impl(C& ctl_py, P& plant, const InN3& targets, bool directions, bool gravity,
+                          const nb::object& hook, bool scheduled, bool moving, bool compensate, bool base_dynamics) {
   constexpr int NM = C::NM;
+  constexpr int NB = P::kBaseJoints;
+  if constexpr (NB > 0) {
+    if (!moving) {
+      FixedBaseView<P> view{plant};
+      return run_mujoco_impl<C>(ctl_py, view, targets, directions, gravity, hook, scheduled, false, true, true);
+    }
+  } else if (moving) {
+    throw std::invalid_argument("run_mujoco: a moving base needs the plant built on iCub's torso");
+  }
   const size_t n = targets.shape(0);
   if (n < 1) throw std::invalid_argument("targets must have at least one row");
   Tree t_model = gazectl::sim::head_tree(ctl_py.head());
@@ -483,14 +616,16 @@ nb::tuple run_mujoco_impl(C& ctl_py, gazectl::sim::MujocoPlant<C::NM>& plant, co
     upper[i] = t_model.joints[static_cast<size_t>(i)].upper;
   }
   plant.set_limit_band(lower, upper);
-  gazectl::sim::RigidBodyDynamics<NM, 0> model(t_model, gravity);
-  Rec<C> rec(n, false, true);
+  const bool torques = plant.config().actuator == gazectl::sim::MujocoActuator::Torque;
+  if (NB > 0) t_model = gazectl::sim::with_torso(t_model, gazectl::sim::TorsoChain());
+  gazectl::sim::RigidBodyDynamics<NM, NB> model(t_model, gravity);
+  Rec<C> rec(n, NB > 0, true);
   std::vector<gazectl::sim::Event> events;
   gazectl::sim::Timing timing;
   C ctl = ctl_py;
   const gazectl::sim::Schedule s{scheduled ? targets.data() : nullptr, static_cast<long>(n), directions};
-  const bool torques = plant.config().actuator == gazectl::sim::MujocoActuator::Torque;
-  run_loop(ctl, plant, model, s, rec.r, loop_options(torques, true, true, false), &events, &timing, hook, true);
+  run_loop(ctl, plant, model, s, rec.r, loop_options(torques, compensate, base_dynamics, false), &events, &timing, hook,
+           true);
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
@@ -532,12 +667,35 @@ void bind_runs(nb::module_& m) {
   if constexpr (C::NM == 5 || C::NM == 6) {
     m.def("run_mujoco",
           [](C& ctl, gazectl::sim::MujocoPlant<C::NM>& plant, const InN3& targets, bool directions, bool gravity,
-             nb::object hook, bool scheduled) {
+             nb::object hook, bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
             if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
-            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled);
+            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
+                                      base_dynamics);
           },
           "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
-          "scheduled"_a = true);
+          "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+  }
+  if constexpr (C::NM == 2) {  // a pan-tilt head
+    m.def("run_mujoco",
+          [](C& ctl, gazectl::sim::PanTiltMujocoPlant& plant, const InN3& targets, bool directions, bool gravity,
+             nb::object hook, bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
+            if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
+            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
+                                      base_dynamics);
+          },
+          "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
+          "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+  }
+  if constexpr (C::NM == 5) {  // the one-eye head on iCub's torso
+    m.def("run_mujoco",
+          [](C& ctl, gazectl::sim::MujocoPlant<C::NM, 3>& plant, const InN3& targets, bool directions, bool gravity,
+             nb::object hook, bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
+            if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
+            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
+                                      base_dynamics);
+          },
+          "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
+          "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
   }
 #endif
 }
@@ -645,8 +803,19 @@ NB_MODULE(_sim, m) {
 #if defined(GAZECTL_WITH_MUJOCO)
   // The MuJoCo version of the headers the C++ plant was compiled against ("4.2.0"); None: not built.
   m.attr("MUJOCO_HEADER_VERSION") = gazectl::sim::mujoco_version_text(mjVERSION_HEADER);
-  bind_mujoco_plant<5>(m, "MujocoPlant5");
-  bind_mujoco_plant<6>(m, "MujocoPlant6");
+  nb::class_<gazectl::sim::TorsoPath>(m, "TorsoPath")
+      .def("__init__",
+           [](gazectl::sim::TorsoPath* self, const std::vector<std::tuple<int, double, double, double, double>>& sways,
+              std::optional<Array1> x, std::optional<Array1> c, double end) {
+             new (self) gazectl::sim::TorsoPath(torso_path_of(sways, x, c, end));
+           },
+           "sways"_a, "x"_a = nb::none(), "c"_a = nb::none(), "end"_a = 0.0)
+      .def("at", [](const gazectl::sim::TorsoPath& p, double t) { return torso_out(p.at(t)); }, "t"_a,
+           "(theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]) at t [s].");
+  bind_mujoco_plant<5, 0>(m, "MujocoPlant5");
+  bind_mujoco_plant<6, 0>(m, "MujocoPlant6");
+  bind_mujoco_plant<5, 3>(m, "MujocoPlant5Torso");
+  bind_pan_tilt_plant(m);
   m.def("mujoco_load",
         [](const std::string& path) {
           std::lock_guard<std::mutex> lock(g_mujoco_mutex);

@@ -3,7 +3,12 @@
 // (gazectl/sim/mujoco_plant.py, whose docstring is the specification), written again here so that
 // a closed loop runs without Python between the ticks:
 //
-//   MujocoPlant<NM>: NM physical joints (5: one eye, 6: two eyes), a fixed base. The MJCF text
+//   MujocoPlant<NM, NB>: NM physical joints (5: one eye, 6: two eyes); NB = 0: a fixed base, NB = 3:
+//     the one-eye head on iCub's torso (to_mjcf(..., torso=True): three torso hinges first in qpos /
+//     qvel, unactuated, each with the armature torso_armature), whose motion is prescribed (a
+//     TorsoPath, sim/torso.hpp) and pinned before every MuJoCo step as gazectl/sim/mujoco_torso.py
+//     (TorsoDrive.pin) does: the torso's qpos, qvel at the step's start and qfrc_applied =
+//     torso_armature x its acceleration at the step's middle. The MJCF text
 //     (gazectl.descriptions.mjcf_export.to_mjcf: bodies, masses, friction, damping, armature, gear,
 //     the ideal servos' affine actuators) is compiled by MuJoCo here; the plant's run-time
 //     imperfections are applied around mj_step:
@@ -20,6 +25,8 @@
 //       the board's own clock, whatever the host's periods; the torque clamped at the effort limit
 //       and held per servo period; torque noise per servo period);
 //       motor_speed: the torque-speed line;
+//     * moving base (NB = 3): the torso state (the path at the sample's time, exact) is sampled
+//       with the joints and delayed with them (read's base), truth's base is the path now;
 //     * divergence: MuJoCo's bad-state warnings, or a joint beyond divergence_speed x its velocity
 //       limit, stop the plant (read / truth NaN; `divergence()` says why).
 //
@@ -40,6 +47,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -97,6 +105,8 @@ struct MujocoRuntimeImperfections {
 
 template <int NM>
 struct MujocoPlantConfig {
+  double torso_armature = 0.0;     // [kg m^2] the torso joints' armature (a moving base; mjcf_export.TORSO_ARMATURE)
+  std::optional<TorsoPath> torso;  // a moving base: its prescribed motion (none: held at zero until set_torso)
   using MotorVector = Eigen::Matrix<double, NM, 1>;
   std::string mjcf;  // the model (torque motors for firmware servos, else the actuator's own)
   MujocoActuator actuator = MujocoActuator::Torque;
@@ -107,13 +117,15 @@ struct MujocoPlantConfig {
   std::vector<std::string> joint_names;
 };
 
-template <int NM>
+template <int NM, int NB = 0>
 class MujocoPlant {
+  static_assert(NB == 0 || NB == kTorsoJoints, "a fixed base (NB = 0) or iCub's torso (NB = 3)");
+
  public:
   using MotorVector = Eigen::Matrix<double, NM, 1>;
   using MotorMatrix = Eigen::Matrix<double, NM, NM>;
   static constexpr int kMotors = NM;
-  static constexpr int kBaseJoints = 0;
+  static constexpr int kBaseJoints = NB;
   static constexpr bool kExactSensing = false;
   static constexpr double kStretch = 1.25;  // the longest step, in time steps (mujoco_checks.STRETCH)
 
@@ -128,13 +140,16 @@ class MujocoPlant {
     MujocoApi::check_version(api_.version(), "in use");
     if (static_cast<int>(cfg_.joint_names.size()) != NM)
       throw std::invalid_argument("MujocoPlant: " + std::to_string(NM) + " joint names needed");
+    if (NB > 0 && !(cfg_.torso_armature > 0.0 && std::isfinite(cfg_.torso_armature)))
+      throw std::invalid_argument("MujocoPlant: a moving base needs the torso's armature (> 0, finite)");
+    if (cfg_.torso) set_torso(*cfg_.torso);  // before the reset below, which puts the torso at its t = 0 state
     load_model();
     const MujocoRuntimeImperfections& imp = cfg_.imp;
     firmware_ = cfg_.actuator != MujocoActuator::Torque && imp.servo_rate > 0.0;
     timestep_ = model_->opt.timestep;
     for (int i = 0; i < NM; ++i) {
-      lower_[i] = model_->jnt_range[2 * i];
-      upper_[i] = model_->jnt_range[2 * i + 1];
+      lower_[i] = model_->jnt_range[2 * (NB + i)];
+      upper_[i] = model_->jnt_range[2 * (NB + i) + 1];
       effort_[i] = std::abs(model_->actuator_forcerange[2 * i + 1]) * model_->actuator_gear[6 * i];
     }
     limit_lower_ = lower_;
@@ -198,10 +213,11 @@ class MujocoPlant {
     }
     api_.reset_data(model_, data_);
     for (int i = 0; i < NM; ++i) {
-      data_->qpos[i] = q0[i];
-      data_->qvel[i] = qd0[i];
+      qpos_[i] = q0[i];
+      qvel_[i] = qd0[i];
       data_->ctrl[i] = 0.0;
     }
+    if constexpr (NB > 0) pin(0.0, timestep_);
     api_.forward(model_, data_);
     t_goal_ = 0.0;
     q_ref_ = q0;
@@ -218,30 +234,53 @@ class MujocoPlant {
     sample(0.0);
   }
 
-  // The measured state (quantised, delayed, noisy); NaN once diverged. `base`: zero (a fixed base).
+  // The measured state (quantised, delayed, noisy); NaN once diverged. `base`: the torso state
+  // sampled with the joints (as old; exact), NaN once diverged; zero on a fixed base.
   void read(MotorVector* q, MotorVector* qd, TorsoState* base) const noexcept {
     *base = TorsoState{};
     if (diverged_) {
-      q->setConstant(std::numeric_limits<double>::quiet_NaN());
-      qd->setConstant(std::numeric_limits<double>::quiet_NaN());
+      constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+      q->setConstant(nan);
+      qd->setConstant(nan);
+      if (NB > 0) base->q = base->v = base->a = TorsoVector::Constant(nan);
       return;
     }
     const Sample& s = fifo_at(0);
     *q = s.q;
     *qd = s.qd;
+    if (NB > 0) *base = s.base;
   }
-  // The true state; NaN once diverged.
+  // The true state; NaN once diverged. `base`: the torso's prescribed state now (also once diverged,
+  // as MujocoPlant.truth_base); zero on a fixed base.
   void truth(MotorVector* q, MotorVector* qd, TorsoState* base) const noexcept {
-    *base = TorsoState{};
+    *base = torso_state(data_->time);
     if (diverged_) {
       q->setConstant(std::numeric_limits<double>::quiet_NaN());
       qd->setConstant(std::numeric_limits<double>::quiet_NaN());
       return;
     }
     for (int i = 0; i < NM; ++i) {
-      (*q)[i] = data_->qpos[i];
-      (*qd)[i] = data_->qvel[i];
+      (*q)[i] = qpos_[i];
+      (*qd)[i] = qvel_[i];
     }
+  }
+
+  // ---- moving base ------------------------------------------------------------------------
+  // The torso's prescribed motion, a function of the plant's clock from t = 0 (the plant on iCub's
+  // torso only); set it before reset, which puts the torso at its t = 0 state. Throws
+  // std::invalid_argument on a fixed base or a path that cannot be evaluated.
+  void set_torso(const TorsoPath& path) {
+    if (NB == 0) throw std::invalid_argument("set_torso: this MujocoPlant has a fixed base");
+    path.check();
+    torso_ = path;
+  }
+  // The torso held at zero.
+  void clear_torso() noexcept { torso_.reset(); }
+  bool has_torso() const noexcept { return torso_.has_value(); }
+  // The torso's prescribed state at t [s] (zero: a fixed base, or the torso held at zero).
+  TorsoState torso_state(double t) const noexcept {
+    if (NB == 0 || !torso_) return TorsoState{};
+    return torso_->at(t);
   }
 
   // ---- command -----------------------------------------------------------------------------
@@ -294,7 +333,7 @@ class MujocoPlant {
     double real = dt;
     if (jitter_ != 0.0) real = std::min(std::max(real + jitter_ * rng_jitter_.next(), 0.0), 2.0 * real);
     double* ctrl = data_->ctrl;
-    const double* qpos = data_->qpos;
+    const double* qpos = qpos_;
     if (cfg_.actuator == MujocoActuator::Position) {
       for (int i = 0; i < NM; ++i) {
         integral_[i] += (q_ref_[i] - qpos[i]) * real;
@@ -309,7 +348,7 @@ class MujocoPlant {
       }
     }
     if (cfg_.actuator != MujocoActuator::Torque && torque_noise_ != 0.0)  // the servo motor's ripple, per period
-      for (int i = 0; i < NM; ++i) data_->qfrc_applied[i] = torque_noise_ * rng_torque_.next();
+      for (int i = 0; i < NM; ++i) data_->qfrc_applied[NB + i] = torque_noise_ * rng_torque_.next();
     t_goal_ += real;
     step_to(t_goal_);
     if (bad_state()) {
@@ -336,6 +375,7 @@ class MujocoPlant {
   bool diverged() const noexcept { return diverged_; }
   const std::string& divergence() const noexcept { return divergence_; }
   const MujocoPlantConfig<NM>& config() const noexcept { return cfg_; }
+  static constexpr bool moving_base() noexcept { return NB > 0; }
   const mjModel* model() const noexcept { return model_; }
   const mjData* data() const noexcept { return data_; }
   // The diagonal of M(q) at the current state (after reset: the reset pose), armature included.
@@ -347,7 +387,8 @@ class MujocoPlant {
     api_.full_m(model_, M.data(), data_->qM);
 #endif
     MotorVector d;
-    for (int i = 0; i < NM; ++i) d[i] = M[static_cast<std::size_t>(i) * (NM + 1)];
+    const std::size_t nv = static_cast<std::size_t>(model_->nv);
+    for (int i = 0; i < NM; ++i) d[i] = M[static_cast<std::size_t>(NB + i) * (nv + 1)];
     return d;
   }
 
@@ -355,6 +396,7 @@ class MujocoPlant {
   struct Sample {
     double t = 0.0;
     MotorVector q = MotorVector::Zero(), qd = MotorVector::Zero();
+    TorsoState base;  // the torso at t (a moving base)
   };
 
   static double clip(double x, double lo, double hi) noexcept { return std::min(std::max(x, lo), hi); }
@@ -371,12 +413,15 @@ class MujocoPlant {
     model_ = api_.load_xml(name, &vfs, err, sizeof err);
     api_.delete_vfs(&vfs);
     if (model_ == nullptr) throw std::invalid_argument(std::string("MujocoPlant: MuJoCo could not compile the MJCF: ") + err);
-    if (model_->nq != NM || model_->nv != NM || model_->nu != NM || model_->njnt != NM)
-      throw std::invalid_argument("MujocoPlant: the MJCF must have " + std::to_string(NM) +
-                                  " hinge joints and actuators (a fixed base), got nq = " + std::to_string(model_->nq) +
+    if (model_->nq != NM + NB || model_->nv != NM + NB || model_->nu != NM || model_->njnt != NM + NB)
+      throw std::invalid_argument("MujocoPlant: the MJCF must have " + std::to_string(NB) + " torso and " +
+                                  std::to_string(NM) + " head hinge joints and " + std::to_string(NM) +
+                                  " actuators, got nq = " + std::to_string(model_->nq) +
                                   ", nu = " + std::to_string(model_->nu));
     data_ = api_.make_data(model_);
     if (data_ == nullptr) throw std::runtime_error("MujocoPlant: MuJoCo could not allocate its data");
+    qpos_ = data_->qpos + NB;  // the head's joints follow the torso's (fixed for the data's lifetime)
+    qvel_ = data_->qvel + NB;
   }
 
   void require(MujocoActuator a, const char* what) const {
@@ -395,15 +440,34 @@ class MujocoPlant {
   // The motor's torque-speed line: in the direction of motion at most effort (1 - |w| / w0).
   void apply_speed_line(MotorVector* tau) const noexcept {
     for (int i = 0; i < NM; ++i) {
-      const double frac = data_->qvel[i] / w0_[i];
+      const double frac = qvel_[i] / w0_[i];
       const double e = effort_[i];
       (*tau)[i] = clip((*tau)[i], -e * clip(1.0 + frac, 0.0, 1.0), e * clip(1.0 - frac, 0.0, 1.0));
     }
   }
 
-  void steps(long n) {
-    for (long k = 0; k < n; ++k) api_.step(model_, data_);
+  // n MuJoCo steps of h [s] (the model's time step already h); on a moving base the torso pinned
+  // before each.
+  void steps(long n, double h) {
+    for (long k = 0; k < n; ++k) {
+      if constexpr (NB > 0) pin(data_->time, h);
+      api_.step(model_, data_);
+    }
     steps_taken_ += n;
+  }
+  // Before a step of h [s] from t [s]: the torso at its prescribed angle and rate, driven at its
+  // prescribed acceleration at the step's midpoint (mujoco_torso.TorsoDrive.pin).
+  void pin(double t, double h) noexcept {
+    if (!torso_) {
+      for (int i = 0; i < NB; ++i) data_->qpos[i] = data_->qvel[i] = data_->qfrc_applied[i] = 0.0;
+      return;
+    }
+    const TorsoState now = torso_->at(t), mid = torso_->at(t + 0.5 * h);
+    for (int i = 0; i < NB; ++i) {
+      data_->qpos[i] = now.q[i];
+      data_->qvel[i] = now.v[i];
+      data_->qfrc_applied[i] = cfg_.torso_armature * mid.a[i];
+    }
   }
   // MuJoCo from its clock to `end` [s]: a whole number of time steps as such; otherwise n equal
   // steps, n the whole steps that fit (at least 1), or one more if those would be longer than
@@ -414,12 +478,13 @@ class MujocoPlant {
     if (!(span > 1e-9 * ts)) return;
     long n = std::max(1L, static_cast<long>(span / ts + 1e-9));
     if (std::abs(span - static_cast<double>(n) * ts) <= 1e-9 * ts) {  // whole steps
-      steps(n);
+      steps(n, ts);
       return;
     }
     if (span > static_cast<double>(n) * kStretch * ts) ++n;
-    model_->opt.timestep = span / static_cast<double>(n);
-    steps(n);
+    const double h = span / static_cast<double>(n);
+    model_->opt.timestep = h;
+    steps(n, h);
     model_->opt.timestep = ts;
   }
   bool bad_state() const noexcept {
@@ -441,14 +506,14 @@ class MujocoPlant {
         ++fw_ticks_;
         tick = static_cast<double>(fw_ticks_) * period;
         MotorVector q, qd, tau;
-        for (int i = 0; i < NM; ++i) q[i] = data_->qpos[i];
+        for (int i = 0; i < NM; ++i) q[i] = qpos_[i];
         if (quantum_ != 0.0) quantise(&q);
         if (differenced_) {
           for (int i = 0; i < NM; ++i) qd[i] = have_fw_prev_ ? (q[i] - fw_q_prev_[i]) / period : 0.0;
           fw_q_prev_ = q;
           have_fw_prev_ = true;
         } else {
-          for (int i = 0; i < NM; ++i) qd[i] = data_->qvel[i];
+          for (int i = 0; i < NM; ++i) qd[i] = qvel_[i];
         }
         for (int i = 0; i < NM; ++i) {
           if (pos) {
@@ -484,7 +549,7 @@ class MujocoPlant {
   void end_of_period(double dt) {
     if (check_speed_)
       for (int i = 0; i < NM; ++i)
-        if (!(std::abs(data_->qvel[i]) <= speed_bound_[i])) {  // NaN fails too
+        if (!(std::abs(qvel_[i]) <= speed_bound_[i])) {  // NaN fails too
           diverge();
           return;
         }
@@ -495,9 +560,10 @@ class MujocoPlant {
     Sample s;
     s.t = data_->time;
     for (int i = 0; i < NM; ++i) {
-      s.q[i] = data_->qpos[i];
-      s.qd[i] = data_->qvel[i];
+      s.q[i] = qpos_[i];
+      s.qd[i] = qvel_[i];
     }
+    if constexpr (NB > 0) s.base = torso_state(s.t);
     if (exact_sensing_) {  // no quantisation, noise or delay: the newest sample is the reading
       fifo_clear();
       s.t = 0.0;
@@ -549,7 +615,7 @@ class MujocoPlant {
       int worst = 0;
       double r_max = -1.0;
       for (int i = 0; i < NM; ++i) {
-        double r = std::abs(data_->qvel[i]) / speed_bound_[i];
+        double r = std::abs(qvel_[i]) / speed_bound_[i];
         if (std::isnan(r)) r = std::numeric_limits<double>::infinity();
         if (r > r_max) {
           r_max = r;
@@ -559,7 +625,7 @@ class MujocoPlant {
       std::snprintf(buf, sizeof buf,
                     "joint %s moves at %.4g rad/s at t = %.6g s, beyond %g x its velocity limit (%.4g rad/s): the "
                     "loop is unstable",
-                    cfg_.joint_names[worst].c_str(), std::abs(data_->qvel[worst]), t_goal_, cfg_.divergence_speed,
+                    cfg_.joint_names[worst].c_str(), std::abs(qvel_[worst]), t_goal_, cfg_.divergence_speed,
                     cfg_.velocity_limit[worst]);
     }
     divergence_ = buf;
@@ -591,6 +657,9 @@ class MujocoPlant {
   NormalStream rng_meas_, rng_torque_, rng_jitter_;
   mjModel* model_ = nullptr;
   mjData* data_ = nullptr;
+  double* qpos_ = nullptr;  // the head's joints in data_->qpos / qvel (after the torso's)
+  double* qvel_ = nullptr;
+  std::optional<TorsoPath> torso_;  // the prescribed torso (a moving base; none: held at zero)
   bool firmware_ = false, exact_sensing_ = true, differenced_ = false, speed_line_ = false, check_speed_ = false;
   double timestep_ = 0.0, torque_noise_ = 0.0, inv_gear_ = 1.0, quantum_ = 0.0, jitter_ = 0.0, servo_period_ = 0.0;
   MotorVector lower_, upper_, limit_lower_, limit_upper_, effort_, speed_bound_;

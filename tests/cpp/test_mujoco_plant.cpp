@@ -1,9 +1,12 @@
 // The C++ MuJoCo plant (src/sim/mujoco_plant.hpp) on a small MJCF of its own, MuJoCo linked: the
 // version refusal, exact sensing, the encoder's quantisation, the delay line, the noise streams'
 // order, the jittered clock, a period that is not a whole number of steps, the servos' integral
-// clamp and the divergence stop. The agreement with the Python plant, draw for draw, is
-// tests/python/test_mujoco_cpp.py.
+// clamp and the divergence stop; the torso path (sways, a spline held outside its recording) and the
+// plant on a driven torso (pinned at every step, its state sampled and delayed with the joints); the
+// pan-tilt plant (its steps, clipped reset, servo and divergence stop). The agreement with the
+// Python plants, draw for draw, is tests/python/test_mujoco_cpp.py.
 #define GAZECTL_MUJOCO_LINKED
+#include "sim/mujoco_pan_tilt.hpp"
 #include "sim/mujoco_plant.hpp"
 
 #include <cmath>
@@ -231,6 +234,154 @@ void test_bad_input() {
   CHECK(threw);
 }
 
+void test_torso_path() {
+  gazectl::sim::TorsoPath p;
+  p.sways.push_back({2, 0.1, 1.5, 0.3, 0.02});  // yaw
+  // joint 0 (pitch): t^3 on [0, 0.2] as two pieces in s = t - x_i: s^3 + 3 x_i s^2 + 3 x_i^2 s + x_i^3
+  p.x = {0.0, 0.1, 0.2};
+  p.c.assign(4 * 2 * 3, 0.0);
+  for (int i = 0; i < 2; ++i) {
+    const double xi = p.x[static_cast<size_t>(i)];
+    const double coef[4] = {1.0, 3.0 * xi, 3.0 * xi * xi, xi * xi * xi};
+    for (int k = 0; k < 4; ++k) p.c[static_cast<size_t>((k * 2 + i) * 3 + 0)] = coef[k];
+  }
+  p.end = 0.2;
+  p.check();
+  const double pi = 3.141592653589793, w = 2.0 * pi * 1.5;
+  for (double t : {-0.05, 0.0, 0.03, 0.1, 0.17, 0.2, 0.35}) {
+    const TorsoState s = p.at(t);
+    CHECK_NEAR(s.q[2], 0.02 + 0.1 * std::sin(w * t + 0.3), 1e-15);
+    CHECK_NEAR(s.v[2], 0.1 * w * std::cos(w * t + 0.3), 1e-14);
+    CHECK_NEAR(s.a[2], -0.1 * w * w * std::sin(w * t + 0.3), 1e-13);
+    const double tc = std::min(std::max(t, 0.0), 0.2);
+    const bool inside = t >= 0.0 && t <= 0.2;
+    CHECK_NEAR(s.q[0], tc * tc * tc, 1e-15);  // held at the first / last sample outside
+    CHECK_NEAR(s.v[0], inside ? 3.0 * t * t : 0.0, 1e-15);
+    CHECK_NEAR(s.a[0], inside ? 6.0 * t : 0.0, 1e-14);
+    CHECK(s.q[1] == 0.0 && s.v[1] == 0.0 && s.a[1] == 0.0);
+  }
+  bool threw = false;
+  try {
+    gazectl::sim::TorsoPath bad = p;
+    bad.c.pop_back();
+    bad.check();
+  } catch (const std::invalid_argument&) {
+    threw = true;
+  }
+  CHECK(threw);
+}
+
+// The chain of config() on three torso hinges (pitch, roll, yaw; armature 1e6, unactuated).
+std::string torso_mjcf() {
+  std::string m = mjcf("torque", true);
+  const std::string wb = "<worldbody>";
+  const std::size_t at = m.find(wb) + wb.size();
+  std::string torso;
+  const char* axes[3] = {"0 1 0", "1 0 0", "0 0 1"};
+  for (int i = 0; i < 3; ++i)
+    torso += std::string("<body pos=\"0 0 0.1\"><joint name=\"t") + std::to_string(i) + "\" type=\"hinge\" axis=\"" +
+             axes[i] + "\" armature=\"1e6\"/><inertial pos=\"0 0 0.05\" mass=\"1\" diaginertia=\"0.01 0.01 0.01\"/>";
+  m.insert(at, torso);
+  const std::string close = "</worldbody>";
+  m.insert(m.find(close), "</body></body></body>");
+  return m;
+}
+
+void test_torso_plant() {
+  auto c = config("torque", true);
+  c.mjcf = torso_mjcf();
+  c.torso_armature = 1e6;
+  c.imp.delay_ticks = 2;
+  c.imp.jitter = 1e-4;
+  gazectl::sim::TorsoPath path;
+  path.sways = {{0, 0.1, 2.0, 0.0, 0.0}, {2, 0.2, 1.0, 0.5, 0.05}};
+  c.torso = path;
+  MujocoPlant<5, 3> p(MujocoApi::linked(), c, {}, {}, counting(5));
+  p.reset(V::Constant(0.1), V::Zero());
+  for (int i = 0; i < 3; ++i) CHECK(p.data()->qpos[i] == path.at(0.0).q[i]);  // pinned at its t = 0 state
+  std::vector<double> times{0.0};
+  V q, qd;
+  TorsoState b;
+  for (int k = 1; k <= 30; ++k) {
+    p.write_torque(V::Zero());
+    p.advance(1e-3);
+    times.push_back(p.time());
+    // the torso follows its path (MuJoCo integrates it from the pin; the head's reaction is tiny)
+    for (int i = 0; i < 3; ++i) CHECK_NEAR(p.data()->qpos[i], path.at(p.time()).q[i], 1e-7);
+    p.read(&q, &qd, &b);  // the base sampled with the joints, two ticks old
+    const TorsoState want = path.at(times[static_cast<size_t>(std::max(0, k - 2))]);
+    for (int i = 0; i < 3; ++i) CHECK(b.q[i] == want.q[i] && b.v[i] == want.v[i] && b.a[i] == want.a[i]);
+    p.truth(&q, &qd, &b);
+    for (int i = 0; i < 3; ++i) CHECK(b.q[i] == path.at(p.time()).q[i]);
+  }
+  CHECK(p.data()->qfrc_applied[2] != 0.0);  // driven: armature x the path's acceleration
+  p.clear_torso();
+  p.reset(V::Constant(0.1), V::Zero());
+  for (int i = 0; i < 3; ++i) CHECK(p.data()->qpos[i] == 0.0 && p.data()->qfrc_applied[i] == 0.0);  // held at zero
+  bool threw = false;
+  try {
+    MujocoPlant<5> fixed(MujocoApi::linked(), config(), {}, {}, {});
+    fixed.set_torso(path);
+  } catch (const std::invalid_argument& e) {
+    threw = std::string(e.what()).find("fixed base") != std::string::npos;
+  }
+  CHECK(threw);
+  threw = false;
+  try {
+    MujocoPlant<5, 3> wrong(MujocoApi::linked(), config(), {}, {}, {});  // the fixed-base MJCF on the torso plant
+  } catch (const std::invalid_argument&) {
+    threw = true;
+  }
+  CHECK(threw);
+}
+
+void test_pan_tilt_plant() {
+  using gazectl::sim::PanTiltMujocoConfig;
+  using gazectl::sim::PanTiltMujocoPlant;
+  using V2 = Eigen::Vector2d;
+  PanTiltMujocoConfig c;
+  c.mjcf = "<mujoco><compiler angle=\"radian\"/><option timestep=\"0.001\" integrator=\"RK4\" gravity=\"0 0 -9.81\"/>"
+           "<worldbody><body name=\"link0\"><joint name=\"pan\" type=\"hinge\" axis=\"0 0 1\" limited=\"true\" "
+           "range=\"-1 1\"/><inertial pos=\"0 0 0.02\" mass=\"0.5\" diaginertia=\"1e-3 1e-3 1e-3\"/><body "
+           "name=\"link1\" pos=\"0 0 0.05\"><joint name=\"tilt\" type=\"hinge\" axis=\"0 1 0\" limited=\"true\" "
+           "range=\"-0.5 0.8\"/><inertial pos=\"0.03 0 0\" mass=\"0.3\" diaginertia=\"5e-4 5e-4 5e-4\"/></body></body>"
+           "</worldbody><actuator><motor joint=\"pan\" gear=\"1\" forcelimited=\"true\" forcerange=\"-2 2\"/>"
+           "<motor joint=\"tilt\" gear=\"1\" forcelimited=\"true\" forcerange=\"-2 2\"/></actuator></mujoco>";
+  c.actuator = MujocoActuator::Position;
+  c.effort_limit = V2(2.0, 2.0);
+  c.velocity_limit = V2(3.0, 3.0);
+  PanTiltMujocoPlant p(MujocoApi::linked(), c);
+  const V2 J = p.mass_diagonal();
+  CHECK(J[0] > 0.0 && J[1] > 0.0);
+  const double w = 30.0;
+  p.set_gains(3.0 * J * w * w, 3.0 * J * w, J * w * w * w);
+  V2 q, qd;
+  TorsoState b;
+  p.reset(V2(5.0, -5.0), V2::Zero());  // clipped into the limits
+  p.truth(&q, &qd, &b);
+  CHECK(q[0] == 1.0 && q[1] == -0.5);
+  p.write_position(V2(0.3, 0.2), V2::Zero());
+  const long s0 = p.steps_taken();
+  p.advance(1.5e-3);  // ceil(1.5) = 2 steps of 0.75 ms
+  CHECK(p.steps_taken() - s0 == 2);
+  CHECK_NEAR(p.time(), 1.5e-3, 1e-15);
+  for (int k = 0; k < 1500; ++k) p.advance(1e-3);
+  p.read(&q, &qd, &b);
+  CHECK_NEAR(q[0], 0.3, 1e-4);  // the servo holds its reference (the integral takes gravity)
+  CHECK_NEAR(q[1], 0.2, 1e-4);
+  CHECK(!p.diverged());
+  PanTiltMujocoConfig t = c;
+  t.actuator = MujocoActuator::Torque;
+  t.divergence_speed = 2.0;  // 6 rad/s
+  PanTiltMujocoPlant f(MujocoApi::linked(), t);
+  f.write_torque(V2(2.0, 0.0));
+  for (int k = 0; k < 1000 && !f.diverged(); ++k) f.advance(1e-3);
+  CHECK(f.diverged());
+  CHECK(f.divergence().find("pan at ") == 0 && f.divergence().find("beyond 2 x its velocity limit 3 rad/s") != std::string::npos);
+  f.truth(&q, &qd, &b);
+  CHECK(std::isnan(q[0]) && std::isnan(qd[1]));
+}
+
 }  // namespace
 
 int main() {
@@ -242,5 +393,8 @@ int main() {
   test_servo_integral_clamp();
   test_divergence();
   test_bad_input();
+  test_torso_path();
+  test_torso_plant();
+  test_pan_tilt_plant();
   return check::finish("test_mujoco_plant");
 }

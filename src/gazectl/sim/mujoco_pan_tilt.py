@@ -9,6 +9,12 @@ Servos at the joint, clamped at the head's effort limits, tuned like
 inertia J = M_ii at the zero pose, at a repeated real pole -w (``bandwidth``, default 30 rad/s, the
 neck's): position ``kp = 3 J w^2, kv = 3 J w, ki = J w^3``; velocity ``kv = 2 J w, ki = J w^2``.
 
+The same plant in C++ (the closed loop without Python between the ticks; the same trajectories):
+:class:`gazectl.sim.mujoco_cpp.CppPanTiltMujocoPlant`; :func:`gazectl.sim.mujoco_cpp.make_mujoco_plant`
+picks it where it can serve. This one stays for ``model`` / ``data`` access and as the reference the
+C++ one is tested against; both take their arguments, checks and gains from here
+(:func:`describe_pan_tilt`, :func:`pan_tilt_gains`, :func:`pan_tilt_vector`, :func:`check_dt`).
+
 Units: metres, radians, seconds, newton-metres.
 """
 
@@ -22,7 +28,7 @@ import numpy as np
 from ..descriptions.mjcf_export import ACTUATORS, DEFAULT_TIMESTEP, NECK_BANDWIDTH, _import_mujoco, full_mass_matrix
 from ..heads.pan_tilt import PanTiltHead
 
-__all__ = ["PanTiltMujocoPlant", "pan_tilt_mjcf"]
+__all__ = ["PanTiltMujocoPlant", "pan_tilt_mjcf", "pan_tilt_gains"]
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
@@ -70,6 +76,58 @@ def pan_tilt_mjcf(head: PanTiltHead, timestep: float = DEFAULT_TIMESTEP) -> str:
             f'<worldbody>{"".join(body)}{"".join(close)}</worldbody><actuator>{"".join(motors)}</actuator></mujoco>')
 
 
+def describe_pan_tilt(plant: Any, head: PanTiltHead, actuator: str, bandwidth: float, timestep: float,
+                      divergence_speed: float) -> None:
+    """Check the arguments both pan-tilt plants take (ValueError / TypeError naming the bad one) and
+    set what they publish of themselves: head, command_mode, joint_names, n_joints, mjcf,
+    effort_limit, velocity_limit, divergence_speed."""
+    if actuator not in ACTUATORS:
+        raise ValueError(f"actuator must be one of {list(ACTUATORS)}, got {actuator!r}")
+    if isinstance(bandwidth, bool) or not isinstance(bandwidth, (int, float)) or not (math.isfinite(bandwidth)
+                                                                                        and bandwidth > 0):
+        raise ValueError(f"bandwidth must be a positive number [rad/s], got {bandwidth!r}")
+    if isinstance(divergence_speed, bool) or not isinstance(divergence_speed, (int, float)) \
+            or math.isnan(divergence_speed) or divergence_speed <= 1.0:
+        raise ValueError(f"divergence_speed must be a number > 1 (times the velocity limits; inf: off), "
+                         f"got {divergence_speed!r}")
+    plant.head = head
+    plant.command_mode = actuator
+    plant.mjcf = pan_tilt_mjcf(head, timestep)  # TypeError for another head, ValueError for a massless link
+    plant.joint_names = tuple(head.joint_names)
+    plant.n_joints = 2
+    plant.effort_limit = np.array([head.joint(i)["effort_limit"] for i in range(2)], dtype=np.float64)
+    plant.velocity_limit = np.array([head.joint(i)["velocity_limit"] for i in range(2)], dtype=np.float64)
+    plant.divergence_speed = float(divergence_speed)
+
+
+def pan_tilt_gains(J: np.ndarray, actuator: str, bandwidth: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(kp, kv, ki) per joint for inertias J = M_ii at the zero pose (the module docstring)."""
+    w = float(bandwidth)
+    if actuator == "position":
+        return 3 * J * w**2, 3 * J * w, J * w**3
+    if actuator == "velocity":
+        return np.zeros(2), 2 * J * w, J * w**2
+    return np.zeros(2), np.zeros(2), np.zeros(2)
+
+
+def pan_tilt_vector(x: Any, name: str, joint_names: Tuple[str, ...]) -> np.ndarray:
+    """``x`` as two float64 numbers (a copy); TypeError / ValueError naming ``x`` and the joints."""
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be 2 numbers ({', '.join(joint_names)}), got {x!r}") from None
+    if a.size != 2:
+        raise ValueError(f"{name} must have 2 entries ({', '.join(joint_names)}), got shape {a.shape}")
+    return a.reshape(2).copy()
+
+
+def check_dt(dt: Any) -> float:
+    """The control period as a float; ValueError unless a positive, finite number [s]."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
+    return float(dt)
+
+
 class PanTiltMujocoPlant:
     """A pan-tilt head simulated by MuJoCo behind the plant interface (``read``, ``write``,
     ``advance``, ``truth``; ``command_mode`` ``"position"``, ``"velocity"`` or ``"torque"``).
@@ -85,39 +143,31 @@ class PanTiltMujocoPlant:
     def __init__(self, head: PanTiltHead, actuator: str = "position", *, bandwidth: float = NECK_BANDWIDTH,
                  timestep: float = DEFAULT_TIMESTEP, divergence_speed: float = 10.0) -> None:
         mujoco = _import_mujoco()
-        if actuator not in ACTUATORS:
-            raise ValueError(f"actuator must be one of {list(ACTUATORS)}, got {actuator!r}")
-        if not (math.isfinite(bandwidth) and bandwidth > 0):
-            raise ValueError(f"bandwidth must be a positive number [rad/s], got {bandwidth!r}")
         self._mj = mujoco
-        self.head = head
-        self.command_mode: str = actuator
-        self.joint_names: Tuple[str, ...] = tuple(head.joint_names)
-        self.mjcf = pan_tilt_mjcf(head, timestep)
+        describe_pan_tilt(self, head, actuator, bandwidth, timestep, divergence_speed)
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         self.data = mujoco.MjData(self.model)
         self.timestep = float(self.model.opt.timestep)
-        self.effort_limit = np.array([head.joint(i)["effort_limit"] for i in range(2)], dtype=np.float64)
-        self.velocity_limit = np.array([head.joint(i)["velocity_limit"] for i in range(2)], dtype=np.float64)
         self._lower, self._upper = self.model.jnt_range[:, 0].copy(), self.model.jnt_range[:, 1].copy()
         self.data.qpos[:] = np.clip(0.0, self._lower, self._upper)
         mujoco.mj_forward(self.model, self.data)
-        J = np.diag(full_mass_matrix(self.model, self.data))
-        w = float(bandwidth)
-        if actuator == "position":
-            self.kp, self.kv, self.ki = 3 * J * w**2, 3 * J * w, J * w**3
-        elif actuator == "velocity":
-            self.kp, self.kv, self.ki = np.zeros(2), 2 * J * w, J * w**2
-        else:
-            self.kp = self.kv = self.ki = np.zeros(2)
-        self.divergence_speed = float(divergence_speed)
+        self.kp, self.kv, self.ki = pan_tilt_gains(np.diag(full_mass_matrix(self.model, self.data)), actuator, bandwidth)
         self.divergence: Optional[str] = None
         self.reset(np.zeros(2))
 
+    @property
+    def time(self) -> float:
+        """The plant's clock [s]."""
+        return float(self.data.time)
+
     def reset(self, q0: Any, qd0: Any = None) -> None:
+        """Clock 0, ``q0`` [rad] clipped into the limits, moving at ``qd0`` (default 0), the servos
+        holding the clipped q0 (MuJoCo's data not reset otherwise: its warning counters stay)."""
+        q = pan_tilt_vector(q0, "q0", self.joint_names)
+        qd = np.zeros(2) if qd0 is None else pan_tilt_vector(qd0, "qd0", self.joint_names)
         self.data.time = 0.0
-        self.data.qpos[:] = np.clip(np.asarray(q0, dtype=np.float64), self._lower, self._upper)
-        self.data.qvel[:] = 0.0 if qd0 is None else np.asarray(qd0, dtype=np.float64)
+        self.data.qpos[:] = np.clip(q, self._lower, self._upper)
+        self.data.qvel[:] = qd
         self.data.ctrl[:] = 0.0
         self._mj.mj_forward(self.model, self.data)
         self._q_ref = self.data.qpos.copy()
@@ -136,19 +186,20 @@ class PanTiltMujocoPlant:
     def write(self, u: Any, qd_ref: Any = None) -> None:
         """torque: ``u`` [N m]; position: ``u`` = q_ref [rad], ``qd_ref`` [rad/s] (default 0);
         velocity: the reference ``qd_ref`` if given, else ``u`` [rad/s]."""
-        v = np.asarray(u, dtype=np.float64).reshape(2)
+        names = self.joint_names
         if self.command_mode == "torque":
-            self._tau = v.copy()
+            self._tau = pan_tilt_vector(u, "u", names)
         elif self.command_mode == "position":
-            self._q_ref = v.copy()
-            self._qd_ref = np.zeros(2) if qd_ref is None else np.asarray(qd_ref, dtype=np.float64).reshape(2)
+            self._q_ref = pan_tilt_vector(u, "q_ref", names)
+            self._qd_ref = np.zeros(2) if qd_ref is None else pan_tilt_vector(qd_ref, "qd_ref", names)
         else:
-            self._qd_ref = v.copy() if qd_ref is None else np.asarray(qd_ref, dtype=np.float64).reshape(2)
+            self._qd_ref = pan_tilt_vector(u if qd_ref is None else qd_ref, "qd_ref", names)
 
     def advance(self, dt: float) -> None:
         """MuJoCo steps over the control period ``dt`` [s] (whole steps of at most the timestep),
         the servo law computed at each step (the integral once per period), clamped at the effort
         limits."""
+        dt = check_dt(dt)
         if self.divergence is not None:
             return
         d, m = self.data, self.model

@@ -73,8 +73,8 @@ sampled and delayed with the joints, ``truth_base()`` the true one (see
 
 The same plant in C++ (the closed loop without Python between the ticks; the same trajectories):
 :class:`gazectl.sim.mujoco_cpp.CppMujocoPlant`; :func:`gazectl.sim.mujoco_cpp.make_mujoco_plant`
-picks it where it can serve. This one stays for what only a Python plant has (``model`` / ``data``,
-the moving torso) and as the reference the C++ one is tested against.
+picks it where it can serve (the moving torso included). This one stays for what only a Python plant
+has (``model`` / ``data``) and as the reference the C++ one is tested against.
 
 Needs the ``mujoco`` extra: ``pip install gazectl[mujoco]``.
 """

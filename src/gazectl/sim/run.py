@@ -97,10 +97,11 @@ def _check_pan_tilt_inertia(sim: Any, head: PanTiltHead, q0: np.ndarray) -> None
         raise ValueError(f"head {head.name!r} cannot be simulated: its mass matrix at q0 is singular ({M.tolist()})")
 
 
-def _set_python_torso(plant: Any, config: SimConfig, no_torso_head: bool) -> bool:
-    """Hands ``config.torso`` to a Python plant that models a moving base (``set_torso``,
-    ``read_base``, ``truth_base``: e.g. ``MujocoPlant(head, ..., torso=True)``); True when the run
-    has a moving base. Raises ValueError when the torso cannot be modelled."""
+def _set_plant_torso(plant: Any, config: SimConfig, no_torso_head: bool) -> bool:
+    """Hands ``config.torso`` to a plant other than RigidPlant that models a moving base
+    (``set_torso``, ``read_base``, ``truth_base``: ``MujocoPlant(head, ..., torso=True)``, the C++
+    one alike); True when the run has a moving base. Raises ValueError when the torso cannot be
+    modelled."""
     set_torso = getattr(plant, "set_torso", None)
     if config.torso is None:
         if callable(set_torso) and getattr(plant, "moving_base", False):
@@ -119,10 +120,11 @@ def _set_python_torso(plant: Any, config: SimConfig, no_torso_head: bool) -> boo
 
 
 def _check_cpp_plant(plant: Any, config: SimConfig, model: Any, motors: int) -> None:
-    """The C++ MuJoCo plant takes a fixed base and the controller's motors; else ValueError."""
-    if config.torso is not None:
-        raise ValueError("torso: the C++ MuJoCo plant has a fixed base; for a moving torso use "
-                         "MujocoPlant(head, ..., torso=True) (make_mujoco_plant(..., engine='python', torso=True))")
+    """The C++ MuJoCo plant takes the controller's motors, and a torso motion only when built on
+    iCub's torso; else ValueError."""
+    if config.torso is not None and not plant.moving_base:
+        raise ValueError("torso: this C++ MuJoCo plant has a fixed base; for a moving torso (one-eye heads) build it with "
+                         "CppMujocoPlant(head, ..., torso=True) (make_mujoco_plant(head, ..., torso=True))")
     if plant.n_joints != motors:
         raise ValueError(f"the plant has {plant.n_joints} joints ({', '.join(plant.joint_names)}), the controller's "
                          f"head {model.name!r} {motors} motors")
@@ -176,7 +178,7 @@ def simulate(
     """
     t_wall = time.perf_counter()
     from .. import _sim  # the simulator module (Pinocchio inside)
-    from .mujoco_cpp import CppMujocoPlant  # (imports _sim)
+    from .mujoco_cpp import CppMujocoPlant, CppPanTiltMujocoPlant  # (imports _sim)
 
     ctl: Optional[GazeController] = controller if isinstance(controller, GazeController) else None
     if isinstance(model, GazeController):
@@ -258,15 +260,17 @@ def simulate(
             if not hasattr(plant, attr):
                 raise TypeError(f"plant must be a gazectl.sim.RigidPlant or have read/write/advance/truth and "
                                 f"command_mode (gazectl.sim.Plant); {type(plant).__name__} has no {attr!r}")
-        cpp = isinstance(plant, CppMujocoPlant)
+        cpp = isinstance(plant, (CppMujocoPlant, CppPanTiltMujocoPlant))
         if cpp:
             _check_cpp_plant(plant, config, model, len(q0m))
-        moving = False if cpp else _set_python_torso(plant, config, stereo or pan_tilt)
+        moving = _set_plant_torso(plant, config, stereo or pan_tilt)
         if hasattr(plant, "reset"):
             plant.reset(q0m, qd0m)
         try:
-            if cpp:  # the C++ MuJoCo plant: the whole loop in C++
-                rec, events, timing = _sim.run_mujoco(ctl._c, plant._c, targets, directions, bool(config.gravity), **hk)
+            if cpp:  # a C++ MuJoCo plant: the whole loop in C++
+                rec, events, timing = _sim.run_mujoco(ctl._c, plant._c, targets, directions, bool(config.gravity), **hk,
+                                                      moving_base=moving, compensate=bool(config.compensate),
+                                                      base_dynamics=bool(config.base_dynamics))
             else:
                 rec, events, timing = _sim.run_python(ctl._c, plant, targets, directions, bool(config.gravity), **hk,
                                                       moving_base=moving, compensate=bool(config.compensate),
