@@ -17,7 +17,10 @@ convergence of the generated MJCF's time step.
    time over ``mj_step``'s for as many 1 ms steps as the run has ticks (from mid-range, ctrl 0: the
    physics alone), and over ``mj_step``'s for as many steps as the plant took (a jittered period is
    a whole step and a short one, or one short step); the loop's own split of the time (controller,
-   dynamics, integration = the plant's write + advance, other).
+   dynamics, integration = the plant's write + advance, other). Also, in the same way, Python plant
+   against C++ plant in one run: the one-eye head on iCub's moving torso (the torso-walk scenario,
+   2 s, tuned torque law; ideal and imperfect) and a pan-tilt head (PR2's from its URDF, a 2 s
+   gaze shift, tuned torque law and position servos).
 3. Python overhead per tick. Each of the adapter's calls (``read``, ``write``, ``advance``, two
    ``truth``) timed inside one loop against ``mj_step`` alone on the same states (the ctrl written
    directly): what the plant's Python adds to MuJoCo per control period.
@@ -29,6 +32,7 @@ convergence of the generated MJCF's time step.
    joint-angle difference [rad].
 
     python benchmarks/bench_mujoco.py [--repeats 5] [--ticks 2000] [--grid none|quick|full] [--out bench_mujoco.json]
+    python benchmarks/bench_mujoco.py --only torso-pan-tilt [--repeats 5]   # those closed-loop rows alone
 
 Nothing here asserts; the target is a real-time factor >= 50 at 1 kHz on one core. The machine's
 load average is saved beside the numbers: shared machines are noisy, compare ratios in one run.
@@ -51,7 +55,8 @@ import numpy as np
 import gazectl
 from gazectl import _sim
 from gazectl.sim.imperfections import Imperfections
-from gazectl.sim.mujoco_cpp import CppMujocoPlant, cpp_status
+from gazectl.sim.mujoco_cpp import CppMujocoPlant, CppPanTiltMujocoPlant, cpp_status
+from gazectl.sim.mujoco_pan_tilt import PanTiltMujocoPlant
 from gazectl.sim.mujoco_plant import MujocoPlant
 
 IMPERFECT = "mass=1.3,friction=0.02,delay=5ms,encoder=4096,jitter=50us"
@@ -217,6 +222,71 @@ def time_closed_loop(head, repeats: int, duration: float = 2.0) -> Dict[str, Any
     return out
 
 
+def _closed_loop_rtf(run: Any, repeats: int, duration: float) -> Dict[str, Any]:
+    """The real-time factor of ``run()`` (one simulate call; the first of repeats + 1 a warm-up)."""
+    rtf = []
+    for _ in range(repeats + 1):
+        t0 = time.perf_counter()
+        run()
+        rtf.append(duration / (time.perf_counter() - t0))
+    rtf = rtf[1:]
+    return {"median": float(np.median(rtf)), "worst": float(min(rtf))}
+
+
+PR2 = Path(__file__).resolve().parents[1] / "tests" / "data" / "robots" / "pr2" / "pr2.urdf"
+
+
+def time_closed_loop_torso_pan_tilt(head, repeats: int, duration: float = 2.0) -> Dict[str, Any]:
+    """simulate() at 1 kHz, the Python plant against the C++ one in the same run: the one-eye head
+    on iCub's torso (torso-walk, tuned torque law; ideal and imperfect) and PR2's pan-tilt head (a
+    gaze shift; tuned torque law and position servos). Each row: both real-time factors, their
+    ratio and the largest difference of the two runs' joint trajectories."""
+    from gazectl.control import ControllerConfig
+    from gazectl.descriptions.read import load_urdf
+    from gazectl.experiments.torso_scenarios import torso_scenario
+    from gazectl.sim import SimConfig, simulate
+
+    rows: List[Dict[str, Any]] = []
+    ts = torso_scenario("torso-walk", head)
+    cfg = SimConfig(duration=duration, q0=ts.scenario.q0, torso=ts.torso)
+    imp = Imperfections.parse(IMPERFECT)
+    for text, im in (("ideal", None), (IMPERFECT, imp)):
+        row: Dict[str, Any] = {"case": "torso", "head": head.name, "scenario": "torso-walk", "actuator": "torque",
+                               "profile": "tuned", "imperfections": text, "duration_s": duration}
+        res = {}
+        for engine, cls in PLANTS.items():
+            def one(cls=cls, engine=engine):
+                res[engine] = simulate(head, ts.scenario.target, ControllerConfig.tuned(), cfg,
+                                       plant=cls(head, "torque", im, torso=True))
+            row[f"rtf_{engine}"] = _closed_loop_rtf(one, repeats, duration)
+        row["cpp_over_python"] = row["rtf_cpp"]["median"] / row["rtf_python"]["median"]
+        row["max_q_difference"] = float(np.nanmax(np.abs(res["python"].q - res["cpp"].q)))
+        rows.append(row)
+    pt = load_urdf(PR2).head
+    target = np.array([2.0, 0.6, 1.4])
+    for actuator, law in (("torque", ControllerConfig.tuned()), ("position", ControllerConfig.servo())):
+        row = {"case": "pan_tilt", "head": pt.name, "scenario": "gaze shift to (2, 0.6, 1.4) m", "actuator": actuator,
+               "profile": "tuned" if actuator == "torque" else "servo", "imperfections": "ideal", "duration_s": duration}
+        res = {}
+        for engine, cls in (("python", PanTiltMujocoPlant), ("cpp", CppPanTiltMujocoPlant)):
+            def one(cls=cls, engine=engine):
+                res[engine] = simulate(pt, target, law, SimConfig(duration=duration), plant=cls(pt, actuator))
+            row[f"rtf_{engine}"] = _closed_loop_rtf(one, repeats, duration)
+        row["cpp_over_python"] = row["rtf_cpp"]["median"] / row["rtf_python"]["median"]
+        row["max_q_difference"] = float(np.nanmax(np.abs(res["python"].q - res["cpp"].q)))
+        rows.append(row)
+    return {"rate_hz": 1.0 / DT, "rows": rows}
+
+
+def _print_torso_pan_tilt(block: Dict[str, Any]) -> None:
+    print("closed loop, Python plant vs C++ plant in one run, real-time factor (median / worst):")
+    for r in block["rows"]:
+        print(f"  {r['case']:>8} {r['head']:>6} {r['actuator']:>8} {('imperfect' if r['imperfections'] != 'ideal' else 'ideal'):>9}: "
+              f"python {r['rtf_python']['median']:6.1f} / {r['rtf_python']['worst']:6.1f}, "
+              f"c++ {r['rtf_cpp']['median']:7.1f} / {r['rtf_cpp']['worst']:7.1f}: x{r['cpp_over_python']:.1f} "
+              f"(q differs by {r['max_q_difference']:.2g} rad)")
+
+
 def time_overhead(head, repeats: int, ticks: int, plant_class: Any = MujocoPlant, imperfect: bool = False) -> Dict[str, Any]:
     """Per tick: each adapter call [us] (median over the ticks of every repeat), and mj_step alone
     on the same states (the same torques written to ctrl directly)."""
@@ -352,6 +422,7 @@ def run(repeats: int, ticks: int, grid: str = "quick") -> Dict[str, Any]:
     for row in out["plant"]:
         row["rtf_ratio_to_pinocchio_plant"] = row["real_time_factor"]["median"] / base
     out["closed_loop"] = time_closed_loop(head, repeats)
+    out["closed_loop_torso_pan_tilt"] = time_closed_loop_torso_pan_tilt(head, repeats)
     out["python_overhead"] = [time_overhead(head, repeats, ticks, imperfect=imp) for imp in (False, True)]
     if grid != "none":
         out["robustness_grid"] = time_grid(grid)
@@ -369,7 +440,18 @@ def main() -> int:
     ap.add_argument("--grid", default="quick", choices=["none", "quick", "full"],
                     help="time the robustness grid: quick (1 and 2 workers), also full (2 workers), or none")
     ap.add_argument("--out", help="write the results as JSON")
+    ap.add_argument("--only", choices=["torso-pan-tilt"],
+                    help="run one part alone: the torso and pan-tilt closed-loop rows (printed; with --out written)")
     args = ap.parse_args()
+    if args.only:
+        block = time_closed_loop_torso_pan_tilt(gazectl.icub(), args.repeats)
+        block["load_average"] = list(os.getloadavg())
+        _print_torso_pan_tilt(block)
+        print(f"load average after: {block['load_average']}")
+        if args.out:
+            Path(args.out).write_text(json.dumps(block, indent=2))
+            print(f"wrote {args.out}")
+        return 0
     res = run(args.repeats, args.ticks, args.grid)
     print(f"{'plant':>6} {'timestep':>9} {'actuator':>9} {'imperfections':>14} {'p50 us':>8} {'p99 us':>8} {'RTF':>7} {'x pin':>6}")
     for r in res["plant"]:
@@ -395,6 +477,7 @@ def main() -> int:
                     if "steps_taken" in r else "")
             print(f"  {'':>20}  closed loop over bare mj_step (1 step per tick, same model): "
                   f"{r['closed_loop_over_mj_step']:.2f} (the loop alone {r['loop_over_mj_step']:.2f}){same}")
+    _print_torso_pan_tilt(res["closed_loop_torso_pan_tilt"])
     for r in res["python_overhead"]:
         m = r["per_call_us_median"]
         print(f"per tick [us, median], {r['imperfections']}: read {m['read']:.2f}, write {m['write']:.2f}, advance "
