@@ -415,6 +415,33 @@ gazectl::sim::TorsoPath torso_path_of(const std::vector<std::tuple<int, double, 
   return path;
 }
 
+// What the C++ MuJoCo plants (sim/mujoco_plant.hpp, sim/mujoco_pan_tilt.hpp) bind alike: the
+// truth, the torque and velocity commands, the clock, the limits, the divergence.
+template <int N, class P>
+void bind_plant_common(nb::class_<P>& cls) {
+  using MV = Eigen::Matrix<double, N, 1>;
+  cls.def("truth",
+          [](const P& p) {
+            MV q, qd;
+            TorsoState b;
+            p.truth(&q, &qd, &b);
+            return nb::make_tuple(Vec(q), Vec(qd));
+          })
+      .def("write_torque", [](P& p, const Vec& u) { p.write_torque(fixed<N>(u, "u")); }, "u"_a)
+      .def("write_velocity", [](P& p, const Vec& qd_ref) { p.write_velocity(fixed<N>(qd_ref, "qd_ref")); }, "qd_ref"_a)
+      .def("advance", [](P& p, double dt) { p.advance(dt); }, "dt"_a)
+      .def("mass_diagonal", [](const P& p) { return Vec(p.mass_diagonal()); })
+      .def_prop_ro("time", &P::time)
+      .def_prop_ro("timestep", &P::timestep)
+      .def_prop_ro("steps_taken", &P::steps_taken)
+      .def_prop_ro("lower", [](const P& p) { return Vec(p.lower()); })
+      .def_prop_ro("upper", [](const P& p) { return Vec(p.upper()); })
+      .def_prop_ro("divergence", [](const P& p) -> std::optional<std::string> {
+        if (!p.diverged()) return std::nullopt;
+        return p.divergence();
+      });
+}
+
 template <int NM, int NB>
 void bind_mujoco_plant(nb::module_& m, const char* name) {
   using P = gazectl::sim::MujocoPlant<NM, NB>;
@@ -470,32 +497,13 @@ void bind_mujoco_plant(nb::module_& m, const char* name) {
              p.read(&q, &qd, &b);
              return nb::make_tuple(Vec(q), Vec(qd));
            })
-      .def("truth",
-           [](const P& p) {
-             MV q, qd;
-             TorsoState b;
-             p.truth(&q, &qd, &b);
-             return nb::make_tuple(Vec(q), Vec(qd));
-           })
-      .def("write_torque", [](P& p, const Vec& u) { p.write_torque(fixed<NM>(u, "u")); }, "u"_a)
       .def("write_position",
            [](P& p, const Vec& q_ref, std::optional<Vec> qd_ref) {
              p.write_position(fixed<NM>(q_ref, "q_ref"), qd_ref ? fixed<NM>(*qd_ref, "qd_ref") : MV::Zero().eval());
            },
            "q_ref"_a, "qd_ref"_a = nb::none())
-      .def("write_velocity", [](P& p, const Vec& qd_ref) { p.write_velocity(fixed<NM>(qd_ref, "qd_ref")); }, "qd_ref"_a)
-      .def("advance", [](P& p, double dt) { p.advance(dt); }, "dt"_a)
-      .def("mass_diagonal", [](const P& p) { return Vec(p.mass_diagonal()); })
-      .def_prop_ro("time", &P::time)
-      .def_prop_ro("timestep", &P::timestep)
-      .def_prop_ro("steps_taken", &P::steps_taken)
-      .def_prop_ro("effort_limit", [](const P& p) { return Vec(p.effort_limit()); })
-      .def_prop_ro("lower", [](const P& p) { return Vec(p.lower()); })
-      .def_prop_ro("upper", [](const P& p) { return Vec(p.upper()); })
-      .def_prop_ro("divergence", [](const P& p) -> std::optional<std::string> {
-        if (!p.diverged()) return std::nullopt;
-        return p.divergence();
-      });
+      .def_prop_ro("effort_limit", [](const P& p) { return Vec(p.effort_limit()); });
+  bind_plant_common<NM>(cls);
   if constexpr (NB > 0) {
     cls.def("set_torso", &P::set_torso, "path"_a)
         .def("clear_torso", &P::clear_torso)
@@ -520,9 +528,8 @@ void bind_mujoco_plant(nb::module_& m, const char* name) {
 // The pan-tilt head's MuJoCo plant (sim/mujoco_pan_tilt.hpp); gazectl.sim.mujoco_cpp wraps it.
 void bind_pan_tilt_plant(nb::module_& m) {
   using P = gazectl::sim::PanTiltMujocoPlant;
-  using MV = P::MotorVector;
-  nb::class_<P>(m, "PanTiltMujocoPlant")
-      .def("__init__",
+  nb::class_<P> cls(m, "PanTiltMujocoPlant");
+  cls.def("__init__",
            [](P* self, const std::string& mjcf, const std::string& actuator, const Vec& effort_limit,
               const Vec& velocity_limit, double divergence_speed, const std::vector<std::string>& joint_names) {
              gazectl::sim::PanTiltMujocoConfig c;
@@ -543,29 +550,10 @@ void bind_pan_tilt_plant(nb::module_& m) {
            "kp"_a, "kv"_a, "ki"_a)
       .def("reset", [](P& p, const Vec& q0, const Vec& qd0) { p.reset(fixed<2>(q0, "q0"), fixed<2>(qd0, "qd0")); },
            "q0"_a, "qd0"_a)
-      .def("truth",
-           [](const P& p) {
-             MV q, qd;
-             TorsoState b;
-             p.truth(&q, &qd, &b);
-             return nb::make_tuple(Vec(q), Vec(qd));
-           })
-      .def("write_torque", [](P& p, const Vec& u) { p.write_torque(fixed<2>(u, "u")); }, "u"_a)
       .def("write_position",
            [](P& p, const Vec& q_ref, const Vec& qd_ref) { p.write_position(fixed<2>(q_ref, "q_ref"), fixed<2>(qd_ref, "qd_ref")); },
-           "q_ref"_a, "qd_ref"_a)
-      .def("write_velocity", [](P& p, const Vec& qd_ref) { p.write_velocity(fixed<2>(qd_ref, "qd_ref")); }, "qd_ref"_a)
-      .def("advance", [](P& p, double dt) { p.advance(dt); }, "dt"_a)
-      .def("mass_diagonal", [](const P& p) { return Vec(p.mass_diagonal()); })
-      .def_prop_ro("time", &P::time)
-      .def_prop_ro("timestep", &P::timestep)
-      .def_prop_ro("steps_taken", &P::steps_taken)
-      .def_prop_ro("lower", [](const P& p) { return Vec(p.lower()); })
-      .def_prop_ro("upper", [](const P& p) { return Vec(p.upper()); })
-      .def_prop_ro("divergence", [](const P& p) -> std::optional<std::string> {
-        if (!p.diverged()) return std::nullopt;
-        return p.divergence();
-      });
+           "q_ref"_a, "qd_ref"_a);
+  bind_plant_common<2>(cls);
 }
 
 // A plant on iCub's torso that the loop sees on a fixed base (a run without a torso motion, the
