@@ -12,10 +12,9 @@
 // std::sin/std::cos pair of the same angle: every returned angle is an atan2, and the residuals are
 // forward kinematics of the returned angles' cos/sin). "floor" is five of those pairs (p50 of
 // libm_atan2_sincos x 5), as issue 22 defines it, and "solve_over_floor" the solve's p50 against it,
-// single calls and blocks, measured in the same run. (The solve's common path now makes no libm
-// call: no sin/cos, each cos/sin taken from the atan2's arguments, see gaze_ik.hpp's
-// cos_sin_of_atan2, and its five atan2 are gaze_ik.hpp's own atan2_fast2, in two pairs and one
-// single; the floor is left as defined.) solve_direction times the
+// single calls and blocks, measured in the same run. (The solve's common path now makes the five
+// atan2 calls and no sin/cos: it takes each cos/sin from the atan2's arguments, see
+// gaze_ik.hpp's cos_sin_of_atan2; the floor is left as defined.) solve_direction times the
 // direction solve (a target at infinity) on the same targets' directions from the head centre;
 // solve_levelled the solve levelled against a vertical 3.1 deg off the model's (NeckOptions.up, as
 // the controller sets it for a tilted base).

@@ -39,9 +39,6 @@
 #include "gazectl/kinematics.hpp"
 
 #include <cstdint>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 // Forces inlining of the small hot helpers the solve is split into (GCC/Clang), so that the split
 // costs nothing against one long function; GAZECTL_FLATTEN inlines every call in an entry point's
@@ -227,145 +224,6 @@ inline double atan2_small(double y, double x) noexcept {
   return std::atan2(y, x);
 }
 
-// atan2 of two pairs at once, (y0, x0) -> *r0 and (y1, x1) -> *r1, to within 0.52 ulp (measured,
-// below; glibc's: 0.52 too), for the angles the solve returns, in place of glibc's atan2 (a library
-// call, ~160 instructions, around which the caller's live xmm registers are saved): inlined,
-// without branches or tables on its common path, in the two lanes of SSE2 registers (the x86-64
-// baseline; the solve's angles come in pairs: pitch and roll, eye tilt and pan).
-// Octant: t = n / d, n = min(|x|, |y|), d = max(|x|, |y|), and atan2 = B + sigma atan t, with
-// B = pi/2 where |y| > |x|, else pi where x is negative (or -0), else 0, and sigma = -1 where
-// exactly one of the two holds. Then atan t = atan c + atan z, z = (n - c d) / (d + c n), c the
-// nearest of {0, 1/4, 1/2, 1} (breakpoints t = 0.13, 0.3699, 0.7208: |z| <= 0.1623). c is a power
-// of two, so c d and c n are exact, and so is n - c d (Sterbenz: n / (c d) lies in [1/2, 2] on c's
-// interval; the first breakpoint is above 1/8 for that); d + c n is its double den plus the exact
-// rounding error den_lo (Fast2Sum). z = num (1 / den), corrected by dz = (num - z (den + den_lo))
-// / den, the residual formed exactly with z's upper 26 bits zh times den split in two (Veltkamp),
-// so the reduction adds no rounding of its own: without dz the error reaches 1.44 ulp. atan z =
-// z + z u q(u), u = z^2, q of degree 6 (Estrin's scheme, for the latency) fitted by the Remez
-// exchange to the relative error of atan z for |z| <= 0.1623 (tools/fit_atan.py: 2^-60 with the
-// coefficients rounded to doubles). B + sigma atan c is formed as a double-double (Fast2Sum:
-// |B| >= atan c, or B = 0), and sigma z added to it by Fast2Sum (|B + sigma atan c| >= |z|, or
-// 0), so that the last addition's rounding is the only one of the result's size.
-// tools/atan2_error.cpp measures it against long double atan2l over 5.3e7 seeded random and
-// edge-case pairs (circles, all exponents, ratios 2^-60..2^60, near the octant boundaries and the
-// breakpoints, subnormals): max 0.52 ulp, the same as glibc's atan2 there, different from it in
-// 0.05% of the cases and never by more than 1 ulp. A lane with a non-finite input, (0, 0), or |x|
-// or |y| above 2^480 or below 2^-480 (but not 0) takes std::atan2 (so NaN, the infinities and the
-// signed zeros of (0, 0) are the library's); signed zeros elsewhere follow atan2's rules (the sign
-// of y; pi for x = -0). Without SSE2: std::atan2.
-namespace atan2_fast_consts {
-// atan c for c = 1/4, 1/2, 1, pi/2 and pi as hi + lo, hi the double nearest to the value and lo
-// the double nearest to the rest (tools/fit_atan.py).
-inline constexpr double kAtanHi[3] = {0x1.f5b75f92c80ddp-3, 0x1.dac670561bb4fp-2, 0x1.921fb54442d18p-1};
-inline constexpr double kAtanLo[3] = {0x1.8ab6e3cf7afbdp-57, 0x1.a2b7f222f65e2p-56, 0x1.1a62633145c07p-55};
-inline constexpr double kHalfPiHi = 0x1.921fb54442d18p+0, kHalfPiLo = 0x1.1a62633145c07p-54;
-inline constexpr double kPiHi = 0x1.921fb54442d18p+1, kPiLo = 0x1.1a62633145c07p-53;
-// q(u), lowest power first (-1/3, 1/5, ... to rounding, then the Remez corrections).
-inline constexpr double kQ[7] = {-0x1.555555555553fp-2, 0x1.999999998edc9p-3, -0x1.24924916c971ap-3,
-                                 0x1.c71c60fb90de1p-4,  -0x1.74579be6cfdfcp-4, 0x1.3a170804a1e42p-4,
-                                 -0x1.f28b991a31dd4p-5};
-}  // namespace atan2_fast_consts
-
-#if defined(__SSE2__)
-// Which lanes (bit 0, bit 1) are on the fast path: |x|, |y| within [2^-480, 2^480] (or n = 0), where
-// nothing below overflows or underflows, nor does dz (above 2^-53 z >= 2^-1013). NaN fails the
-// comparisons.
-GAZECTL_HOT_INLINE int atan2_fast_lanes(__m128d ax, __m128d ay, __m128d n, __m128d d) noexcept {
-  const __m128d big = _mm_set1_pd(0x1p480), tiny = _mm_set1_pd(0x1p-480);
-  const __m128d small_ok = _mm_or_pd(_mm_cmpge_pd(n, tiny), _mm_and_pd(_mm_cmpeq_pd(n, _mm_setzero_pd()), _mm_cmpge_pd(d, tiny)));
-  return _mm_movemask_pd(_mm_and_pd(_mm_and_pd(_mm_cmple_pd(ax, big), _mm_cmple_pd(ay, big)), small_ok));
-}
-
-// The fast path on both lanes (see atan2_fast2).
-GAZECTL_HOT_INLINE __m128d atan2_fast_kernel(__m128d y, __m128d x, __m128d ax, __m128d ay, __m128d n,
-                                             __m128d d) noexcept {
-  using namespace atan2_fast_consts;
-  const __m128d sign = _mm_set1_pd(-0.0);
-  // c's interval; the masks are nested (m3 implies m2 implies m1)
-  const __m128d m1 = _mm_cmpgt_pd(n, _mm_mul_pd(_mm_set1_pd(0.13), d));
-  const __m128d m2 = _mm_cmpgt_pd(n, _mm_mul_pd(_mm_set1_pd(0.3699), d));
-  const __m128d m3 = _mm_cmpgt_pd(n, _mm_mul_pd(_mm_set1_pd(0.7208), d));
-  const __m128d quarter = _mm_set1_pd(0.25);
-  const __m128d c =
-      _mm_add_pd(_mm_add_pd(_mm_and_pd(m1, quarter), _mm_and_pd(m2, quarter)), _mm_and_pd(m3, _mm_set1_pd(0.5)));
-  const __m128d num = _mm_sub_pd(n, _mm_mul_pd(c, d));  // exact (see above)
-  const __m128d cn = _mm_mul_pd(c, n), den = _mm_add_pd(d, cn);
-  const __m128d den_lo = _mm_add_pd(_mm_sub_pd(d, den), cn);  // den + den_lo = d + c n exactly (d >= c n)
-  const __m128d r = _mm_div_pd(_mm_set1_pd(1.0), den);
-  const __m128d z = _mm_mul_pd(num, r);
-  // dz: num - zh dh is exact (zh dh within 2^-25 of num: Sterbenz), zh dl and zh den_lo exact
-  const __m128d split = _mm_set1_pd(134217729.0);  // 2^27 + 1
-  const __m128d gz = _mm_mul_pd(split, z), zh = _mm_sub_pd(gz, _mm_sub_pd(gz, z));
-  const __m128d gd = _mm_mul_pd(split, den), dh = _mm_sub_pd(gd, _mm_sub_pd(gd, den)), dl = _mm_sub_pd(den, dh);
-  const __m128d res =
-      _mm_sub_pd(_mm_sub_pd(_mm_sub_pd(num, _mm_mul_pd(zh, dh)), _mm_mul_pd(zh, dl)), _mm_mul_pd(zh, den_lo));
-  const __m128d dz = _mm_add_pd(_mm_sub_pd(zh, z), _mm_mul_pd(res, r));
-  // atan(z + dz) - z = z u q(u) + dz (1 - u), to ~2^-60 of z
-  const __m128d u = _mm_mul_pd(z, z), u2 = _mm_mul_pd(u, u), u4 = _mm_mul_pd(u2, u2);
-  const auto lin = [&](int k) { return _mm_add_pd(_mm_set1_pd(kQ[k]), _mm_mul_pd(_mm_set1_pd(kQ[k + 1]), u)); };
-  const __m128d q = _mm_add_pd(_mm_add_pd(lin(0), _mm_mul_pd(u2, lin(2))),
-                               _mm_mul_pd(u4, _mm_add_pd(lin(4), _mm_mul_pd(u2, _mm_set1_pd(kQ[6])))));
-  const __m128d tail = _mm_add_pd(_mm_sub_pd(dz, _mm_mul_pd(dz, u)), _mm_mul_pd(_mm_mul_pd(z, u), q));
-  const auto pick = [](__m128d m, __m128d a, __m128d b) { return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)); };
-  const __m128d a_hi =
-      pick(m3, _mm_set1_pd(kAtanHi[2]), pick(m2, _mm_set1_pd(kAtanHi[1]), _mm_and_pd(m1, _mm_set1_pd(kAtanHi[0]))));
-  const __m128d a_lo =
-      pick(m3, _mm_set1_pd(kAtanLo[2]), pick(m2, _mm_set1_pd(kAtanLo[1]), _mm_and_pd(m1, _mm_set1_pd(kAtanLo[0]))));
-  // the octant's B, and sigma as a sign bit to flip (x's sign bit spread over its lane)
-  const __m128d sw = _mm_cmpgt_pd(ay, ax);
-  const __m128d neg = _mm_castsi128_pd(_mm_shuffle_epi32(_mm_srai_epi32(_mm_castpd_si128(x), 31), 0xF5));
-  const __m128d flip = _mm_and_pd(_mm_xor_pd(sw, neg), sign);
-  const __m128d b_hi = pick(sw, _mm_set1_pd(kHalfPiHi), _mm_and_pd(neg, _mm_set1_pd(kPiHi)));
-  const __m128d b_lo = pick(sw, _mm_set1_pd(kHalfPiLo), _mm_and_pd(neg, _mm_set1_pd(kPiLo)));
-  const __m128d sa = _mm_xor_pd(a_hi, flip);
-  const __m128d s1 = _mm_add_pd(b_hi, sa), e1 = _mm_add_pd(_mm_sub_pd(b_hi, s1), sa);
-  const __m128d lo1 = _mm_add_pd(_mm_add_pd(e1, b_lo), _mm_xor_pd(a_lo, flip));
-  const __m128d sz = _mm_xor_pd(z, flip);
-  const __m128d s = _mm_add_pd(s1, sz), s_lo = _mm_add_pd(_mm_sub_pd(s1, s), sz);
-  const __m128d out = _mm_add_pd(s, _mm_add_pd(_mm_add_pd(s_lo, lo1), _mm_xor_pd(tail, flip)));
-  return _mm_or_pd(_mm_andnot_pd(sign, out), _mm_and_pd(sign, y));
-}
-
-// A lane outside the fast path: std::atan2 there, the other lane as usual (kept out of line).
-#if defined(__GNUC__)
-__attribute__((noinline, cold))
-#endif
-inline void atan2_fast2_cold(double y0, double x0, double y1, double x1, int lanes, double* r0, double* r1) noexcept {
-  const __m128d y = _mm_set_pd((lanes & 2) ? y1 : 0.0, (lanes & 1) ? y0 : 0.0);
-  const __m128d x = _mm_set_pd((lanes & 2) ? x1 : 1.0, (lanes & 1) ? x0 : 1.0);
-  const __m128d sign = _mm_set1_pd(-0.0);
-  const __m128d ax = _mm_andnot_pd(sign, x), ay = _mm_andnot_pd(sign, y);
-  double r[2];
-  _mm_storeu_pd(r, atan2_fast_kernel(y, x, ax, ay, _mm_min_pd(ax, ay), _mm_max_pd(ax, ay)));
-  *r0 = (lanes & 1) ? r[0] : std::atan2(y0, x0);
-  *r1 = (lanes & 2) ? r[1] : std::atan2(y1, x1);
-}
-#endif
-
-GAZECTL_HOT_INLINE void atan2_fast2(double y0, double x0, double y1, double x1, double* r0, double* r1) noexcept {
-#if defined(__SSE2__)
-  const __m128d y = _mm_set_pd(y1, y0), x = _mm_set_pd(x1, x0);
-  const __m128d sign = _mm_set1_pd(-0.0);
-  const __m128d ax = _mm_andnot_pd(sign, x), ay = _mm_andnot_pd(sign, y);
-  const __m128d n = _mm_min_pd(ax, ay), d = _mm_max_pd(ax, ay);
-  const int lanes = atan2_fast_lanes(ax, ay, n, d);
-  if (!GAZECTL_LIKELY(lanes == 3)) return atan2_fast2_cold(y0, x0, y1, x1, lanes, r0, r1);
-  const __m128d out = atan2_fast_kernel(y, x, ax, ay, n, d);
-  _mm_storel_pd(r0, out);
-  _mm_storeh_pd(r1, out);
-#else
-  *r0 = std::atan2(y0, x0);
-  *r1 = std::atan2(y1, x1);
-#endif
-}
-
-// One atan2 by atan2_fast2 (the second lane idle: atan2(0, 1)).
-GAZECTL_HOT_INLINE double atan2_fast(double y, double x) noexcept {
-  double r, idle;
-  atan2_fast2(y, x, 0.0, 1.0, &r, &idle);
-  return r;
-}
-
 // angle_between (types.hpp) with the small-angle fast path above; |a x b| / (a . b) as
 // sqrt(|a x b|^2) * (1 / (a . b)), the square root beside the division instead of before it.
 inline double angle_between_small(const Vec3& a, const Vec3& b) noexcept {
@@ -401,7 +259,7 @@ inline double face_yaw(const HeadModel& m, const Vec3& v_base, double c1, double
   double x, y;
   face_yaw_pitched(m.ik, rotate(m.ik.w1, c1, -s1, v_base), c2, s2, &x, &y);
   if (x * x + y * y == 0.0) return 0.0;  // undefined: no yaw (sp1's guard)
-  return atan2_fast(y, x);
+  return std::atan2(y, x);
 }
 
 // The roll/yaw intersection O at the pitch (c1, s1).
@@ -771,7 +629,7 @@ inline bool fixed_roll_pitch(const HeadModel& m, const Aim& aim, double roll, do
   const double R = std::sqrt(A * A + B * B);
   *exact = R > 1e-12 && std::abs(C) < R;
   if (!*exact && !aim.direction) return false;
-  const double phi = atan2_fast(B, A), delta = std::acos(R > 1e-12 ? clamp(C / R, -1.0, 1.0) : 0.0);
+  const double phi = std::atan2(B, A), delta = std::acos(R > 1e-12 ? clamp(C / R, -1.0, 1.0) : 0.0);
   const double cand[2] = {wrap_angle(phi - delta), wrap_angle(phi + delta)};
   const Joint& j = m.joints[kNeckPitch];
   const double v0 = limit_violation(cand[0], j.lower, j.upper), v1 = limit_violation(cand[1], j.lower, j.upper);
@@ -872,7 +730,8 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
     Vec3 mid = g.w3;
     pitch_roll_split(g, yaw_axis_of_direction(g, up, target), &c1, &s1, &mid);
     sp1(g.w2, g.w3, mid, &c2, &s2);
-    atan2_fast2(s1, c1, s2, c2, &q1, &q2);
+    q1 = std::atan2(s1, c1);
+    q2 = std::atan2(s2, c2);
   } else if (opt.rule == NeckRule::NoSideTilt) {
     const int passes = opt.passes < 1 ? 1 : (opt.passes > kMaxNeckPasses ? kMaxNeckPasses : opt.passes);
     Vec3 a3 = g.upright * up, mid = g.w3;
@@ -896,7 +755,8 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
         const Vec3 v = sD * ((root.D * uw2) * g.w2 + root.X * (u - uw2 * g.w2) - root.Y * g.w2.cross(u));
         yaw_x = g.face_p.dot(v);
         yaw_y = g.face_q.dot(v);
-        atan2_fast2(s1, c1, sD * root.Y, sD * root.X, &q1, &q2);
+        q1 = std::atan2(s1, c1);
+        q2 = std::atan2(sD * root.Y, sD * root.X);
         closed = true;
       } else if (!neck_later_passes(m, up, target, passes, use == RootUse::Start, root.c, root.s, &c1, &s1, &a3,
                                     &mid))
@@ -904,7 +764,8 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
     }
     if (!closed) {
       sp1(g.w2, g.w3, mid, &c2, &s2);  // roll: the rotation about w2 taking w3 to mid
-      atan2_fast2(s1, c1, s2, c2, &q1, &q2);
+      q1 = std::atan2(s1, c1);
+      q2 = std::atan2(s2, c2);
     }
   } else {
     q2 = opt.roll;
@@ -941,7 +802,7 @@ GAZECTL_HOT_INLINE NeckSolution neck_ik_aim(const HeadModel& m, const Aim& aim, 
                      &x, &y);
   }
   const bool no_yaw = x * x + y * y == 0.0;
-  const double q3 = no_yaw ? 0.0 : atan2_fast(y, x);  // undefined: no yaw (sp1's guard)
+  const double q3 = no_yaw ? 0.0 : std::atan2(y, x);  // undefined: no yaw (sp1's guard)
   const double u3 = clamp_circular(q3, m.joints[2].lower, m.joints[2].upper);
   if (u3 != q3) out.limited |= 4u;
   if (cn) {
@@ -990,14 +851,14 @@ GAZECTL_HOT_INLINE void eye_angles(const HeadModel& m, const Vec3& v, EyeSolutio
   const double su = g.sigma * v.dot(g.eu_yaw), vf = v.dot(g.ef_yaw), vw = v.dot(g.ew_yaw);
   // gaze(tilt, pan) = cos(pan) (cos(tilt) ef - sigma sin(tilt) ew) + sigma sin(pan) eu
   const double n_t = vf * vf + vw * vw, n_p = n_t + su * su, rho = std::sqrt(n_t);
-  double tilt, pan;
-  atan2_fast2(-g.sigma * vw, vf, su, rho, &tilt, &pan);
+  double tilt = std::atan2(-g.sigma * vw, vf);
+  double pan = std::atan2(su, rho);
   if (tilt < jt.lower || tilt > jt.upper || pan < jp.lower || pan > jp.upper) {
     // Closest gaze within limits: for any pan in (-90, 90) deg the best tilt is the same.
     const double t = clamp_circular(tilt, jt.lower, jt.upper);
     const double ct = std::cos(t), st = std::sin(t);
     const double rho_t = vf * ct - g.sigma * vw * st;
-    const double p = clamp_circular(atan2_fast(su, rho_t), jp.lower, jp.upper);
+    const double p = clamp_circular(std::atan2(su, rho_t), jp.lower, jp.upper);
     if (t != tilt) out->limited |= 8u;
     if (p != pan) out->limited |= 16u;
     tilt = t;

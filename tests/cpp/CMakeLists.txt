@@ -1,4 +1,4 @@
-foreach(t test_model test_ik test_atan2 test_alloc test_stereo test_control test_control6 test_controller test_minjerk test_pan_tilt test_dynamics test_servo test_safety test_threads test_tick_loop)
+foreach(t test_model test_ik test_alloc test_stereo test_control test_control6 test_controller test_minjerk test_pan_tilt test_dynamics test_servo test_safety test_threads test_tick_loop)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE gazectl::gazectl)
   target_compile_options(${t} PRIVATE -Wall -Wextra)
