@@ -620,6 +620,19 @@ nb::tuple run_mujoco_impl(C& ctl_py, P& plant, const InN3& targets, bool directi
   ctl_py = ctl;
   return nb::make_tuple(rec.arrays, events_out(events), timing_out(timing));
 }
+// run_mujoco for controller C on the C++ MuJoCo plant P (an overload per plant type).
+template <class C, class P>
+void def_run_mujoco(nb::module_& m) {
+  m.def("run_mujoco",
+        [](C& ctl, P& plant, const InN3& targets, bool directions, bool gravity, nb::object hook, bool scheduled,
+           bool moving_base, bool compensate, bool base_dynamics) {
+          if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
+          return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
+                                    base_dynamics);
+        },
+        "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
+        "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+}
 #endif
 
 template <class C>
@@ -656,37 +669,13 @@ void bind_runs(nb::module_& m) {
         "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
 #if defined(GAZECTL_WITH_MUJOCO)
   if constexpr (C::NM == 5 || C::NM == 6) {
-    m.def("run_mujoco",
-          [](C& ctl, gazectl::sim::MujocoPlant<C::NM>& plant, const InN3& targets, bool directions, bool gravity,
-             nb::object hook, bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
-            if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
-            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
-                                      base_dynamics);
-          },
-          "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
-          "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+    def_run_mujoco<C, gazectl::sim::MujocoPlant<C::NM>>(m);
   }
   if constexpr (C::NM == 2) {  // a pan-tilt head
-    m.def("run_mujoco",
-          [](C& ctl, gazectl::sim::PanTiltMujocoPlant& plant, const InN3& targets, bool directions, bool gravity,
-             nb::object hook, bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
-            if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
-            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
-                                      base_dynamics);
-          },
-          "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
-          "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+    def_run_mujoco<C, gazectl::sim::PanTiltMujocoPlant>(m);
   }
   if constexpr (C::NM == 5) {  // the one-eye head on iCub's torso
-    m.def("run_mujoco",
-          [](C& ctl, gazectl::sim::MujocoPlant<C::NM, 3>& plant, const InN3& targets, bool directions, bool gravity,
-             nb::object hook, bool scheduled, bool moving_base, bool compensate, bool base_dynamics) {
-            if (!scheduled && hook.is_none()) throw std::invalid_argument("a run without a schedule needs a hook");
-            return run_mujoco_impl<C>(ctl, plant, targets, directions, gravity, hook, scheduled, moving_base, compensate,
-                                      base_dynamics);
-          },
-          "controller"_a, "plant"_a, "targets"_a, "directions"_a, "gravity"_a, "hook"_a = nb::none(),
-          "scheduled"_a = true, "moving_base"_a = false, "compensate"_a = true, "base_dynamics"_a = true);
+    def_run_mujoco<C, gazectl::sim::MujocoPlant<C::NM, 3>>(m);
   }
 #endif
 }

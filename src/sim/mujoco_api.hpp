@@ -117,6 +117,23 @@ struct MujocoApi {
     return a;
   }
 #endif
+
+  // The model compiled from MJCF text (`file`: its name in MuJoCo's virtual file system); `who`
+  // begins the std::invalid_argument thrown when MuJoCo cannot take or compile it. The caller owns
+  // the model (delete_model).
+  mjModel* load_mjcf(const std::string& mjcf, const char* file, const char* who) const {
+    mjVFS vfs;
+    default_vfs(&vfs);
+    if (add_buffer_vfs(&vfs, file, mjcf.data(), static_cast<int>(mjcf.size())) != 0) {
+      delete_vfs(&vfs);
+      throw std::invalid_argument(std::string(who) + ": MuJoCo could not take the MJCF text");
+    }
+    char err[1024] = "";
+    mjModel* model = load_xml(file, &vfs, err, sizeof err);
+    delete_vfs(&vfs);
+    if (model == nullptr) throw std::invalid_argument(std::string(who) + ": MuJoCo could not compile the MJCF: " + err);
+    return model;
+  }
 };
 
 }  // namespace gazectl::sim

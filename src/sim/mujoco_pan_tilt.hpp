@@ -212,18 +212,7 @@ class PanTiltMujocoPlant {
   static double clip(double x, double lo, double hi) noexcept { return std::min(std::max(x, lo), hi); }
 
   void load_model() {
-    const char* name = "gazectl_pan_tilt.xml";
-    mjVFS vfs;
-    api_.default_vfs(&vfs);
-    if (api_.add_buffer_vfs(&vfs, name, cfg_.mjcf.data(), static_cast<int>(cfg_.mjcf.size())) != 0) {
-      api_.delete_vfs(&vfs);
-      throw std::invalid_argument("PanTiltMujocoPlant: MuJoCo could not take the MJCF text");
-    }
-    char err[1024] = "";
-    model_ = api_.load_xml(name, &vfs, err, sizeof err);
-    api_.delete_vfs(&vfs);
-    if (model_ == nullptr)
-      throw std::invalid_argument(std::string("PanTiltMujocoPlant: MuJoCo could not compile the MJCF: ") + err);
+    model_ = api_.load_mjcf(cfg_.mjcf, "gazectl_pan_tilt.xml", "PanTiltMujocoPlant");
     if (model_->nq != 2 || model_->nv != 2 || model_->nu != 2 || model_->njnt != 2)
       throw std::invalid_argument("PanTiltMujocoPlant: the MJCF must have 2 hinge joints and 2 motors, got nq = " +
                                   std::to_string(model_->nq) + ", nu = " + std::to_string(model_->nu));

@@ -402,17 +402,7 @@ class MujocoPlant {
   static double clip(double x, double lo, double hi) noexcept { return std::min(std::max(x, lo), hi); }
 
   void load_model() {
-    const char* name = "gazectl_plant.xml";
-    mjVFS vfs;
-    api_.default_vfs(&vfs);
-    if (api_.add_buffer_vfs(&vfs, name, cfg_.mjcf.data(), static_cast<int>(cfg_.mjcf.size())) != 0) {
-      api_.delete_vfs(&vfs);
-      throw std::invalid_argument("MujocoPlant: MuJoCo could not take the MJCF text");
-    }
-    char err[1024] = "";
-    model_ = api_.load_xml(name, &vfs, err, sizeof err);
-    api_.delete_vfs(&vfs);
-    if (model_ == nullptr) throw std::invalid_argument(std::string("MujocoPlant: MuJoCo could not compile the MJCF: ") + err);
+    model_ = api_.load_mjcf(cfg_.mjcf, "gazectl_plant.xml", "MujocoPlant");
     if (model_->nq != NM + NB || model_->nv != NM + NB || model_->nu != NM || model_->njnt != NM + NB)
       throw std::invalid_argument("MujocoPlant: the MJCF must have " + std::to_string(NB) + " torso and " +
                                   std::to_string(NM) + " head hinge joints and " + std::to_string(NM) +

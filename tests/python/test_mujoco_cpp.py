@@ -107,6 +107,21 @@ def _base_difference(x, y):
     return max((float(np.nanmax(np.abs(u - v))) if np.any(np.isfinite(u)) else 0.0) for u, v in zip(x, y))
 
 
+def _closed_loop_difference(a, b, keys, event_keys=("tick", "kind", "message")):
+    """The largest difference between two simulate results over the float columns ``keys`` (their
+    NaNs in the same places), after asserting that the discrete columns and the events agree."""
+    worst = 0.0
+    for key in keys:
+        x, y = np.asarray(getattr(a, key)), np.asarray(getattr(b, key))
+        assert np.array_equal(np.isnan(x), np.isnan(y)), key
+        if np.any(np.isfinite(x)):
+            worst = max(worst, float(np.nanmax(np.abs(x - y))))
+    for key in ("ik_status", "tau_saturated", "at_limit", "motion_done", "measurement_ok"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
+    assert [tuple(e[k] for k in event_keys) for e in a.events] == [tuple(e[k] for k in event_keys) for e in b.events]
+    return worst
+
+
 def _run_pair(head, actuator, text, seed, dt, timestep, ticks, divergence_speed=math.inf, torso=False):
     """Both plants driven alike for `ticks` periods: (largest |difference| of read, truth and time
     over every tick — and on iCub's torso (`torso` True or a TorsoMotion) of read_base and
@@ -246,16 +261,8 @@ def test_closed_loop_agrees_with_the_python_plant(head_name, actuator, profile, 
         results.append(simulate(head, target, law, cfg, plant=plant))
     a, b = results
     assert b.plant["implementation"] == "c++"
-    worst = 0.0
-    for key in ("q", "qd", "q_des", "qd_des", "tau", "S", "q_motor", "tau_motor", "q_meas", "qd_meas", "gaze_errors",
-                "face_error"):
-        x, y = np.asarray(getattr(a, key)), np.asarray(getattr(b, key))
-        assert np.array_equal(np.isnan(x), np.isnan(y)), key
-        if np.any(np.isfinite(x)):
-            worst = max(worst, float(np.nanmax(np.abs(x - y))))
-    for key in ("ik_status", "tau_saturated", "at_limit", "motion_done", "measurement_ok"):
-        np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
-    assert [(e["tick"], e["kind"], e["message"]) for e in a.events] == [(e["tick"], e["kind"], e["message"]) for e in b.events]
+    worst = _closed_loop_difference(a, b, ("q", "qd", "q_des", "qd_des", "tau", "S", "q_motor", "tau_motor", "q_meas",
+                                           "qd_meas", "gaze_errors", "face_error"))
     assert worst <= TOL, f"closed loop differs by {worst:.3g}"
     # not a run at rest: the head moved
     assert np.nanmax(np.abs(a.q_motor[-1] - a.q_motor[0])) > 0.05
@@ -533,16 +540,7 @@ def test_torso_closed_loop_agrees_with_the_python_plant(actuator, profile, text,
             assert np.nanmax(np.abs(a.torso[-1] - a.torso[0])) > 0.01  # the torso moved
         else:
             assert a.torso is None and b.torso is None
-        worst = 0.0
-        for key in keys:
-            x, y = np.asarray(getattr(a, key)), np.asarray(getattr(b, key))
-            assert np.array_equal(np.isnan(x), np.isnan(y)), key
-            if np.any(np.isfinite(x)):
-                worst = max(worst, float(np.nanmax(np.abs(x - y))))
-        for key in ("ik_status", "tau_saturated", "at_limit", "motion_done", "measurement_ok"):
-            np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
-        assert [(e["tick"], e["kind"], e["message"]) for e in a.events] == \
-            [(e["tick"], e["kind"], e["message"]) for e in b.events]
+        worst = _closed_loop_difference(a, b, keys)
         assert worst <= TOL, f"closed loop on the torso differs by {worst:.3g}"
         assert np.nanmax(np.abs(a.q_motor[-1] - a.q_motor[0])) > 0.05
 
@@ -685,14 +683,8 @@ def test_pan_tilt_closed_loop_agrees_with_the_python_plant(name, actuator):
     assert isinstance(plants[1], CppPanTiltMujocoPlant)
     a, b = (simulate(head, target, law, cfg, plant=p) for p in plants)
     assert b.plant["implementation"] == "c++" and b.plant["kp"] == a.plant["kp"]
-    worst = 0.0
-    for key in ("q", "qd", "q_des", "qd_des", "tau", "S", "q_motor", "tau_motor", "q_meas", "qd_meas", "gaze_errors"):
-        x, y = np.asarray(getattr(a, key)), np.asarray(getattr(b, key))
-        assert np.array_equal(np.isnan(x), np.isnan(y)), key
-        worst = max(worst, float(np.nanmax(np.abs(x - y))))
-    for key in ("ik_status", "tau_saturated", "at_limit", "motion_done", "measurement_ok"):
-        np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
-    assert [(e["tick"], e["kind"]) for e in a.events] == [(e["tick"], e["kind"]) for e in b.events]
+    worst = _closed_loop_difference(a, b, ("q", "qd", "q_des", "qd_des", "tau", "S", "q_motor", "tau_motor", "q_meas",
+                                           "qd_meas", "gaze_errors"), event_keys=("tick", "kind"))
     assert worst <= TOL, f"the pan-tilt closed loop differs by {worst:.3g}"
     assert np.max(np.abs(a.q_motor[-1] - a.q_motor[0])) > 0.1  # the head turned to the target
 

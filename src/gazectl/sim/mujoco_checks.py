@@ -17,7 +17,7 @@ from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
 
-__all__ = ["STRETCH", "check_arguments", "check_step", "describe", "joint_vector"]
+__all__ = ["STRETCH", "check_arguments", "check_dt", "check_step", "describe", "joint_vector"]
 
 
 def check_arguments(head: Any, actuator: str, imperfections: Any, seed: Any, divergence_speed: Any,
@@ -105,6 +105,14 @@ def check_step(J: np.ndarray, damping: float, kv: Any, timestep: float, integrat
             f"N m s/rad on an inertia of {J[i]:.3g} kg m^2 needs timestep < {bound * J[i] / c[i]:.3g} s with "
             f"{integrator} (a jittered period is stepped in steps of up to {STRETCH:g} time steps; or "
             f"integrator='implicitfast')")
+
+
+def check_dt(dt: Any) -> float:
+    """The control period as a float; ValueError unless a positive, finite number [s] (every
+    MuJoCo plant's ``advance``)."""
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
+    return float(dt)
 
 
 def joint_vector(x: Any, name: str, joint_names: Sequence[str]) -> np.ndarray:

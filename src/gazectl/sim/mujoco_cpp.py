@@ -48,8 +48,8 @@ from ..heads.pan_tilt import PanTiltHead
 from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion, torso_joint_index
 from .imperfections import Imperfections
-from .mujoco_checks import check_arguments, check_firmware_rate, check_step, describe, joint_vector
-from .mujoco_pan_tilt import PanTiltMujocoPlant, check_dt, describe_pan_tilt, pan_tilt_gains, pan_tilt_vector
+from .mujoco_checks import check_arguments, check_dt, check_firmware_rate, check_step, describe, joint_vector
+from .mujoco_pan_tilt import PanTiltMujocoPlant, describe_pan_tilt, pan_tilt_gains, pan_tilt_vector
 from .mujoco_plant import MujocoPlant
 from .mujoco_torso import BaseState, _check_motion
 
@@ -214,9 +214,7 @@ class CppMujocoPlant:
 
     def advance(self, dt: float) -> None:
         """MuJoCo steps the control period ``dt`` [s] (jittered), the command held; then the sample."""
-        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
-        self._c.advance(float(dt))
+        self._c.advance(check_dt(dt))
 
     # ---- moving base (MujocoPlant's) ---------------------------------------------------------
     @property

@@ -13,7 +13,8 @@ The same plant in C++ (the closed loop without Python between the ticks; the sam
 :class:`gazectl.sim.mujoco_cpp.CppPanTiltMujocoPlant`; :func:`gazectl.sim.mujoco_cpp.make_mujoco_plant`
 picks it where it can serve. This one stays for ``model`` / ``data`` access and as the reference the
 C++ one is tested against; both take their arguments, checks and gains from here
-(:func:`describe_pan_tilt`, :func:`pan_tilt_gains`, :func:`pan_tilt_vector`, :func:`check_dt`).
+(:func:`describe_pan_tilt`, :func:`pan_tilt_gains`, :func:`pan_tilt_vector`; the period by
+:func:`gazectl.sim.mujoco_checks.check_dt`, as every MuJoCo plant).
 
 Units: metres, radians, seconds, newton-metres.
 """
@@ -27,6 +28,7 @@ import numpy as np
 
 from ..descriptions.mjcf_export import ACTUATORS, DEFAULT_TIMESTEP, NECK_BANDWIDTH, _import_mujoco, full_mass_matrix
 from ..heads.pan_tilt import PanTiltHead
+from .mujoco_checks import check_dt
 
 __all__ = ["PanTiltMujocoPlant", "pan_tilt_mjcf", "pan_tilt_gains"]
 
@@ -119,13 +121,6 @@ def pan_tilt_vector(x: Any, name: str, joint_names: Tuple[str, ...]) -> np.ndarr
     if a.size != 2:
         raise ValueError(f"{name} must have 2 entries ({', '.join(joint_names)}), got shape {a.shape}")
     return a.reshape(2).copy()
-
-
-def check_dt(dt: Any) -> float:
-    """The control period as a float; ValueError unless a positive, finite number [s]."""
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
-    return float(dt)
 
 
 class PanTiltMujocoPlant:

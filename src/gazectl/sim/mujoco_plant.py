@@ -93,7 +93,7 @@ from ..heads.model import HeadModel
 from ..heads.stereo import StereoHead
 from ..heads.torso import TorsoMotion
 from .imperfections import Imperfections
-from .mujoco_checks import STRETCH, check_arguments, check_firmware_rate, check_step, describe, joint_vector
+from .mujoco_checks import STRETCH, check_arguments, check_dt, check_firmware_rate, check_step, describe, joint_vector
 from .mujoco_torso import N_TORSO, BaseState, TorsoDrive
 
 #: In closed loop, a joint faster than this many times its velocity limit ends the run as
@@ -403,8 +403,7 @@ class MujocoPlant:
         """Step MuJoCo by the control period ``dt`` [s] (jittered; see the module docstring), the
         command held, then take the encoders' sample."""
         if not (type(dt) is float and 0.0 < dt < math.inf):  # the loop's case, tested once
-            if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) or not (math.isfinite(dt) and dt > 0):
-                raise ValueError(f"dt must be a positive, finite number [s], got {dt!r}")
+            check_dt(dt)
         if self.divergence is not None:
             return  # stopped: the state stays NaN
         if self._firmware:
