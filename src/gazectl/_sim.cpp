@@ -27,6 +27,7 @@
 #include "ndarray_out.hpp"
 #include "tree_dict.hpp"
 #include "sim/csv.hpp"
+#include "sim/erased.hpp"
 #include "sim/loop.hpp"
 #include "sim/rigid_plant.hpp"
 #if defined(GAZECTL_WITH_MUJOCO)
@@ -84,17 +85,33 @@ nb::dict timing_out(const gazectl::sim::Timing& t) {
   return d;
 }
 
-// Runs the loop with the Python hook if there is one (`Gil`: take the GIL for each call, the loop
-// running without it), else the plain loop. `ctl` is the loop's copy of the controller. `Gil` is a
-// template argument, fixed by each caller (the Pinocchio and MuJoCo plants run without the GIL, a
-// Python plant needs it held), so that each (controller, plant) pair compiles the loop twice (no
-// hook, a hook), not four times: the loop is the largest function in the module.
-template <bool Gil, class C, class Plant, class Model>
-void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& s, const gazectl::sim::Recording& r,
-              const gazectl::sim::LoopOptions& opt, std::vector<gazectl::sim::Event>* events,
-              gazectl::sim::Timing* timing, const nb::object& hook) {
+// A run's Python hook: hook(k, t, controller), taking the GIL for each call when the loop runs
+// without it.
+template <class C>
+struct PyHook {
+  const nb::object& hook;
+  nb::object controller;
+  bool acquire;
+  void operator()(long k, double t, C&) const {
+    if (acquire) {
+      nb::gil_scoped_acquire gil;
+      hook(k, t, controller);
+    } else {
+      hook(k, t, controller);
+    }
+  }
+};
+
+// The loop of controller type C against any plant and model (sim/erased.hpp): it compiles twice per
+// controller (no hook, a hook), whatever the plant. `release_gil`: the loop runs without the GIL
+// (the Pinocchio and MuJoCo plants; a Python plant needs it held).
+template <class C>
+void run_erased(C& ctl, gazectl::sim::AnyPlant<C::NM>& plant, gazectl::sim::AnyModel<C::NM>& model, bool release_gil,
+                const gazectl::sim::Schedule& s, const gazectl::sim::Recording& r,
+                const gazectl::sim::LoopOptions& opt, std::vector<gazectl::sim::Event>* events,
+                gazectl::sim::Timing* timing, const nb::object& hook) {
   if (hook.is_none()) {
-    if constexpr (Gil) {
+    if (release_gil) {
       nb::gil_scoped_release release;
       gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing);
     } else {
@@ -102,18 +119,24 @@ void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& 
     }
     return;
   }
-  nb::object ref = nb::cast(&ctl, nb::rv_policy::reference);
-  if constexpr (Gil) {
-    auto call = [&](long k, double t, C&) {
-      nb::gil_scoped_acquire acquire;
-      hook(k, t, ref);
-    };
+  PyHook<C> call{hook, nb::cast(&ctl, nb::rv_policy::reference), release_gil};
+  if (release_gil) {
     nb::gil_scoped_release release;
     gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing, call);
   } else {
-    auto call = [&](long k, double t, C&) { hook(k, t, ref); };
     gazectl::sim::run(ctl, plant, model, s, r, opt, events, timing, call);
   }
+}
+
+// Runs the loop with the Python hook if there is one, else the plain loop; `ctl` is the loop's copy
+// of the controller. `Gil`: the plant needs the GIL held (a plant written in Python).
+template <bool Gil, class C, class Plant, class Model>
+void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& s, const gazectl::sim::Recording& r,
+              const gazectl::sim::LoopOptions& opt, std::vector<gazectl::sim::Event>* events,
+              gazectl::sim::Timing* timing, const nb::object& hook) {
+  gazectl::sim::PlantRef<Plant> any_plant(plant);
+  gazectl::sim::ModelRef<Model, C::NM> any_model(model);
+  run_erased<C>(ctl, any_plant, any_model, Gil, s, r, opt, events, timing, hook);
 }
 
 template <int N>

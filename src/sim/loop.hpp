@@ -26,7 +26,8 @@
 // are NaN and every row before it is kept.
 //
 // The plant interface (a class; static members and methods):
-//   kMotors, kBaseJoints (0 or 3), kExactSensing (read() == truth(), the model may be reused);
+//   kMotors, kBaseJoints (0 or 3), kExactSensing (read() == truth(), the model may be reused)
+//     (or, behind virtual calls, sim/erased.hpp: base_joints() and exact_sensing());
 //   read(MotorVector* q, MotorVector* qd, TorsoState* base)   the measurement
 //   truth(MotorVector* q, MotorVector* qd, TorsoState* base)  the true state (for the record)
 //   write(const PlantCommand<NM>&)                             torques or references, held
@@ -41,12 +42,20 @@
 #include <limits>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "gazectl/controller.hpp"
 #include "gazectl/pan_tilt_controller.hpp"
 #include "sim/plant.hpp"
 #include "sim/torso.hpp"
+
+// Out of line on purpose (see detail::record_row); nothing else in the loop depends on it.
+#if defined(__GNUC__)
+#define GAZECTL_SIM_NOINLINE __attribute__((noinline))
+#else
+#define GAZECTL_SIM_NOINLINE
+#endif
 
 namespace gazectl::sim {
 
@@ -120,6 +129,202 @@ inline std::string fmt_vec(const double* v, int n) {
   return s + "]";
 }
 
+// Row k of the record (step 4 of run), given the true state just read: out of line, so that it is
+// compiled once per controller rather than once per (controller, plant, hook) run. `exact_view`:
+// the controller's measured posture is the true one when its measurement was accepted (exact
+// sensing, and on a moving base the base pose it was given), so its gaze errors are the recorded
+// ones. The plant's at_limit mask is the caller's.
+template <class Controller>
+GAZECTL_SIM_NOINLINE void record_row(const Controller& c, const typename Controller::Tick& u,
+                                     const typename Controller::Measurement& meas,
+                                     const typename Controller::MotorVector& q_true,
+                                     const typename Controller::MotorVector& qd_true, const TorsoState& base_true,
+                                     bool moving_base, bool exact_view, long k, double rate, const Vec3& world_up,
+                                     const Recording& rec) {
+  constexpr int NC = Controller::N;
+  constexpr int NM = Controller::NM;
+  constexpr int E = Controller::kEyes;
+  using Shape = typename Controller::ShapeType;
+  using Vector = typename Controller::Vector;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const TorsoChain chain;
+  const Status st = u.status;  // recorded per tick (ik_status); events mark only holds
+  const Transform T_wb = moving_base ? chain.world_base(base_true.q) : Transform::identity();
+  const Vector qc = Shape::to_control(q_true), qdc = Shape::to_control(qd_true);
+  rec.t[k] = k / rate;
+  const bool cmd_on = c.has_target();
+  const bool dir = c.looks_along_direction();
+  const Vec3 tw = dir ? c.direction() : c.target();
+  for (int i = 0; i < 3; ++i) rec.target[3 * k + i] = cmd_on ? tw[i] : nan;
+  for (int i = 0; i < NC; ++i) {
+    rec.q[NC * k + i] = qc[i];
+    rec.qd[NC * k + i] = qdc[i];
+    rec.q_des[NC * k + i] = u.q_des[i];
+    rec.qd_des[NC * k + i] = u.qd_des[i];
+    rec.tau[NC * k + i] = u.tau_control[i];
+    rec.S[NC * k + i] = u.S[i];
+  }
+  for (int i = 0; i < NM; ++i) {
+    rec.q_motor[NM * k + i] = q_true[i];
+    rec.tau_motor[NM * k + i] = u.tau[i];
+    if (rec.q_meas) rec.q_meas[NM * k + i] = meas.q[i];
+    if (rec.qd_meas) rec.qd_meas[NM * k + i] = meas.qd[i];
+  }
+  Transform eye_w[2];
+  for (int e = 0; e < E; ++e) {
+    const GazeFrames f = Shape::frames(c.head(), qc, e);
+    eye_w[e] = T_wb * f.eye;
+    const Vec3 d = dir ? tw : Vec3(tw - eye_w[e].p);
+    rec.gaze_error[E * k + e] = cmd_on && d.norm() > 1e-12 ? angle_between(eye_w[e].R.col(2), d) : nan;
+    if (e == 0) {
+      const Transform hc = T_wb * f.head_center;
+      const Vec3 gp = eye_w[0].p + (dir ? kDirectionDistance : (tw - eye_w[0].p).norm()) * eye_w[0].R.col(2);
+      for (int i = 0; i < 3; ++i) rec.gaze_point[3 * k + i] = cmd_on ? gp[i] : nan;
+      const Vec3 dface = dir ? tw : Vec3(tw - hc.p);
+      rec.face_error[k] = cmd_on && dface.norm() > 1e-12 ? angle_between(hc.R.col(2), dface) : nan;
+      if (rec.side_tilt_world) {
+        const double sn = hc.R.col(0).dot(world_up);
+        rec.side_tilt_world[k] = std::asin(sn > 1.0 ? 1.0 : (sn < -1.0 ? -1.0 : sn));
+      }
+    }
+  }
+  if (rec.fixation) {
+    Vec3 p;
+    const bool ok = E == 2 && fixation_point(eye_w[0].p, eye_w[0].R.col(2), eye_w[E - 1].p, eye_w[E - 1].R.col(2), &p);
+    for (int i = 0; i < 3; ++i) rec.fixation[3 * k + i] = ok ? p[i] : nan;
+    rec.fixation_error[k] = (ok && cmd_on && !dir) ? (p - tw).norm() : nan;
+  }
+  if (rec.base_q)
+    for (int i = 0; i < 3; ++i) {
+      rec.base_q[3 * k + i] = base_true.q[i];
+      rec.base_v[3 * k + i] = base_true.v[i];
+      rec.base_a[3 * k + i] = base_true.a[i];
+    }
+  rec.ik_status[k] = static_cast<std::uint8_t>(st);
+  rec.tau_saturated[k] = u.saturated;
+  {
+    // motion_done at the controller's measured posture. When that is the true one just recorded
+    // (exact sensing, an accepted measurement, the base pose the controller was given), its gaze
+    // errors are the recorded ones; otherwise the controller evaluates them itself.
+    double err[2];
+    if (exact_view && u.measurement_ok) {
+      for (int e = 0; e < E; ++e) err[e] = rec.gaze_error[E * k + e];
+    } else {
+      c.gaze_errors(c.measured_q(), err);
+    }
+    rec.motion_done[k] = c.motion_done_given(err) ? 1 : 0;
+  }
+  rec.measurement_ok[k] = u.measurement_ok ? 1 : 0;
+}
+
+// The rows k0 .. N-1 after a divergence: NaN (time still filled); out of line like record_row.
+template <class Controller>
+GAZECTL_SIM_NOINLINE void record_nan_rows(long k0, long N, double rate, const Recording& rec) {
+  constexpr int NC = Controller::N;
+  constexpr int NM = Controller::NM;
+  constexpr int E = Controller::kEyes;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (long k = k0; k < N; ++k) {
+    rec.t[k] = k / rate;
+    for (int i = 0; i < 3; ++i) rec.target[3 * k + i] = rec.gaze_point[3 * k + i] = nan;
+    for (int i = 0; i < NC; ++i)
+      rec.q[NC * k + i] = rec.qd[NC * k + i] = rec.q_des[NC * k + i] = rec.qd_des[NC * k + i] = rec.tau[NC * k + i] =
+          rec.S[NC * k + i] = nan;
+    for (int i = 0; i < NM; ++i) {
+      rec.q_motor[NM * k + i] = rec.tau_motor[NM * k + i] = nan;
+      if (rec.q_meas) rec.q_meas[NM * k + i] = rec.qd_meas[NM * k + i] = nan;
+    }
+    for (int e = 0; e < E; ++e) rec.gaze_error[E * k + e] = nan;
+    rec.face_error[k] = nan;
+    if (rec.fixation) {
+      for (int i = 0; i < 3; ++i) rec.fixation[3 * k + i] = nan;
+      rec.fixation_error[k] = nan;
+    }
+    if (rec.base_q)
+      for (int i = 0; i < 3; ++i) rec.base_q[3 * k + i] = rec.base_v[3 * k + i] = rec.base_a[3 * k + i] = nan;
+    if (rec.side_tilt_world) rec.side_tilt_world[k] = nan;
+    rec.ik_status[k] = static_cast<std::uint8_t>(Status::InvalidInput);
+    rec.tau_saturated[k] = rec.at_limit[k] = rec.motion_done[k] = 0;
+    rec.measurement_ok[k] = 0;
+  }
+}
+
+// The events of step 3 (a rejected or restored measurement, a change of the controller's state, an
+// IK hold or resume); the flags are the loop's, updated here. Out of line like record_row.
+template <class Controller>
+GAZECTL_SIM_NOINLINE void tick_events(const typename Controller::Tick& u, const typename Controller::Measurement& meas,
+                                      long k, double rate, bool torques, bool* rejected, ControllerState* state,
+                                      bool* ik_held, std::vector<Event>* events) {
+  constexpr int NM = Controller::NM;
+  auto event = [&](long kk, const char* kind, const std::string& msg) { events->push_back(Event{kk, kk / rate, kind, msg}); };
+  if (!u.measurement_ok && !*rejected) {
+    *rejected = true;
+    event(k, "measurement_rejected", "the measurement " + detail::fmt_vec(meas.q.data(), NM) + " rad, " +
+                                         detail::fmt_vec(meas.qd.data(), NM) +
+                                         " rad/s is not finite or not plausible; keeping the last output");
+  } else if (u.measurement_ok && *rejected) {
+    *rejected = false;
+    event(k, "measurement_restored", "a plausible measurement again");
+  }
+  if (u.state != *state) {  // the controller's state machine: a fault says why, and what the output is now
+    *state = u.state;
+    if (*state == ControllerState::Fault)
+      event(k, "fault", std::string("controller fault: ") + fault_reason_name(u.reason) +
+                            (u.reason_motor >= 0 ? " (motor " + std::to_string(u.reason_motor) + ")" : std::string()) +
+                            ", the joints damped (" + (torques ? "gravity compensation and damping" : "held where measured") +
+                            ") until reset()");
+    else
+      event(k, state_name(*state), std::string("controller ") + state_name(*state));
+  }
+  if (u.ik_held != *ik_held) {
+    *ik_held = u.ik_held;
+    event(k, *ik_held ? "ik_hold" : "ik_resumed",
+          std::string("IK status ") + status_name(u.status) + (*ik_held ? ": holding the last valid references" : ""));
+  }
+}
+
+// The controller's tick, the model's terms and the plant's step, called out of line: each is then
+// compiled once per controller, model or plant, not inlined again into every run that uses it.
+template <class C>
+GAZECTL_SIM_NOINLINE const typename C::Tick& update_torques(C& c, const typename C::Measurement& m,
+                                                            const typename C::MotorMatrix& M,
+                                                            const typename C::MotorVector& b) {
+  return c.update_torques(m, M, b);
+}
+template <class C>
+GAZECTL_SIM_NOINLINE const typename C::Tick& update(C& c, const typename C::Measurement& m) {
+  return c.update(m);
+}
+template <class Model, class MV, class MM>
+GAZECTL_SIM_NOINLINE void terms(Model& model, const MV& q, const MV& qd, const TorsoState& base, MM* M, MV* b) {
+  model.terms(q, qd, base, M, b);
+}
+template <class Plant, class MM, class MV>
+GAZECTL_SIM_NOINLINE void advance(Plant& plant, double dt, const MM* M, const MV* b) {
+  plant.advance(dt, M, b);
+}
+
+// A plant's base joints and exact sensing: its static members, or, for a plant behind virtual
+// calls (sim/erased.hpp), what it reports.
+template <class P, class = void>
+struct reports_at_run_time : std::false_type {};
+template <class P>
+struct reports_at_run_time<P, std::void_t<decltype(std::declval<const P&>().base_joints())>> : std::true_type {};
+template <class P>
+int base_joints_of(const P& p) {
+  if constexpr (reports_at_run_time<P>::value)
+    return p.base_joints();
+  else
+    return P::kBaseJoints;
+}
+template <class P>
+bool exact_sensing_of(const P& p) {
+  if constexpr (reports_at_run_time<P>::value)
+    return p.exact_sensing();
+  else
+    return P::kExactSensing;
+}
+
 }  // namespace detail
 
 // Runs N ticks. `model` is the controller's dynamics model (RigidBodyDynamics of the nominal head,
@@ -150,8 +355,9 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
   const long N = s.ticks;
   const double rate = c.rate(), dt = 1.0 / rate;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool moving_base = Plant::kBaseJoints > 0;
-  const bool reuse = opt.reuse_terms && Plant::kExactSensing && opt.torques && (!moving_base || opt.base_dynamics);
+  const bool moving_base = detail::base_joints_of(plant) > 0;
+  const bool exact_sensing = detail::exact_sensing_of(plant);
+  const bool reuse = opt.reuse_terms && exact_sensing && opt.torques && (!moving_base || opt.base_dynamics);
   const TorsoChain chain;
   const Vec3 world_up = Shape::up(c.head());
   auto event = [&](long k, const char* kind, const std::string& msg) { events->push_back(Event{k, k / rate, kind, msg}); };
@@ -211,109 +417,21 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
     const typename Controller::Tick* u;
     auto t2 = t1h;
     if (opt.torques) {
-      model.terms(meas.q, meas.qd, (moving_base && opt.base_dynamics) ? base : TorsoState{}, &M, &b);
+      detail::terms(model, meas.q, meas.qd, (moving_base && opt.base_dynamics) ? base : TorsoState{}, &M, &b);
       t2 = clock::now();
-      u = &c.update_torques(meas, M, b);
+      u = &detail::update_torques(c, meas, M, b);
     } else {
-      u = &c.update(meas);
+      u = &detail::update(c, meas);
     }
     const auto t3 = clock::now();
     d_ctl += (t1 - t0) + (t3 - t2);
     d_dyn += t2 - t1h;
-    if (!u->measurement_ok && !rejected) {
-      rejected = true;
-      event(k, "measurement_rejected", "the measurement " + detail::fmt_vec(meas.q.data(), NM) + " rad, " +
-                                           detail::fmt_vec(meas.qd.data(), NM) +
-                                           " rad/s is not finite or not plausible; keeping the last output");
-    } else if (u->measurement_ok && rejected) {
-      rejected = false;
-      event(k, "measurement_restored", "a plausible measurement again");
-    }
-    if (u->state != state) {  // the controller's state machine: a fault says why, and what the output is now
-      state = u->state;
-      if (state == ControllerState::Fault)
-        event(k, "fault", std::string("controller fault: ") + fault_reason_name(u->reason) +
-                              (u->reason_motor >= 0 ? " (motor " + std::to_string(u->reason_motor) + ")" : std::string()) +
-                              ", the joints damped (" + (opt.torques ? "gravity compensation and damping" : "held where measured") +
-                              ") until reset()");
-      else
-        event(k, state_name(state), std::string("controller ") + state_name(state));
-    }
-    if (u->ik_held != ik_held) {
-      ik_held = u->ik_held;
-      event(k, ik_held ? "ik_hold" : "ik_resumed",
-            std::string("IK status ") + status_name(u->status) + (ik_held ? ": holding the last valid references" : ""));
-    }
-    const Status st = u->status;  // recorded per tick (ik_status); events mark only holds
+    detail::tick_events<Controller>(*u, meas, k, rate, opt.torques, &rejected, &state, &ik_held, events);
     // 4. record row k (the true state)
     plant.truth(&q_true, &qd_true, &base_true);
-    const Transform T_wb = moving_base ? chain.world_base(base_true.q) : Transform::identity();
-    const Vector qc = Shape::to_control(q_true), qdc = Shape::to_control(qd_true);
-    rec.t[k] = k / rate;
-    const bool cmd_on = c.has_target();
-    const bool dir = c.looks_along_direction();
-    const Vec3 tw = dir ? c.direction() : c.target();
-    for (int i = 0; i < 3; ++i) rec.target[3 * k + i] = cmd_on ? tw[i] : nan;
-    for (int i = 0; i < NC; ++i) {
-      rec.q[NC * k + i] = qc[i];
-      rec.qd[NC * k + i] = qdc[i];
-      rec.q_des[NC * k + i] = u->q_des[i];
-      rec.qd_des[NC * k + i] = u->qd_des[i];
-      rec.tau[NC * k + i] = u->tau_control[i];
-      rec.S[NC * k + i] = u->S[i];
-    }
-    for (int i = 0; i < NM; ++i) {
-      rec.q_motor[NM * k + i] = q_true[i];
-      rec.tau_motor[NM * k + i] = u->tau[i];
-      if (rec.q_meas) rec.q_meas[NM * k + i] = meas.q[i];
-      if (rec.qd_meas) rec.qd_meas[NM * k + i] = meas.qd[i];
-    }
-    Transform eye_w[2];
-    for (int e = 0; e < E; ++e) {
-      const GazeFrames f = Shape::frames(c.head(), qc, e);
-      eye_w[e] = T_wb * f.eye;
-      const Vec3 d = dir ? tw : Vec3(tw - eye_w[e].p);
-      rec.gaze_error[E * k + e] = cmd_on && d.norm() > 1e-12 ? angle_between(eye_w[e].R.col(2), d) : nan;
-      if (e == 0) {
-        const Transform hc = T_wb * f.head_center;
-        const Vec3 gp = eye_w[0].p + (dir ? kDirectionDistance : (tw - eye_w[0].p).norm()) * eye_w[0].R.col(2);
-        for (int i = 0; i < 3; ++i) rec.gaze_point[3 * k + i] = cmd_on ? gp[i] : nan;
-        const Vec3 dface = dir ? tw : Vec3(tw - hc.p);
-        rec.face_error[k] = cmd_on && dface.norm() > 1e-12 ? angle_between(hc.R.col(2), dface) : nan;
-        if (rec.side_tilt_world) {
-          const double sn = hc.R.col(0).dot(world_up);
-          rec.side_tilt_world[k] = std::asin(sn > 1.0 ? 1.0 : (sn < -1.0 ? -1.0 : sn));
-        }
-      }
-    }
-    if (rec.fixation) {
-      Vec3 p;
-      const bool ok = E == 2 && fixation_point(eye_w[0].p, eye_w[0].R.col(2), eye_w[E - 1].p, eye_w[E - 1].R.col(2), &p);
-      for (int i = 0; i < 3; ++i) rec.fixation[3 * k + i] = ok ? p[i] : nan;
-      rec.fixation_error[k] = (ok && cmd_on && !dir) ? (p - tw).norm() : nan;
-    }
-    if (rec.base_q)
-      for (int i = 0; i < 3; ++i) {
-        rec.base_q[3 * k + i] = base_true.q[i];
-        rec.base_v[3 * k + i] = base_true.v[i];
-        rec.base_a[3 * k + i] = base_true.a[i];
-      }
-    rec.ik_status[k] = static_cast<std::uint8_t>(st);
-    rec.tau_saturated[k] = u->saturated;
+    detail::record_row(c, *u, meas, q_true, qd_true, base_true, moving_base, exact_sensing && (!moving_base || opt.compensate),
+                       k, rate, world_up, rec);
     rec.at_limit[k] = plant.at_limit(q_true);
-    {
-      // motion_done at the controller's measured posture. When that is the true one just recorded
-      // (exact sensing, an accepted measurement, the base pose the controller was given), its gaze
-      // errors are the recorded ones; otherwise the controller evaluates them itself.
-      double err[2];
-      if (Plant::kExactSensing && u->measurement_ok && (!moving_base || opt.compensate)) {
-        for (int e = 0; e < E; ++e) err[e] = rec.gaze_error[E * k + e];
-      } else {
-        c.gaze_errors(c.measured_q(), err);
-      }
-      rec.motion_done[k] = c.motion_done_given(err) ? 1 : 0;
-    }
-    rec.measurement_ok[k] = u->measurement_ok ? 1 : 0;
     const auto t4 = clock::now();
     // 5. write + advance
     if (k + 1 < N) {
@@ -323,9 +441,9 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
       cmd.qd_cmd = u->qd_cmd;
       plant.write(cmd);
       if (reuse)
-        plant.advance(dt, &M, &b);
+        detail::advance(plant, dt, &M, &b);
       else
-        plant.advance(dt, nullptr, nullptr);
+        detail::advance(plant, dt, static_cast<const MotorMatrix*>(nullptr), static_cast<const MotorVector*>(nullptr));
     }
     const auto t5 = clock::now();
     d_int += t5 - t4;
@@ -336,29 +454,7 @@ void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Rec
       break;
     }
   }
-  for (; k < N; ++k) {  // rows after a divergence: NaN (time still filled)
-    rec.t[k] = k / rate;
-    for (int i = 0; i < 3; ++i) rec.target[3 * k + i] = rec.gaze_point[3 * k + i] = nan;
-    for (int i = 0; i < NC; ++i)
-      rec.q[NC * k + i] = rec.qd[NC * k + i] = rec.q_des[NC * k + i] = rec.qd_des[NC * k + i] = rec.tau[NC * k + i] =
-          rec.S[NC * k + i] = nan;
-    for (int i = 0; i < NM; ++i) {
-      rec.q_motor[NM * k + i] = rec.tau_motor[NM * k + i] = nan;
-      if (rec.q_meas) rec.q_meas[NM * k + i] = rec.qd_meas[NM * k + i] = nan;
-    }
-    for (int e = 0; e < E; ++e) rec.gaze_error[E * k + e] = nan;
-    rec.face_error[k] = nan;
-    if (rec.fixation) {
-      for (int i = 0; i < 3; ++i) rec.fixation[3 * k + i] = nan;
-      rec.fixation_error[k] = nan;
-    }
-    if (rec.base_q)
-      for (int i = 0; i < 3; ++i) rec.base_q[3 * k + i] = rec.base_v[3 * k + i] = rec.base_a[3 * k + i] = nan;
-    if (rec.side_tilt_world) rec.side_tilt_world[k] = nan;
-    rec.ik_status[k] = static_cast<std::uint8_t>(Status::InvalidInput);
-    rec.tau_saturated[k] = rec.at_limit[k] = rec.motion_done[k] = 0;
-    rec.measurement_ok[k] = 0;
-  }
+  detail::record_nan_rows<Controller>(k, N, rate, rec);  // rows after a divergence
   if (held) event(N - 1, "target_held_at_end", "the target was still not usable at the end (" +
                                                    std::to_string(N - held_since) + " tick(s) held)");
   auto sec = [](clock::duration d) { return std::chrono::duration<double>(d).count(); };

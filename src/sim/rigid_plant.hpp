@@ -51,6 +51,7 @@ class RigidBodyDynamics {
   using MotorVector = Eigen::Matrix<double, NM, 1>;
   using MotorMatrix = Eigen::Matrix<double, NM, NM>;
   using FullVector = Eigen::Matrix<double, kTotal, 1>;
+  using VecRef = Eigen::Ref<const Eigen::VectorXd>;
 
   RigidBodyDynamics(const Tree& t, bool gravity) : model_(to_pinocchio(t, gravity)), data_(model_) {
     if (static_cast<int>(t.joints.size()) != kTotal || t.base_joints != NB)
@@ -62,22 +63,25 @@ class RigidBodyDynamics {
   const Model& model() const noexcept { return model_; }
 
   // M (both triangles) and b of the motor joints at (q, qd), the base at `base` (ignored when NB = 0).
+  // Pinocchio's algorithms take the vectors as Eigen::Ref<const VectorXd> (no copy): one
+  // instantiation of each serves every head and base, where fixed-size arguments made one per
+  // vector size (the module's front end spent ~12 s on them).
   void terms(const MotorVector& q, const MotorVector& qd, const TorsoState& base, MotorMatrix* M,
              MotorVector* b) noexcept {
     if constexpr (NB == 0) {
-      pinocchio::crba(model_, data_, q);
+      pinocchio::crba(model_, data_, VecRef(q));
       *M = data_.M;
       M->template triangularView<Eigen::StrictlyLower>() = M->transpose().template triangularView<Eigen::StrictlyLower>();
-      *b = pinocchio::nonLinearEffects(model_, data_, q, qd);
+      *b = pinocchio::nonLinearEffects(model_, data_, VecRef(q), VecRef(qd));
     } else {
       FullVector qf, vf, af;
       qf << base.q, q;
       vf << base.v, qd;
       af << base.a, MotorVector::Zero();
-      pinocchio::crba(model_, data_, qf);
+      pinocchio::crba(model_, data_, VecRef(qf));
       *M = data_.M.template bottomRightCorner<NM, NM>();
       M->template triangularView<Eigen::StrictlyLower>() = M->transpose().template triangularView<Eigen::StrictlyLower>();
-      *b = pinocchio::rnea(model_, data_, qf, vf, af).template tail<NM>();
+      *b = pinocchio::rnea(model_, data_, VecRef(qf), VecRef(vf), VecRef(af)).template tail<NM>();
     }
   }
 
@@ -93,7 +97,7 @@ class RigidBodyDynamics {
   // Free forward dynamics by ABA (a fixed base only; for checks against `forward`).
   MotorVector forward_aba(const MotorVector& q, const MotorVector& qd, const MotorVector& tau) noexcept {
     static_assert(NB == 0, "ABA with a free tree only");
-    return pinocchio::aba(model_, data_, q, qd, tau);
+    return pinocchio::aba(model_, data_, VecRef(q), VecRef(qd), VecRef(tau));
   }
 
  private:
