@@ -67,24 +67,20 @@ target_compile_features(gazectl INTERFACE cxx_std_17)
 if(SKBUILD)
   find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
   find_package(nanobind CONFIG REQUIRED)
-  # The build's order (a wheel's build is its compile): the simulator's single translation unit
-  # is the longest (~55 s of the ~110 s of CPU on a 2-core machine), so its target comes first and
-  # starts at once, and nanobind's own library compiles one file at a time beside the others
-  # (otherwise its 11 files, first in Ninja's queue, take every slot, and _sim.cpp, queued last,
-  # ran alone at the end). Fresh Ninja builds of this block on a shared 2-core machine, three rounds
-  # back to back: 90.6 / 97.4 / 105.8 s before, 68.3 / 110.7 / 88.4 s so (medians 97.4 and 88.4 s;
-  # the same objects, byte for byte).
+  # The build's order (a wheel's build is its compile): the simulator's translation unit is the
+  # longest, so its target comes first and compiles on a core of its own (the job pools at the end
+  # of this block); nanobind's library and _core's files share the other cores.
   # The tests, examples and benchmarks are not built here (GAZECTL_BUILD_TESTS/BENCHMARKS, OFF).
   #
   # The closed-loop simulator (_sim): Pinocchio used header-only (its templates instantiated here,
-  # no libpinocchio linked), from the cmeel prefix of PyPI's `pin` on the build Python's sys.path
-  # (pip's isolated build environment included), found like cmeel-eigen above.
+  # no libpinocchio linked), from the cmeel prefix of PyPI's `libpinocchio` (`pin`'s C++ half) on
+  # the build Python's sys.path (pip's isolated build environment included), found like cmeel-eigen.
   execute_process(
     COMMAND "${Python_EXECUTABLE}" -c
             "import os, sys; print(next((os.path.join(p, 'cmeel.prefix') for p in sys.path if os.path.isfile(os.path.join(p, 'cmeel.prefix', 'include', 'pinocchio', 'multibody.hpp'))), ''))"
     OUTPUT_VARIABLE GAZECTL_PIN_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE)
   if(NOT GAZECTL_PIN_PREFIX)
-    message(FATAL_ERROR "Pinocchio's headers not found: the simulator needs PyPI's `pin` (see pyproject.toml)")
+    message(FATAL_ERROR "Pinocchio's headers not found: the simulator needs PyPI's `libpinocchio` (see pyproject.toml)")
   endif()
   message(STATUS "gazectl: Pinocchio headers from ${GAZECTL_PIN_PREFIX}/include")
   nanobind_add_module(_sim NB_STATIC src/gazectl/_sim.cpp)
@@ -103,10 +99,6 @@ if(SKBUILD)
     target_link_libraries(_sim PRIVATE ${CMAKE_DL_LIBS})
   endif()
   install(TARGETS _sim LIBRARY DESTINATION gazectl)
-  if(TARGET nanobind-static)
-    set_property(GLOBAL APPEND PROPERTY JOB_POOLS gazectl_nanobind=1)
-    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_nanobind)
-  endif()
 
   nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp src/gazectl/_control.cpp src/gazectl/_dynamics.cpp
                       src/gazectl/_tick_loop.cpp)
@@ -118,6 +110,23 @@ if(SKBUILD)
   find_package(Threads REQUIRED)
   target_link_libraries(_core PRIVATE Threads::Threads)
   install(TARGETS _core LIBRARY DESTINATION gazectl)
+
+  # The cores: _sim.cpp, the longest file, compiles alone on one core; every other file (nanobind's
+  # library and _core's) shares the others, one file per core. Ninja's default of cores + 2 jobs
+  # made four compilers share two cores, so _sim.cpp, the critical path, got half a core while the
+  # rest compiled: wheel builds of one tree on a 2-core machine, one after the other, took 196.9 s
+  # (_sim.cpp alone for its last 98 s) before, 146.5 s with these pools.
+  cmake_host_system_information(RESULT GAZECTL_CORES QUERY NUMBER_OF_LOGICAL_CORES)
+  math(EXPR GAZECTL_REST_JOBS "${GAZECTL_CORES} - 1")
+  if(GAZECTL_REST_JOBS LESS 1)
+    set(GAZECTL_REST_JOBS 1)
+  endif()
+  set_property(GLOBAL APPEND PROPERTY JOB_POOLS gazectl_sim=1 gazectl_rest=${GAZECTL_REST_JOBS})
+  set_property(TARGET _sim PROPERTY JOB_POOL_COMPILE gazectl_sim)
+  set_property(TARGET _core PROPERTY JOB_POOL_COMPILE gazectl_rest)
+  if(TARGET nanobind-static)
+    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_rest)
+  endif()
 else()
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
