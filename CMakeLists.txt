@@ -124,8 +124,14 @@ if(SKBUILD)
   set_property(GLOBAL APPEND PROPERTY JOB_POOLS gazectl_sim=1 gazectl_rest=${GAZECTL_REST_JOBS})
   set_property(TARGET _sim PROPERTY JOB_POOL_COMPILE gazectl_sim)
   set_property(TARGET _core PROPERTY JOB_POOL_COMPILE gazectl_rest)
+  # _core's four files, and nanobind's library (which ships its own one-file form, nb_combined.cpp),
+  # each compile as one translation unit (a unity build): the headers they share, the three
+  # controllers above all, are then instantiated and optimised once, not once per file. _core's
+  # four files side by side: 36.8 s of CPU as one unit against 59.2 s one by one (GCC 12, -O3).
+  set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   if(TARGET nanobind-static)
     set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_rest)
+    set_target_properties(nanobind-static PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   endif()
 else()
   include(GNUInstallDirs)

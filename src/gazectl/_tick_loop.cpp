@@ -120,7 +120,7 @@ class LoopPy {
 };
 
 template <class C>
-void bind_one(nb::module_& m, const char* name, const char* out_name) {
+void bind_tick_loop_of(nb::module_& m, const char* name, const char* out_name) {
   using P = LoopPy<C>;
   using O = typename P::Output;
   constexpr int kEyes = C::kEyes;
@@ -184,7 +184,7 @@ void bind_one(nb::module_& m, const char* name, const char* out_name) {
 }  // namespace
 
 void bind_tick_loop(nb::module_& m) {
-  bind_one<gazectl::MonoGazeController>(m, "MonoTickLoop", "MonoTickOutput");
-  bind_one<gazectl::StereoGazeController>(m, "StereoTickLoop", "StereoTickOutput");
-  bind_one<gazectl::PanTiltGazeController>(m, "PanTiltTickLoop", "PanTiltTickOutput");
+  bind_tick_loop_of<gazectl::MonoGazeController>(m, "MonoTickLoop", "MonoTickOutput");
+  bind_tick_loop_of<gazectl::StereoGazeController>(m, "StereoTickLoop", "StereoTickOutput");
+  bind_tick_loop_of<gazectl::PanTiltGazeController>(m, "PanTiltTickLoop", "PanTiltTickOutput");
 }
