@@ -98,6 +98,24 @@ if(SKBUILD)
     target_include_directories(_sim PRIVATE ${GAZECTL_MUJOCO_DIR}/include)
     target_link_libraries(_sim PRIVATE ${CMAKE_DL_LIBS})
   endif()
+  # The Pinocchio templates _sim uses, instantiated once in two files of their own
+  # (sim/pinocchio_instances.hpp): _sim.cpp declares them extern and compiles in ~60 % of the time
+  # (42.2 against 70.6 s of CPU side by side), while these compile on the cores (below).
+  foreach(part model algorithms)
+    add_library(_sim_pinocchio_${part} OBJECT src/gazectl/_sim_pinocchio_${part}.cpp)
+    target_link_libraries(_sim_pinocchio_${part} PRIVATE gazectl)
+    target_include_directories(_sim_pinocchio_${part} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GAZECTL_PIN_PREFIX}/include
+                                                      ${GAZECTL_PIN_PREFIX}/include/pinocchio/deprecated)
+    target_compile_definitions(_sim_pinocchio_${part} PRIVATE NDEBUG BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+                                                      BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
+    set_target_properties(_sim_pinocchio_${part} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                                                    VISIBILITY_INLINES_HIDDEN ON)
+    if(NOT MSVC)
+      target_compile_options(_sim_pinocchio_${part} PRIVATE -O3)
+    endif()
+    target_sources(_sim PRIVATE $<TARGET_OBJECTS:_sim_pinocchio_${part}>)
+  endforeach()
+  target_compile_definitions(_sim PRIVATE GAZECTL_PINOCCHIO_EXTERN)
   install(TARGETS _sim LIBRARY DESTINATION gazectl)
 
   nanobind_add_module(_core NB_STATIC src/gazectl/_core.cpp src/gazectl/_control.cpp src/gazectl/_dynamics.cpp
@@ -111,26 +129,26 @@ if(SKBUILD)
   target_link_libraries(_core PRIVATE Threads::Threads)
   install(TARGETS _core LIBRARY DESTINATION gazectl)
 
-  # The cores: _sim.cpp, the longest file, compiles alone on one core; every other file (nanobind's
-  # library and _core's) shares the others, one file per core. Ninja's default of cores + 2 jobs
-  # made four compilers share two cores, so _sim.cpp, the critical path, got half a core while the
-  # rest compiled: wheel builds of one tree on a 2-core machine, one after the other, took 196.9 s
-  # (_sim.cpp alone for its last 98 s) before, 146.5 s with these pools.
+  # The cores: _sim.cpp, the longest file, nanobind's library and the Pinocchio model compile on one
+  # core; the other files (_core's, Pinocchio's algorithms) share the others, one file per core. Ninja's default
+  # of cores + 2 jobs made four compilers share two cores, so _sim.cpp, the critical path, got half
+  # a core while the rest compiled: wheel builds of one tree on a 2-core machine, one after the
+  # other, took 196.9 s (_sim.cpp alone for its last 98 s) before, 146.5 s with these pools.
   cmake_host_system_information(RESULT GAZECTL_CORES QUERY NUMBER_OF_LOGICAL_CORES)
   math(EXPR GAZECTL_REST_JOBS "${GAZECTL_CORES} - 1")
   if(GAZECTL_REST_JOBS LESS 1)
     set(GAZECTL_REST_JOBS 1)
   endif()
   set_property(GLOBAL APPEND PROPERTY JOB_POOLS gazectl_sim=1 gazectl_rest=${GAZECTL_REST_JOBS})
-  set_property(TARGET _sim PROPERTY JOB_POOL_COMPILE gazectl_sim)
-  set_property(TARGET _core PROPERTY JOB_POOL_COMPILE gazectl_rest)
+  set_property(TARGET _sim _sim_pinocchio_model PROPERTY JOB_POOL_COMPILE gazectl_sim)
+  set_property(TARGET _core _sim_pinocchio_algorithms PROPERTY JOB_POOL_COMPILE gazectl_rest)
   # _core's four files, and nanobind's library (which ships its own one-file form, nb_combined.cpp),
   # each compile as one translation unit (a unity build): the headers they share, the three
   # controllers above all, are then instantiated and optimised once, not once per file. _core's
   # four files side by side: 36.8 s of CPU as one unit against 59.2 s one by one (GCC 12, -O3).
   set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   if(TARGET nanobind-static)
-    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_rest)
+    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_sim)
     set_target_properties(nanobind-static PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   endif()
 else()

@@ -29,9 +29,6 @@
 // Allocation-free after construction (Pinocchio's Data is preallocated; fixed-size Eigen).
 #pragma once
 
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
 
 #include <stdexcept>
 #include <string>
@@ -39,6 +36,7 @@
 #include "sim/plant.hpp"
 #include "sim/rk4.hpp"
 #include "sim/torso.hpp"
+#include "sim/pinocchio_instances.hpp"
 #include "sim/tree.hpp"
 
 namespace gazectl::sim {
