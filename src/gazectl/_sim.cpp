@@ -129,14 +129,15 @@ void run_erased(C& ctl, gazectl::sim::AnyPlant<C::NM>& plant, gazectl::sim::AnyM
 }
 
 // Runs the loop with the Python hook if there is one, else the plain loop; `ctl` is the loop's copy
-// of the controller. `Gil`: the plant needs the GIL held (a plant written in Python).
-template <bool Gil, class C, class Plant, class Model>
+// of the controller. `ReleaseGil`: the loop runs without the GIL, taking it for each hook call (the
+// Pinocchio and MuJoCo plants); false for a plant written in Python, which needs it held.
+template <bool ReleaseGil, class C, class Plant, class Model>
 void run_loop(C& ctl, Plant& plant, Model& model, const gazectl::sim::Schedule& s, const gazectl::sim::Recording& r,
               const gazectl::sim::LoopOptions& opt, std::vector<gazectl::sim::Event>* events,
               gazectl::sim::Timing* timing, const nb::object& hook) {
   gazectl::sim::PlantRef<Plant> any_plant(plant);
   gazectl::sim::ModelRef<Model, C::NM> any_model(model);
-  run_erased<C>(ctl, any_plant, any_model, Gil, s, r, opt, events, timing, hook);
+  run_erased<C>(ctl, any_plant, any_model, ReleaseGil, s, r, opt, events, timing, hook);
 }
 
 template <int N>

@@ -50,7 +50,8 @@
 #include "sim/plant.hpp"
 #include "sim/torso.hpp"
 
-// Out of line on purpose (see detail::record_row); nothing else in the loop depends on it.
+// The loop's helpers kept out of line on purpose (detail::record_row and the calls after it): each
+// is then compiled once per controller, model or plant, not inlined into every run.
 #if defined(__GNUC__)
 #define GAZECTL_SIM_NOINLINE __attribute__((noinline))
 #else
@@ -339,14 +340,11 @@ template <class Controller, class Plant, class Model, class Hook = NoHook>
 void run(Controller& c, Plant& plant, Model& model, const Schedule& s, const Recording& rec, const LoopOptions& opt,
          std::vector<Event>* events, Timing* timing, Hook&& hook = Hook{}) {
   constexpr bool kHook = !std::is_same_v<std::decay_t<Hook>, NoHook>;
-  constexpr int NC = Controller::N;
   constexpr int NM = Controller::NM;
-  constexpr int E = Controller::kEyes;
   static_assert(Plant::kMotors == NM, "the plant's motors must be the controller's");
   using Shape = typename Controller::ShapeType;
   using MotorVector = typename Controller::MotorVector;
   using MotorMatrix = typename Controller::MotorMatrix;
-  using Vector = typename Controller::Vector;
   if (s.ticks < 1 || (s.targets == nullptr && !kHook))
     throw std::invalid_argument("schedule: at least one tick of targets");
   using clock = std::chrono::steady_clock;

@@ -29,7 +29,6 @@
 // Allocation-free after construction (Pinocchio's Data is preallocated; fixed-size Eigen).
 #pragma once
 
-
 #include <stdexcept>
 #include <string>
 
@@ -62,8 +61,8 @@ class RigidBodyDynamics {
 
   // M (both triangles) and b of the motor joints at (q, qd), the base at `base` (ignored when NB = 0).
   // Pinocchio's algorithms take the vectors as Eigen::Ref<const VectorXd> (no copy): one
-  // instantiation of each serves every head and base, where fixed-size arguments made one per
-  // vector size (the module's front end spent ~12 s on them).
+  // instantiation of each serves every head and base (sim/pinocchio_instances.hpp), where
+  // fixed-size arguments made one per vector size (~5 s of the module's front end).
   void terms(const MotorVector& q, const MotorVector& qd, const TorsoState& base, MotorMatrix* M,
              MotorVector* b) noexcept {
     if constexpr (NB == 0) {
