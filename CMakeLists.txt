@@ -129,18 +129,29 @@ if(SKBUILD)
   target_link_libraries(_core PRIVATE Threads::Threads)
   install(TARGETS _core LIBRARY DESTINATION gazectl)
 
-  # The cores: _sim.cpp, the longest file, nanobind's library and the Pinocchio model compile on one
-  # core; the other files (_core's, Pinocchio's algorithms) share the others, one file per core. Ninja's default
-  # of cores + 2 jobs made four compilers share two cores, so _sim.cpp, the critical path, got half
-  # a core while the rest compiled: wheel builds of one tree on a 2-core machine, one after the
-  # other, took 196.9 s (_sim.cpp alone for its last 98 s) before, 146.5 s with these pools.
-  cmake_host_system_information(RESULT GAZECTL_CORES QUERY NUMBER_OF_LOGICAL_CORES)
+  # The cores: one compiler per core. Ninja's default of cores + 2 jobs made four compilers share
+  # two cores, so _sim.cpp, the critical path, got half a core while the rest compiled: wheel
+  # builds of one tree on a 2-core machine, one after the other, took 196.9 s (_sim.cpp alone for
+  # its last 98 s) before, 146.5 s with these pools. _sim.cpp, the longest file, compiles in a pool
+  # of its own; with two cores nanobind's library and the Pinocchio model follow it there, so that
+  # the two cores' lanes end together, and the other files (_core's, Pinocchio's algorithms) share
+  # the other cores. GAZECTL_CORES (e.g. pip install . -C cmake.define.GAZECTL_CORES=4) overrides
+  # the count, for a container that reports more cores than it may use.
+  if(NOT GAZECTL_CORES)
+    cmake_host_system_information(RESULT GAZECTL_CORES QUERY NUMBER_OF_LOGICAL_CORES)
+  endif()
   math(EXPR GAZECTL_REST_JOBS "${GAZECTL_CORES} - 1")
   if(GAZECTL_REST_JOBS LESS 1)
     set(GAZECTL_REST_JOBS 1)
   endif()
   set_property(GLOBAL APPEND PROPERTY JOB_POOLS gazectl_sim=1 gazectl_rest=${GAZECTL_REST_JOBS})
-  set_property(TARGET _sim _sim_pinocchio_model PROPERTY JOB_POOL_COMPILE gazectl_sim)
+  if(GAZECTL_CORES GREATER 2)
+    set(GAZECTL_SIM_SIDE gazectl_rest)
+  else()
+    set(GAZECTL_SIM_SIDE gazectl_sim)
+  endif()
+  set_property(TARGET _sim PROPERTY JOB_POOL_COMPILE gazectl_sim)
+  set_property(TARGET _sim_pinocchio_model PROPERTY JOB_POOL_COMPILE ${GAZECTL_SIM_SIDE})
   set_property(TARGET _core _sim_pinocchio_algorithms PROPERTY JOB_POOL_COMPILE gazectl_rest)
   # _core's four files, and nanobind's library (which ships its own one-file form, nb_combined.cpp),
   # each compile as one translation unit (a unity build): the headers they share, the three
@@ -148,7 +159,7 @@ if(SKBUILD)
   # four files side by side: 36.8 s of CPU as one unit against 59.2 s one by one (GCC 12, -O3).
   set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   if(TARGET nanobind-static)
-    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE gazectl_sim)
+    set_property(TARGET nanobind-static PROPERTY JOB_POOL_COMPILE ${GAZECTL_SIM_SIDE})
     set_target_properties(nanobind-static PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   endif()
 else()
