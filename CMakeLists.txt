@@ -83,16 +83,19 @@ if(SKBUILD)
     message(FATAL_ERROR "Pinocchio's headers not found: the simulator needs PyPI's `libpinocchio` (see pyproject.toml)")
   endif()
   message(STATUS "gazectl: Pinocchio headers from ${GAZECTL_PIN_PREFIX}/include")
-  nanobind_add_module(_sim NB_STATIC src/gazectl/_sim.cpp)
-  target_link_libraries(_sim PRIVATE gazectl)
-  target_include_directories(_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GAZECTL_PIN_PREFIX}/include
-                                          ${GAZECTL_PIN_PREFIX}/include/pinocchio/deprecated)
-  # Pinocchio's own interface definitions (pinocchioTargets.cmake), without template instantiation.
-  target_compile_definitions(_sim PRIVATE NDEBUG BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
-                                          BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
+  # What every file of the simulator compiles with: the core, src/, Pinocchio's headers and
+  # Pinocchio's own interface definitions (pinocchioTargets.cmake, without template instantiation).
+  add_library(gazectl_sim_build INTERFACE)
+  target_link_libraries(gazectl_sim_build INTERFACE gazectl)
+  target_include_directories(gazectl_sim_build INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GAZECTL_PIN_PREFIX}/include
+                                                         ${GAZECTL_PIN_PREFIX}/include/pinocchio/deprecated)
+  target_compile_definitions(gazectl_sim_build INTERFACE NDEBUG BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+                                                         BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
   if(NOT MSVC)
-    target_compile_options(_sim PRIVATE -O3)
+    target_compile_options(gazectl_sim_build INTERFACE -O3)
   endif()
+  nanobind_add_module(_sim NB_STATIC src/gazectl/_sim.cpp)
+  target_link_libraries(_sim PRIVATE gazectl_sim_build)
   if(GAZECTL_MUJOCO_DIR)
     target_compile_definitions(_sim PRIVATE GAZECTL_WITH_MUJOCO)
     target_include_directories(_sim PRIVATE ${GAZECTL_MUJOCO_DIR}/include)
@@ -103,16 +106,9 @@ if(SKBUILD)
   # (42.2 against 70.6 s of CPU side by side), while these compile on the cores (below).
   foreach(part model algorithms)
     add_library(_sim_pinocchio_${part} OBJECT src/gazectl/_sim_pinocchio_${part}.cpp)
-    target_link_libraries(_sim_pinocchio_${part} PRIVATE gazectl)
-    target_include_directories(_sim_pinocchio_${part} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${GAZECTL_PIN_PREFIX}/include
-                                                      ${GAZECTL_PIN_PREFIX}/include/pinocchio/deprecated)
-    target_compile_definitions(_sim_pinocchio_${part} PRIVATE NDEBUG BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
-                                                      BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
+    target_link_libraries(_sim_pinocchio_${part} PRIVATE gazectl_sim_build)
     set_target_properties(_sim_pinocchio_${part} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                                                     VISIBILITY_INLINES_HIDDEN ON)
-    if(NOT MSVC)
-      target_compile_options(_sim_pinocchio_${part} PRIVATE -O3)
-    endif()
     target_sources(_sim PRIVATE $<TARGET_OBJECTS:_sim_pinocchio_${part}>)
   endforeach()
   target_compile_definitions(_sim PRIVATE GAZECTL_PINOCCHIO_EXTERN)
