@@ -20,10 +20,18 @@ def wait_for(pred: Callable[[], bool], timeout: float = 1.0, step: float = 0.002
     return bool(pred())
 
 
-def wait_ticks(srv, n: int = 3, timeout: float = 1.0) -> None:
-    """Until the tick thread has run ``n`` more ticks."""
+def wait_ticks(srv, n: int = 3, timeout: float = 1.0, refresh: Optional[Callable[[], None]] = None) -> None:
+    """Until the tick thread has run ``n`` more ticks. The loop ticks only while its newest joint
+    state is younger than its stale_after (~10 ms for the iCub head; tick_loop.hpp): a test that
+    reported one posture, rather than running a robot, passes ``refresh`` (report it again), which
+    is called every 1 ms while waiting."""
     t0 = srv.ticks
-    assert wait_for(lambda: srv.ticks >= t0 + n, timeout), "the tick thread does not run"
+
+    def ticked() -> bool:
+        if refresh is not None:
+            refresh()
+        return srv.ticks >= t0 + n
+    assert wait_for(ticked, timeout, 0.001 if refresh is not None else 0.002), "the tick thread does not run"
 
 
 def ray_angle(o: np.ndarray, d: np.ndarray, p: np.ndarray) -> float:

@@ -33,7 +33,24 @@ def _kinds(srv, since=0):
 
 # ---- 1. joint-state input checks --------------------------------------------------------------
 
+def _idle_ticks(srv, quiet: float = 0.03, timeout: float = 2.0) -> int:
+    """The tick count once the tick thread has stopped ticking (its one joint state older than the
+    loop's stale_after: it waits for the next one, tick_loop.hpp): unchanged over ``quiet`` s."""
+    end = time.perf_counter() + timeout
+    n = srv.ticks
+    while time.perf_counter() < end:
+        time.sleep(quiet)
+        if srv.ticks == n:
+            return n
+        n = srv.ticks
+    raise AssertionError(f"the tick thread still ticks {timeout} s after the last joint state")
+
+
 def test_joint_state_rejections_never_reach_the_tick(cases_scale):
+    """Refused joint states (missing joints, wrong shapes, NaN / inf positions, velocities, stamps)
+    raise InputRejected with their reason and never reach the controller. They are sent while the
+    tick thread waits for a fresh state (the good one is stale by then: tick_loop.hpp), so one that
+    got through would wake it: a tick, and the controller's measured posture changed."""
     head = gazectl.icub()
     srv = GazeServer(head, rate=1000.0, comm_timeout=10.0)
     names = list(srv.joint_names)
@@ -43,6 +60,7 @@ def test_joint_state_rejections_never_reach_the_tick(cases_scale):
     try:
         srv.joint_state(names, q_good, np.zeros(5), time.time())
         assert wait_for(lambda: np.allclose(srv.controller.measured_q, q_good, atol=0, rtol=0))
+        idle = _idle_ticks(srv)
         kinds = ("missing", "long_pos", "short_vel", "nan_pos", "inf_pos", "nan_vel", "inf_vel", "nan_stamp",
                  "inf_stamp")
         expect = {"missing": "joint_names", "long_pos": "shape", "short_vel": "shape", "nan_pos": "non_finite",
@@ -82,8 +100,13 @@ def test_joint_state_rejections_never_reach_the_tick(cases_scale):
             if kind == "missing":
                 assert names[perm[j]] in str(ei.value)
         assert seen == set(kinds)
-        wait_ticks(srv, 5)
-        # nothing refused reached the tick: the controller still has the one good measurement
+        # nothing refused reached the tick: it did not wake, and the controller has the good measurement
+        time.sleep(0.03)
+        assert srv.ticks == idle, f"{srv.ticks - idle} ticks after refused joint states only"
+        np.testing.assert_array_equal(srv.controller.measured_q, q_good)
+        # and a fresh good state does wake it
+        srv.joint_state(names, q_good, np.zeros(5), time.time())
+        assert wait_for(lambda: srv.ticks > idle), "a fresh joint state did not wake the tick thread"
         np.testing.assert_array_equal(srv.controller.measured_q, q_good)
         assert srv.controller.state == "active" and srv.controller.rejected_measurements == 0
     finally:
@@ -703,6 +726,7 @@ def test_a_full_mailbox_is_a_refusal_not_an_exception_in_the_front():
     assert ei.value.reason == "busy" and srv.rejected == 1
     srv.joint_state(srv.joint_names, np.zeros(5), np.zeros(5), time.time())
     with srv:
-        wait_ticks(srv, 3)
+        # (the one state goes stale after a few ticks: the first tick is the one that applies them)
+        assert wait_for(lambda: srv.ticks >= 1), "the tick thread does not run"
         assert srv.controller.commands_applied == MAILBOX_CAPACITY
         np.testing.assert_allclose(srv.controller.target, pts[MAILBOX_CAPACITY - 1], atol=1e-12)

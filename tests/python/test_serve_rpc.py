@@ -136,7 +136,7 @@ def test_mono_pixel_with_vergence_and_block_eyes(cases_scale):
         asked = _visible_point(head, qc, rng)
         np.testing.assert_array_equal(call(srv, "look_at_point", {"point": asked.tolist()})["point"], asked)
         # block_eyes() without a vergence: the current one
-        wait_ticks(srv, 3)
+        wait_ticks(srv, 3, refresh=lambda: _measure(srv, qc))
         cur = c.angles()[2]
         assert call(srv, "block_eyes")["vergence"] == pytest.approx(cur, abs=1e-12)
         with pytest.raises(ValueError):
@@ -168,7 +168,7 @@ def test_neck_tolerance_blocks_the_neck_for_near_targets(cases_scale):
             p = o + rng.uniform(0.5, 1.5) * (math.cos(amp) * f + math.sin(amp) * side)
             assert abs(ray_angle(o, f, p) - amp) < 1e-9
             call(srv, "look_at_point", {"point": p.tolist()})
-            wait_ticks(srv, 3)
+            wait_ticks(srv, 3, refresh=lambda: _measure(srv, qc))
             for j in range(3):
                 want = (float(qc[j]), float(qc[j])) if near else full[j]
                 assert c.neck_range(j) == pytest.approx(want, abs=1e-12), (i, j, c.neck_range(j), want)

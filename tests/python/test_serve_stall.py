@@ -143,7 +143,7 @@ def test_a_late_state_in_a_fast_motion_is_no_jump():
         while time.perf_counter() < end:
             state(x, 0.0)
             time.sleep(0.001)
-        wait_ticks(srv, 5)
+        wait_ticks(srv, 5, refresh=lambda: state(x, 0.0))  # (the robot at rest: its state goes on)
         kinds = [e.kind for e in srv.events]
         # (a gap beyond 34 ms, the loaded machine's, would be a jump by the margin too)
         assert "fault" not in kinds and srv.controller.state == "active", (kinds, late, srv.events[-3:])
