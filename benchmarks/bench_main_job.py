@@ -15,9 +15,10 @@ uncommitted and no earlier build folder comes along) into a scratch folder, make
 installs the build requirements into its own environment, then scikit-build-core configures and
 compiles), then the first ``gazectl paper`` of that venv. One unrecorded install first warms
 pip's cache (downloads and wheels), as a user's second install would find it; the samples are the
-installs after it. Reported per sample: the install, the paper run and their sum [s], the CPU time
-of the install's processes, and each compiled file's time from the build's ``.ninja_log`` (start,
-end [s]; on a shared machine they include waiting for a core). ``--install-baseline REV`` clones
+installs after it (the warm-up is kept in the JSON, not counted). Reported per sample: the install,
+the paper run and their sum [s], the CPU time of the install's processes, each compiled file's time
+from the build's ``.ninja_log`` (start, end [s]; on a shared machine they include waiting for a
+core), and a speed probe taken just before it (:func:`speed_probe`: the machine's phase). ``--install-baseline REV`` clones
 that commit too and times it the same way, interleaved, for a ratio measured in the same run.
 
 The JSON holds the commands, the samples, their medians and the machine (:func:`_results.finish`).
@@ -26,6 +27,7 @@ The JSON holds the commands, the samples, their medians and the machine (:func:`
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import resource
 import shutil
@@ -45,6 +47,22 @@ REPO = Path(__file__).resolve().parent.parent
 
 #: The issue's targets, on its (slower) machine: ``gazectl paper`` and a fresh install plus the paper.
 PAPER_TARGET_S, INSTALL_TARGET_S = 5.0, 120.0
+
+
+def speed_probe(repeats: int = 3) -> float:
+    """The machine's single-core speed just now: the best of ``repeats`` timings [s] of a fixed
+    pure-Python workload (~0.1 s on a fast phase of the 2-core box). The shared machines change
+    speed by 2x within minutes; a sample's probe says which phase it ran in, and a time over its
+    probe travels between phases better than the time alone."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        acc = 0
+        for i in range(3_000_000):
+            acc += (i * i) % 7
+        best = min(best, time.perf_counter() - t0)
+    assert acc > 0
+    return best
 
 
 def _run(cmd: List[str], cwd: Path, env: Optional[Dict[str, str]] = None, timeout: float = 3600) -> float:
@@ -81,12 +99,13 @@ def install_once(rev: str, scratch: Path, python: str) -> Dict[str, Any]:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME")}
     env["PATH"] = str(bin_) + os.pathsep + env.get("PATH", "")
     env["MPLBACKEND"] = "Agg"
+    probe = speed_probe()
     c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t_install = _run([str(bin_ / "pip"), "install", "-q", "--disable-pip-version-check", "."], src, env)
     c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t_paper = _run([str(bin_ / "gazectl"), "paper", "--no-progress", "--out", str(out)], scratch, env)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True, text=True).stdout.strip()
-    return {"commit": commit, "install_s": t_install, "paper_s": t_paper, "total_s": t_install + t_paper,
+    return {"commit": commit, "probe_s": probe, "install_s": t_install, "paper_s": t_paper, "total_s": t_install + t_paper,
             "install_cpu_s": (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime),
             "files": sum(1 for f in out.rglob("*") if f.is_file()), "ninja_log": _ninja_log(src)}
 
@@ -100,6 +119,7 @@ def bench_install(repeats: int, baseline: Optional[str], python: str) -> Dict[st
     """``repeats`` fresh installs of HEAD (and of ``baseline``, interleaved) after one warm-up."""
     revs = ["HEAD"] + ([baseline] if baseline else [])
     runs: Dict[str, List[Dict[str, Any]]] = {r: [] for r in revs}
+    warmups: Dict[str, Dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="gazectl_bench_install_") as tmp:
         for k in range(repeats + 1):
             for rev in revs:
@@ -108,14 +128,18 @@ def bench_install(repeats: int, baseline: Optional[str], python: str) -> Dict[st
                 r = install_once(rev, scratch, python)
                 shutil.rmtree(scratch, ignore_errors=True)
                 print(f"install {rev} ({r['commit'][:8]}){' [warm-up, not counted]' if k == 0 else ''}: "
-                      f"pip install {r['install_s']:.1f} s, gazectl paper {r['paper_s']:.1f} s", flush=True)
+                      f"pip install {r['install_s']:.1f} s, gazectl paper {r['paper_s']:.1f} s "
+                      f"(speed probe {r['probe_s']:.3f} s)", flush=True)
                 if k > 0:
                     runs[rev].append(r)
+                else:
+                    warmups[rev] = r
     res: Dict[str, Any] = {"command": "git clone; python -m venv; pip install .; gazectl paper --no-progress",
                            "python": subprocess.run([python, "-c", "import sys; print(sys.version.split()[0])"], capture_output=True,
                                                      text=True).stdout.strip(), "repeats": repeats, "this_tree": _summary(runs["HEAD"])}
+    res["this_tree"]["warmup_not_counted"] = warmups["HEAD"]
     if baseline:
-        res["baseline_tree"] = {"rev": baseline, **_summary(runs[baseline])}
+        res["baseline_tree"] = {"rev": baseline, **_summary(runs[baseline]), "warmup_not_counted": warmups[baseline]}
         res["speedup_median_total"] = res["baseline_tree"]["median_total_s"] / res["this_tree"]["median_total_s"]
         res["speedup_median_install"] = (res["baseline_tree"]["median_install_s"]
                                          / res["this_tree"]["median_install_s"])
@@ -141,6 +165,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     except OSError:
         load = None
     result: Dict[str, Any] = {"benchmark": "bench_main_job", "nproc": os.cpu_count(), "loadavg_before": load,
+                              "speed_probe_before_s": speed_probe(),
                               "paper": bench(["paper", "--no-progress"], a.repeats, a.baseline_src, a.src)}
     p = result["paper"]
     for tree in ("this_tree", "baseline_tree"):  # no machine paths in the JSON
@@ -161,6 +186,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                  f"{result['install']['speedup_median_total']:.2f}x" if a.install_baseline else ""))
         met[f"fresh install + gazectl paper <= {INSTALL_TARGET_S:g} s (the issue's machine's target; this machine)"] = (
             t["median_total_s"] <= INSTALL_TARGET_S)
+    result["speed_probe_after_s"] = speed_probe()
     try:
         result["loadavg_after"] = list(os.getloadavg())
     except OSError:
