@@ -34,15 +34,16 @@ def _kinds(srv, since=0):
 # ---- 1. joint-state input checks --------------------------------------------------------------
 
 def _idle_ticks(srv, quiet: float = 0.03, timeout: float = 2.0) -> int:
-    """The tick count once the tick thread has stopped ticking (its one joint state older than the
-    loop's stale_after: it waits for the next one, tick_loop.hpp): unchanged over ``quiet`` s."""
+    """The C++ loop's own tick count (not the consumer's copy, which may lag) once the tick thread
+    has stopped ticking (its one joint state older than the loop's stale_after: it waits for the
+    next one, tick_loop.hpp): unchanged over ``quiet`` s."""
     end = time.perf_counter() + timeout
-    n = srv.ticks
+    n = srv._loop.ticks
     while time.perf_counter() < end:
         time.sleep(quiet)
-        if srv.ticks == n:
+        if srv._loop.ticks == n:
             return n
-        n = srv.ticks
+        n = srv._loop.ticks
     raise AssertionError(f"the tick thread still ticks {timeout} s after the last joint state")
 
 
@@ -102,11 +103,11 @@ def test_joint_state_rejections_never_reach_the_tick(cases_scale):
         assert seen == set(kinds)
         # nothing refused reached the tick: it did not wake, and the controller has the good measurement
         time.sleep(0.03)
-        assert srv.ticks == idle, f"{srv.ticks - idle} ticks after refused joint states only"
+        assert srv._loop.ticks == idle, f"{srv._loop.ticks - idle} ticks after refused joint states only"
         np.testing.assert_array_equal(srv.controller.measured_q, q_good)
         # and a fresh good state does wake it
         srv.joint_state(names, q_good, np.zeros(5), time.time())
-        assert wait_for(lambda: srv.ticks > idle), "a fresh joint state did not wake the tick thread"
+        assert wait_for(lambda: srv._loop.ticks > idle), "a fresh joint state did not wake the tick thread"
         np.testing.assert_array_equal(srv.controller.measured_q, q_good)
         assert srv.controller.state == "active" and srv.controller.rejected_measurements == 0
     finally:
