@@ -1,13 +1,16 @@
 """The main job as a user meets it (issue 22, item 5): ``gazectl paper``, and with ``--install`` a
 fresh ``pip install .`` followed by ``gazectl paper``.
 
-    python benchmarks/bench_main_job.py [--repeats 3] [--baseline-src OTHER/src]
+    python benchmarks/bench_main_job.py [--repeats 3] [--baseline-src OTHER/src] [--paper-formats png]
                                         [--install] [--install-repeats 3] [--install-baseline REV]
                                         [--out benchmarks/results/bench_main_job.json]
 
 ``gazectl paper``: :func:`bench_paper.bench` (each run a fresh process into a fresh folder: median,
 min, max, every sample, CPU time of the process and its workers; ``--baseline-src`` runs another
 source tree interleaved and gives the ratio of the medians).
+
+``--paper-formats F``: ``gazectl paper`` and ``gazectl paper --formats F`` in turn, ``--repeats``
+each: the figure formats' cost, in one run.
 
 ``--install``: each sample clones this repository's committed ``HEAD`` (``git clone``, so nothing
 uncommitted and no earlier build folder comes along) into a scratch folder, makes a fresh venv
@@ -41,7 +44,7 @@ from typing import Any, Dict, List, Optional
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import finish  # noqa: E402
-from bench_paper import bench  # noqa: E402
+from bench_paper import _stats, bench, run_once  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -146,11 +149,29 @@ def bench_install(repeats: int, baseline: Optional[str], python: str) -> Dict[st
     return res
 
 
+def bench_formats(formats: str, repeats: int, src: Optional[str]) -> Dict[str, Any]:
+    """``gazectl paper`` (PNG and SVG) and ``gazectl paper --formats FORMATS``, interleaved,
+    ``repeats`` each, a speed probe before each pair: what the figure formats cost."""
+    default: List[Dict[str, Any]] = []
+    other: List[Dict[str, Any]] = []
+    probes: List[float] = []
+    for _ in range(repeats):
+        probes.append(speed_probe())
+        default.append(run_once(["paper", "--no-progress"], src))
+        other.append(run_once(["paper", "--no-progress", "--formats", formats], src))
+    d, o = _stats(default), _stats(other)
+    return {"formats": formats, "probes_s": probes, "default_png_svg": {**d, "file_count": len(default[-1]["files"])},
+            "other": {**o, "file_count": len(other[-1]["files"])}, "ratio_median": d["median_s"] / o["median_s"],
+            "ratio_cpu_median": d["cpu_median_s"] / o["cpu_median_s"]}
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3, help="gazectl paper runs per tree (default 3)")
     ap.add_argument("--src", help="run this src folder instead of the installed gazectl")
     ap.add_argument("--baseline-src", help="another source tree's src folder, timed interleaved")
+    ap.add_argument("--paper-formats", help="also time `gazectl paper --formats THESE` against the default "
+                    "(PNG and SVG), interleaved, --repeats each")
     ap.add_argument("--install", action="store_true", help="also time fresh installs (minutes each)")
     ap.add_argument("--install-repeats", type=int, default=3, help="fresh installs counted (default 3)")
     ap.add_argument("--install-baseline", help="a commit installed the same way, interleaved")
@@ -177,6 +198,12 @@ def main(argv: Optional[List[str]] = None) -> int:
              if "baseline_tree" in p else ""), flush=True)
     met = {f"gazectl paper <= {PAPER_TARGET_S:g} s (the issue's machine's target; this machine)":
            p["this_tree"]["median_s"] <= PAPER_TARGET_S}
+    if a.paper_formats:
+        f = result["paper_formats"] = bench_formats(a.paper_formats, a.repeats, a.src)
+        print(f"gazectl paper: PNG + SVG median {f['default_png_svg']['median_s']:.2f} s "
+              f"({f['default_png_svg']['file_count']} files), --formats {a.paper_formats} "
+              f"{f['other']['median_s']:.2f} s ({f['other']['file_count']} files): x{f['ratio_median']:.2f} "
+              f"(CPU x{f['ratio_cpu_median']:.2f})", flush=True)
     if a.install:
         result["install"] = bench_install(a.install_repeats, a.install_baseline, a.python)
         t = result["install"]["this_tree"]

@@ -99,6 +99,39 @@ def test_paper_writes_every_figure_and_data_file(tmp_path, capsys):
     assert "VOR gain" in (out / "summary.md").read_text()
 
 
+def test_paper_formats(tmp_path, capsys):
+    """`gazectl paper --formats`: only the formats asked for, the PNGs byte for byte those of the
+    default PNG + SVG run (its single draw writes savefig's PNG), any matplotlib format (PDF); an
+    unknown, empty or repeated format is refused before anything runs, with what is allowed."""
+    from gazectl.cli import main
+    from gazectl.experiments.paper import PAPER_RUNS, run_paper
+
+    runs = PAPER_RUNS[:2]  # two runs: the reused figures' path as well as the one-run 3-D figure
+    outs = {f: tmp_path / f.replace(",", "_") for f in ("png", "png,svg", "pdf")}
+    for f, out in outs.items():
+        run_paper(out, runs=runs, progress=False, jobs=1, formats=tuple(f.split(",")))
+    figs = {f: [n for n in _names(out) if "/figures/" in n] for f, out in outs.items()}
+    for f in outs:
+        want = {f"{key}/figures/{n}.{fmt}" for key, _, _ in runs for n in plots.FIGURES for fmt in f.split(",")}
+        assert set(figs[f]) == want, f
+    for n in figs["png"]:
+        assert (outs["png"] / n).read_bytes() == (outs["png,svg"] / n).read_bytes(), n
+    for n in figs["pdf"]:
+        assert (outs["pdf"] / n).read_bytes()[:5] == b"%PDF-", n
+    for bad, why in (("png,bmpx", "unknown figure formats ['bmpx']"), (" , ", "no figure format"),
+                     ("svg,SVG", "a figure format given twice")):
+        out = tmp_path / "bad"
+        assert main(["paper", "--out", str(out), "--no-progress", "--formats", bad]) == 2
+        err = capsys.readouterr().err
+        assert why in err and "allowed: " in err and "png" in err and "svg" in err, err
+        assert not out.exists()
+    with pytest.raises(ValueError, match=r"unknown figure formats \['nope'\]"):
+        run_paper(tmp_path / "api", runs=runs[:1], progress=False, formats=("png", "nope"))
+    assert not any((tmp_path / "api").rglob("*.*"))
+    with pytest.raises(TypeError, match="not the string"):
+        figure.check_formats("png")
+
+
 def test_simulate_in_parallel_writes_the_same_bytes(tmp_path):
     """`gazectl simulate` with one and with two worker processes: the same files, the same CSV and
     SVG bytes (SVG ids are salted by name) and the same PNG pixels."""

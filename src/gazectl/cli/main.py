@@ -351,12 +351,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+PAPER_FORMATS = "png,svg"
+
+
 def cmd_paper(args: argparse.Namespace) -> int:
     from ..experiments import paper
 
+    formats = tuple(f.strip() for f in args.formats.split(",") if f.strip())
+    if args.formats != PAPER_FORMATS and not args.no_figures:  # (the default needs no check: no import here)
+        from ..report.figure import check_formats
+
+        try:
+            formats = check_formats(formats)
+        except ValueError as e:
+            raise CliError(f"--formats {args.formats!r}: {e}") from None
     try:
         summary = paper.run_paper(Path(args.out), model=_model(args.model, "right"), rate=args.rate,
-                                  figures=not args.no_figures, progress=not args.no_progress, jobs=args.jobs)
+                                  figures=not args.no_figures, progress=not args.no_progress, jobs=args.jobs,
+                                  formats=formats)
     except RuntimeError as e:
         raise CliError(str(e)) from None
     print(paper.summary_markdown(summary))
@@ -507,6 +519,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="paper (default: the paper's joint limits) or icub")
     pap.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     pap.add_argument("--no-figures", action="store_true", help="skip the figures")
+    pap.add_argument("--formats", default=PAPER_FORMATS,
+                     help="figure formats, comma-separated: any matplotlib writes (png, svg, pdf, ...; default png,svg)")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     _add_jobs(pap)
     pap.set_defaults(func=cmd_paper)

@@ -274,12 +274,20 @@ class Progress:
 
 def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None, rate: float = 1000.0,
               figures: bool = True, progress: bool = True, runs: Sequence[Tuple[str, str, str]] = PAPER_RUNS,
-              stream: Optional[TextIO] = None, jobs: Optional[int] = None) -> Dict[str, Any]:
+              stream: Optional[TextIO] = None, jobs: Optional[int] = None,
+              formats: Sequence[str] = ("png", "svg")) -> Dict[str, Any]:
     """Run :data:`PAPER_RUNS` on ``model`` (default ``paper_head()``) and build the summary. With
     ``out_dir``, each run goes to ``out_dir/<key>/`` and the summary to ``out_dir/summary.md`` and
     ``summary.json``. The simulations run here, one after the other; then every run's time series
-    and figures are written by ``jobs`` worker processes at once (None: every CPU; 1: here), each
-    2-D figure drawn for every run in turn on one reused figure (:func:`plots.run_figure_jobs`)."""
+    and figures (one file per figure and format of ``formats``, any matplotlib can write) are
+    written by ``jobs`` worker processes at once (None: every CPU; 1: here), each 2-D figure drawn
+    for every run in turn on one reused figure (:func:`plots.run_figure_jobs`)."""
+    if out_dir is not None and figures and tuple(formats) != ("png", "svg"):
+        from ..report.figure import check_formats
+
+        # before anything is written (the metrics go out as each run ends); the default needs no
+        # check, which would import matplotlib here instead of beside the simulations
+        formats = check_formats(formats)
     model = paper_head() if model is None else model
     deferred: List[Job] = []
     outputs: Dict[str, RunOutput] = {}
@@ -299,13 +307,13 @@ def run_paper(out_dir: Optional[Path] = None, model: Optional[HeadModel] = None,
             outputs[key] = run_scenario(scen, model, ctrl, profile=profile, rate=rate,
                                         out_dir=None if out_dir is None else Path(out_dir) / key,
                                         figures=False, progress=bar, deferred=deferred)
+        if loader is not None:
+            loader.join()
         if writing and figures:
             from ..report.plots import run_figure_jobs
 
             deferred = run_figure_jobs([(o.result, model, o.scenario, Path(out_dir) / key / "figures")
-                                        for key, o in outputs.items()]) + deferred
-        if loader is not None:
-            loader.join()
+                                        for key, o in outputs.items()], formats) + deferred
         if deferred:
             bar.total = bar.done + len(deferred)
             written = run_jobs(deferred, jobs, on_done=lambda i: bar.step(f"files and figures ({i + 1}/{len(deferred)})"))

@@ -254,6 +254,24 @@ def _run(jobs_list: List[Job], jobs: Optional[int]) -> List[Path]:
     return [f for fs in run_jobs(jobs_list, jobs) for f in fs]
 
 
+def check_formats(formats: Sequence[str]) -> Tuple[str, ...]:
+    """``formats`` (file extensions, e.g. ("png", "svg")) checked against what matplotlib can write:
+    at least one, no repeats, each a format of its ``savefig``; returned lower-cased. ValueError
+    names the unknown ones and the formats allowed."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    if isinstance(formats, str):
+        raise TypeError(f"formats must be a sequence of names such as ('png', 'svg'), not the string {formats!r}")
+    got = tuple(str(f).strip().lower().lstrip(".") for f in formats)
+    allowed = sorted(FigureCanvasBase.get_supported_filetypes())
+    unknown = [f for f in got if f not in allowed]
+    if not got or unknown or len(set(got)) != len(got):
+        why = (f"unknown figure formats {unknown}" if unknown else
+               "no figure format" if not got else f"a figure format given twice in {list(got)}")
+        raise ValueError(f"{why}; allowed: {', '.join(allowed)} (e.g. png,svg)")
+    return got
+
+
 #: zlib level of the PNGs: on the paper's 30 figures, 2 takes half the time of 3 and 40 % of
 #: the default (6)'s, for files 2 % and 5 % larger; the pixels are the same.
 PNG_COMPRESS_LEVEL: int = 2

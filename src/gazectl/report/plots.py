@@ -21,7 +21,7 @@ import numpy as np
 
 from ..heads.model import HeadModel
 from ._pool import Job
-from .figure import FIGURE_COST, Display, _draw, _jobs, _log_y, _phase_lines, _plt, _run, _subplots, _tight, _title
+from .figure import FIGURE_COST, Display, _draw, _jobs, check_formats, _log_y, _phase_lines, _plt, _run, _subplots, _tight, _title
 from .stereo_plots import (STEREO_FIGURES, fig_stereo_fixation_error, fig_stereo_gaze_errors, fig_stereo_joints,
                            fig_stereo_vergence, save_stereo_figures, stereo_figure_jobs)
 
@@ -317,6 +317,7 @@ def figure_jobs(result: Any, model: HeadModel, out_dir: Path, scenario: Any = No
                 dpi: int = 110) -> List[Job]:
     """One job per figure (default: all of :data:`FIGURES`): a callable that draws it into
     ``out_dir`` as ``<name>.<format>`` and returns the files written."""
+    formats = check_formats(formats)
     return _jobs({n: (lambda n=n: FIGURES[n](result, model, scenario)) for n in _chosen(names)}, out_dir, formats, dpi)
 
 
@@ -331,6 +332,7 @@ def run_figure_jobs(runs: Sequence[Tuple[Any, HeadModel, Any, Path]], formats: S
     one job per figure of :data:`REUSABLE`, which draws it for every run in turn on one figure
     (emptied between runs by :func:`_empty`), and one job per run and other figure. They write
     the files :func:`figure_jobs` writes for each run; a job returns the files it wrote."""
+    formats = check_formats(formats)
     jobs: List[Job] = []
     for name in _chosen(names):
         if name not in REUSABLE or len(runs) < 2:
