@@ -415,6 +415,10 @@ def test_cli_runs_and_plots(tmp_path, capsys):
     assert len(circle) == 1 and circle[0]["pursuit_rms_rad"] is not None and circle[0]["azimuth_rad"] is None
     assert main(["sweep", "--plot", str(out)]) == 0
     assert (out / "figures" / "main_sequence.svg").exists()
+    capsys.readouterr()
+    assert main(["sweep", "--plot", str(out), "--formats", "png,svgg", "--figures", str(tmp_path / "f2")]) == 2
+    assert "unknown figure formats ['svgg']; allowed: " in capsys.readouterr().err
+    assert not (tmp_path / "f2").exists()
     assert main(["sweep", "--plot", str(tmp_path)]) == 2
     assert "no sweep results" in capsys.readouterr().err
     spec.write_text("durration = 1\n")

@@ -387,7 +387,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         res = sweep.open_results(Path(args.plot))
         out = Path(args.figures) if args.figures else res.out_dir / "figures"
-        formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+        from ..report.figure import check_formats
+
+        try:
+            formats = list(check_formats([f.strip() for f in args.formats.split(",") if f.strip()]))
+        except ValueError as e:
+            raise CliError(f"--formats {args.formats!r}: {e}") from None
         files = plot_all(res.table(), out, formats)
         print(f"gazectl sweep: {res.table().num_rows} runs; wrote {len(files)} figures to {out}")
         return 0
