@@ -64,7 +64,6 @@ def speed_probe(repeats: int = 3) -> float:
         for i in range(3_000_000):
             acc += (i * i) % 7
         best = min(best, time.perf_counter() - t0)
-    assert acc > 0
     return best
 
 
