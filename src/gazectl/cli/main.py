@@ -29,7 +29,7 @@ import math
 import re
 import sys
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -354,17 +354,21 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 PAPER_FORMATS = "png,svg"
 
 
+def _formats(arg: str) -> Tuple[str, ...]:
+    """A ``--formats`` argument ("png,svg"): the formats, checked (report.figure.check_formats)."""
+    from ..report.figure import check_formats
+
+    try:
+        return check_formats([f.strip() for f in arg.split(",") if f.strip()])
+    except ValueError as e:
+        raise CliError(f"--formats {arg!r}: {e}") from None
+
+
 def cmd_paper(args: argparse.Namespace) -> int:
     from ..experiments import paper
 
-    formats = tuple(f.strip() for f in args.formats.split(",") if f.strip())
-    if args.formats != PAPER_FORMATS and not args.no_figures:  # (the default needs no check: no import here)
-        from ..report.figure import check_formats
-
-        try:
-            formats = check_formats(formats)
-        except ValueError as e:
-            raise CliError(f"--formats {args.formats!r}: {e}") from None
+    # (the default needs no check, which would import matplotlib here instead of beside the simulations)
+    formats = ("png", "svg") if args.formats == PAPER_FORMATS or args.no_figures else _formats(args.formats)
     try:
         summary = paper.run_paper(Path(args.out), model=_model(args.model, "right"), rate=args.rate,
                                   figures=not args.no_figures, progress=not args.no_progress, jobs=args.jobs,
@@ -387,13 +391,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         res = sweep.open_results(Path(args.plot))
         out = Path(args.figures) if args.figures else res.out_dir / "figures"
-        from ..report.figure import check_formats
-
-        try:
-            formats = list(check_formats([f.strip() for f in args.formats.split(",") if f.strip()]))
-        except ValueError as e:
-            raise CliError(f"--formats {args.formats!r}: {e}") from None
-        files = plot_all(res.table(), out, formats)
+        files = plot_all(res.table(), out, list(_formats(args.formats)))
         print(f"gazectl sweep: {res.table().num_rows} runs; wrote {len(files)} figures to {out}")
         return 0
     if not args.spec:
